@@ -104,6 +104,19 @@ fn comments_stay_where_they_belong() {
     assert_eq!(format_source(src).unwrap(), src);
 }
 
+#[test]
+fn comments_with_trailing_spaces_stay_on_their_line() {
+    // Found by tests/robustness.rs: a comment whose line ended in spaces had a span
+    // longer than its text, so the statement before it kept the comment inside its span
+    // and the printer moved the comment to a line of its own (and a second pass then
+    // added a blank line: not a fixed point).
+    let src = "param a = 1 // trailing a\n// own line  \nparam b = 2 // trailing b   \n";
+    let want = "param a = 1 // trailing a\n// own line\nparam b = 2 // trailing b\n";
+    let once = format_source(src).unwrap();
+    assert_eq!(once, want);
+    assert_eq!(format_source(&once).unwrap(), once);
+}
+
 /// Respace a file: runs of spaces become 1-3 spaces, blank-line runs 1-3 blank lines.
 /// Comments and strings are left alone, and newlines are never added where there were none.
 fn respace(text: &str, seed: &[u8]) -> String {

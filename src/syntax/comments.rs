@@ -23,10 +23,13 @@ pub fn collect(text: &str) -> Vec<Comment> {
             while i < bytes.len() && bytes[i] != b'\n' {
                 i += 1;
             }
-            let raw = &text[start..i];
+            // The span ends with the comment's last visible character, as its text
+            // does: the parser trims statement spans back over trailing spaces and
+            // then over a comment ending exactly there (`parser::span_of`).
+            let text = text[start..i].trim_end();
             out.push(Comment {
-                text: raw.trim_end().to_string(),
-                span: Span::new(start, i),
+                text: text.to_string(),
+                span: Span::new(start, start + text.len()),
             });
         } else {
             i += 1;
