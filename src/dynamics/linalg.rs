@@ -155,8 +155,8 @@ impl Band {
         (self.kl, self.ku)
     }
 
-    /// `y += A x`.
-    #[inline]
+    /// `y += A x` (the reference for [`BandRows`]).
+    #[cfg(test)]
     pub(crate) fn mul_add(&self, x: &[f64], y: &mut [f64]) {
         let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.w);
         for (j, &xj) in x.iter().enumerate().take(n) {
@@ -235,6 +235,128 @@ impl Band {
             for (bi, u) in b[i0..j].iter_mut().zip(col) {
                 *bi -= u * xj;
             }
+        }
+    }
+}
+
+/// A row-compressed matrix: row `k` holds the non-zeros `value[start[k]..start[k + 1]]`
+/// at columns `index[..]` (the caller's numbering), in the order they are accumulated.
+#[derive(Debug, Clone, Default)]
+struct Rows {
+    start: Vec<u32>,
+    index: Vec<u32>,
+    value: Vec<f64>,
+}
+
+impl Rows {
+    fn push_row(&mut self, entries: impl Iterator<Item = (u32, f64)>) {
+        if self.start.is_empty() {
+            self.start.push(0);
+        }
+        for (j, a) in entries {
+            if a != 0.0 {
+                self.index.push(j);
+                self.value.push(a);
+            }
+        }
+        self.start.push(self.index.len() as u32);
+    }
+
+    /// `s + a_k1 x_1 + a_k2 x_2 + ...`, left to right in storage order.
+    #[inline(always)]
+    fn dot(&self, k: usize, x: &[f64], mut s: f64) -> f64 {
+        let (a, b) = (self.start[k] as usize, self.start[k + 1] as usize);
+        for (&j, &v) in self.index[a..b].iter().zip(&self.value[a..b]) {
+            s += v * x[j as usize];
+        }
+        s
+    }
+
+    /// `s - a_k1 x_1 - a_k2 x_2 - ...`, left to right in storage order.
+    #[inline(always)]
+    fn dot_sub(&self, k: usize, x: &[f64], mut s: f64) -> f64 {
+        let (a, b) = (self.start[k] as usize, self.start[k + 1] as usize);
+        for (&j, &v) in self.index[a..b].iter().zip(&self.value[a..b]) {
+            s -= v * x[j as usize];
+        }
+        s
+    }
+}
+
+/// Newmark's linear step on the non-zeros of its band matrices: `x = K^-1 (b + M t1 + C t2)`
+/// with `K` factorised by [`Band::factor`] in a band order `perm` (`perm[k]`: the caller's
+/// index of unknown `k`), and `M`, `C` in the same order.
+///
+/// Row by row and in the caller's order: row `k` of each matrix keeps its non-zeros with
+/// the caller's indices, in the order the band kernels visit them (columns ascending for
+/// the products and the forward substitution, descending for the back substitution). Each
+/// result is then accumulated in a register through exactly the additions of
+/// [`Band::mul_add`] and [`Band::solve`] (the column kernels add a row's terms in the same
+/// column order), so the results agree bit for bit with the band path, with only the
+/// non-zeros visited (a shaft's axial, torsional and bending sets couple through few DOF,
+/// so the bands are half empty) and no permutation copies.
+#[derive(Debug, Clone)]
+pub(crate) struct BandRows {
+    order: Vec<u32>,
+    m: Rows,
+    c: Rows,
+    lower: Rows,
+    upper: Rows,
+    inv_diag: Vec<f64>,
+}
+
+impl BandRows {
+    /// From `khat` after [`Band::factor`], and `m`, `c` in the same band order.
+    pub(crate) fn new(khat: &Band, m: &Band, c: &Band, perm: Option<&[usize]>) -> Self {
+        let n = khat.n;
+        let orig = |k: usize| perm.map_or(k, |p| p[k]) as u32;
+        let entry = |b: &Band, i: usize, j: usize| -> f64 {
+            if j + b.kl < i || i + b.ku < j {
+                0.0
+            } else {
+                b.data[j * b.w + i + b.ku - j]
+            }
+        };
+        let (mut mr, mut cr, mut lr, mut ur) = (
+            Rows::default(),
+            Rows::default(),
+            Rows::default(),
+            Rows::default(),
+        );
+        for k in 0..n {
+            mr.push_row((0..n).map(|j| (orig(j), entry(m, k, j))));
+            cr.push_row((0..n).map(|j| (orig(j), entry(c, k, j))));
+            lr.push_row((0..k).map(|j| (orig(j), entry(khat, k, j))));
+            ur.push_row((k + 1..n).rev().map(|j| (orig(j), entry(khat, k, j))));
+        }
+        Self {
+            order: (0..n).map(orig).collect(),
+            m: mr,
+            c: cr,
+            lower: lr,
+            upper: ur,
+            inv_diag: khat.inv_diag.clone(),
+        }
+    }
+
+    /// `x <- K^-1 (x + M t1 + C t2)` in place, all in the caller's order.
+    #[inline]
+    pub(crate) fn solve_with(&self, t1: &[f64], t2: &[f64], x: &mut [f64]) {
+        // The products first: their rows are independent, so the processor overlaps
+        // their addition chains (fused with the forward substitution they would wait on
+        // its chain).
+        for (k, &i) in self.order.iter().enumerate() {
+            let i = i as usize;
+            let s = self.m.dot(k, t1, x[i]);
+            x[i] = self.c.dot(k, t2, s);
+        }
+        for (k, &i) in self.order.iter().enumerate() {
+            let i = i as usize;
+            x[i] = self.lower.dot_sub(k, x, x[i]);
+        }
+        for (k, &i) in self.order.iter().enumerate().rev() {
+            let i = i as usize;
+            x[i] = self.upper.dot_sub(k, x, x[i]) * self.inv_diag[k];
         }
     }
 }
@@ -372,6 +494,78 @@ mod tests {
         f.solve(&mut s);
         for i in 0..n {
             assert!((s[i] - x[i]).abs() < 1e-13, "{} vs {}", s[i], x[i]);
+        }
+    }
+
+    /// A band matrix, sparse inside, with a non-symmetric part (like `K + a0 M + a1 C`
+    /// with a gyroscopic `C`), numbered by a scrambling permutation.
+    fn scrambled_sparse_band(n: usize, seed: u64) -> DMatrix<f64> {
+        let mut x = seed;
+        let mut rnd = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x % 1000) as f64 / 1000.0
+        };
+        DMatrix::from_fn(n, n, |i, j| {
+            let d = i.abs_diff(j);
+            if i == j {
+                20.0 + rnd()
+            } else if d <= 5 && (i * 7 + j * 3) % 3 != 0 {
+                rnd() - 0.5 + if i < j { 0.3 } else { -0.3 }
+            } else {
+                0.0
+            }
+        })
+    }
+
+    #[test]
+    fn band_rows_match_the_band_kernels_bit_for_bit() {
+        // BandRows promises the band kernels' results exactly (same additions in the
+        // same order, zeros skipped), with and without a reordering.
+        let n = 40;
+        let k = scrambled_sparse_band(n, 0x9e37_79b9);
+        let m = scrambled_sparse_band(n, 0x1234_5678);
+        let c = scrambled_sparse_band(n, 0xdead_beef).map(|v| 0.1 * v);
+        let t1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let t2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.91).cos()).collect();
+        let load: Vec<f64> = (0..n).map(|i| if i % 4 == 0 { 1.5 } else { 0.0 }).collect();
+        let stride: Vec<usize> = (0..n).map(|i| (i * 7) % n).collect();
+        for perm in [None, Some(stride)] {
+            let pm = |a: &DMatrix<f64>| match &perm {
+                Some(p) => permuted(a, p),
+                None => a.clone(),
+            };
+            let (kp, mp, cp) = (pm(&k), pm(&m), pm(&c));
+            let (kl, ku) = bandwidth(&kp);
+            let mut kb = Band::from_dense(&kp, kl, ku);
+            assert!(kb.factor());
+            let (ml, mu) = bandwidth(&mp);
+            let (cl, cu) = bandwidth(&cp);
+            let (mb, cb) = (Band::from_dense(&mp, ml, mu), Band::from_dense(&cp, cl, cu));
+            // Reference: band kernels in the band order.
+            let to_band = |v: &[f64]| -> Vec<f64> {
+                (0..n)
+                    .map(|k| v[perm.as_ref().map_or(k, |p| p[k])])
+                    .collect()
+            };
+            let mut want = to_band(&load);
+            mb.mul_add(&to_band(&t1), &mut want);
+            cb.mul_add(&to_band(&t2), &mut want);
+            kb.solve(&mut want);
+            let rows = BandRows::new(&kb, &mb, &cb, perm.as_deref());
+            let mut got = load.clone();
+            rows.solve_with(&t1, &t2, &mut got);
+            for (kk, w) in want.iter().enumerate() {
+                let i = perm.as_ref().map_or(kk, |p| p[kk]);
+                assert_eq!(got[i].to_bits(), w.to_bits(), "unknown {i}");
+            }
+            // And it is the solution: K x = load + M t1 + C t2.
+            let x = DVector::from_vec(got);
+            let rhs = DVector::from_vec(load.clone())
+                + &m * DVector::from_vec(t1.clone())
+                + &c * DVector::from_vec(t2.clone());
+            assert!((&k * x - rhs).amax() < 1e-12);
         }
     }
 

@@ -48,7 +48,7 @@
 
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 
-use super::linalg::{bandwidth, permuted, reverse_cuthill_mckee, Band, SmallLu};
+use super::linalg::{bandwidth, permuted, reverse_cuthill_mckee, Band, BandRows, SmallLu};
 use super::mesh_law::{Excitation, MeshEval};
 use super::system::{
     check_divergence, emit_between, emit_initial, whole_steps, Clock, DivergenceCheck, Elem,
@@ -119,11 +119,12 @@ impl NewmarkParams {
 
 enum Linear {
     Band {
+        /// The factorised effective stiffness (set-up solves).
         khat: Band,
-        m: Band,
-        c: Band,
         /// `perm[k]`: the caller's index of unknown `k` of the band order (`None`: identity).
         perm: Option<Vec<usize>>,
+        /// `khat`'s factors, `M` and `C` row by row on their non-zeros, for the step.
+        rows: BandRows,
     },
     Dense {
         /// `K^-1 [M C]`, `n x 2n`.
@@ -221,10 +222,6 @@ pub struct Newmark<'a> {
     evals: Vec<MeshEval>,
     started: bool,
     newton_total: u64,
-    // Work vectors in the band order (permuted band path only).
-    pw1: Vec<f64>,
-    pw2: Vec<f64>,
-    pw3: Vec<f64>,
     /// The half-step integrator (built on the first Newton failure).
     sub: Option<Box<Newmark<'a>>>,
     /// Halvings of the grid step this integrator runs at (0 for the caller's).
@@ -306,11 +303,19 @@ impl<'a> Newmark<'a> {
                 // M and C each keep their own band (a lumped M is diagonal).
                 let (mkl, mku) = bandwidth(&mass_p);
                 let (ckl, cku) = bandwidth(&vel_p);
+                let (mb, cb) = (
+                    Band::from_dense(&mass_p, mkl, mku),
+                    Band::from_dense(&vel_p, ckl, cku),
+                );
+                // The step runs on the non-zeros only: even a chain of full 6x6 node
+                // blocks leaves the band of M and C partly empty (measured: 9.2 -> 7.9 us
+                // per step on `synthetic::chain(33, 10)`, 10.8 -> 7.3 us on the
+                // split-torque model; docs/performance.md).
+                let rows = BandRows::new(&kb, &mb, &cb, perm.as_deref());
                 linear = Some(Linear::Band {
                     khat: kb,
-                    m: Band::from_dense(&mass_p, mkl, mku),
-                    c: Band::from_dense(&vel_p, ckl, cku),
                     perm: perm.clone(),
+                    rows,
                 });
             }
         }
@@ -454,9 +459,6 @@ impl<'a> Newmark<'a> {
             evals: vec![MeshEval::default(); m],
             started: false,
             newton_total: 0,
-            pw1: vec![0.0; if perm.is_some() { n } else { 0 }],
-            pw2: vec![0.0; if perm.is_some() { n } else { 0 }],
-            pw3: vec![0.0; if perm.is_some() { n } else { 0 }],
             sub: None,
             level: 0,
             subdivided: 0,
@@ -588,40 +590,11 @@ impl<'a> Newmark<'a> {
         }
         // q* = K^-1 (f(t1) + M tmp1 + C tmp2).
         match &self.linear {
-            Linear::Band {
-                khat,
-                m,
-                c: cb,
-                perm: None,
-            } => {
+            Linear::Band { rows, .. } => {
                 let qs = self.qs.as_mut_slice();
                 qs.fill(0.0);
                 self.sys.load.add_to(t1, qs);
-                m.mul_add(self.tmp1.as_slice(), qs);
-                cb.mul_add(self.tmp2.as_slice(), qs);
-                khat.solve(qs);
-            }
-            Linear::Band {
-                khat,
-                m,
-                c: cb,
-                perm: Some(p),
-            } => {
-                let qs = self.qs.as_mut_slice();
-                qs.fill(0.0);
-                self.sys.load.add_to(t1, qs);
-                let (t1s, t2s) = (self.tmp1.as_slice(), self.tmp2.as_slice());
-                for (k, &i) in p.iter().enumerate() {
-                    self.pw1[k] = t1s[i];
-                    self.pw2[k] = t2s[i];
-                    self.pw3[k] = qs[i];
-                }
-                m.mul_add(&self.pw1, &mut self.pw3);
-                cb.mul_add(&self.pw2, &mut self.pw3);
-                khat.solve(&mut self.pw3);
-                for (k, &i) in p.iter().enumerate() {
-                    qs[i] = self.pw3[k];
-                }
+                rows.solve_with(self.tmp1.as_slice(), self.tmp2.as_slice(), qs);
             }
             Linear::Dense {
                 kinv_mc,
