@@ -124,7 +124,7 @@ enum Linear {
         /// `perm[k]`: the caller's index of unknown `k` of the band order (`None`: identity).
         perm: Option<Vec<usize>>,
         /// `khat`'s factors, `M` and `C` row by row on their non-zeros, for the step.
-        rows: BandRows,
+        rows: Box<BandRows>,
     },
     Dense {
         /// `K^-1 [M C]`, `n x 2n`.
@@ -311,7 +311,7 @@ impl<'a> Newmark<'a> {
                 // blocks leaves the band of M and C partly empty (measured: 9.2 -> 7.9 us
                 // per step on `synthetic::chain(33, 10)`, 10.8 -> 7.3 us on the
                 // split-torque model; docs/performance.md).
-                let rows = BandRows::new(&kb, &mb, &cb, perm.as_deref());
+                let rows = Box::new(BandRows::new(&kb, &mb, &cb, perm.as_deref()));
                 linear = Some(Linear::Band {
                     khat: kb,
                     perm: perm.clone(),
