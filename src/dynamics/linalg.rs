@@ -298,8 +298,8 @@ impl Rows {
 #[derive(Debug, Clone)]
 pub(crate) struct BandRows {
     order: Vec<u32>,
-    m: Rows,
-    c: Rows,
+    /// Row `k` of `M` (indices into `t1`), then row `k` of `C` (indices `n +` into `t2`).
+    mc: Rows,
     lower: Rows,
     upper: Rows,
     inv_diag: Vec<f64>,
@@ -317,38 +317,33 @@ impl BandRows {
                 b.data[j * b.w + i + b.ku - j]
             }
         };
-        let (mut mr, mut cr, mut lr, mut ur) = (
-            Rows::default(),
-            Rows::default(),
-            Rows::default(),
-            Rows::default(),
-        );
+        let (mut mc, mut lr, mut ur) = (Rows::default(), Rows::default(), Rows::default());
         for k in 0..n {
-            mr.push_row((0..n).map(|j| (orig(j), entry(m, k, j))));
-            cr.push_row((0..n).map(|j| (orig(j), entry(c, k, j))));
+            let m_row = (0..n).map(|j| (orig(j), entry(m, k, j)));
+            let c_row = (0..n).map(|j| (n as u32 + orig(j), entry(c, k, j)));
+            mc.push_row(m_row.chain(c_row));
             lr.push_row((0..k).map(|j| (orig(j), entry(khat, k, j))));
             ur.push_row((k + 1..n).rev().map(|j| (orig(j), entry(khat, k, j))));
         }
         Self {
             order: (0..n).map(orig).collect(),
-            m: mr,
-            c: cr,
+            mc,
             lower: lr,
             upper: ur,
             inv_diag: khat.inv_diag.clone(),
         }
     }
 
-    /// `x <- K^-1 (x + M t1 + C t2)` in place, all in the caller's order.
+    /// `x <- K^-1 (x + M t1 + C t2)` in place, all in the caller's order; `t12` holds
+    /// `t1` then `t2`.
     #[inline]
-    pub(crate) fn solve_with(&self, t1: &[f64], t2: &[f64], x: &mut [f64]) {
+    pub(crate) fn solve_with(&self, t12: &[f64], x: &mut [f64]) {
         // The products first: their rows are independent, so the processor overlaps
         // their addition chains (fused with the forward substitution they would wait on
         // its chain).
         for (k, &i) in self.order.iter().enumerate() {
             let i = i as usize;
-            let s = self.m.dot(k, t1, x[i]);
-            x[i] = self.c.dot(k, t2, s);
+            x[i] = self.mc.dot(k, t12, x[i]);
         }
         for (k, &i) in self.order.iter().enumerate() {
             let i = i as usize;
@@ -555,7 +550,8 @@ mod tests {
             kb.solve(&mut want);
             let rows = BandRows::new(&kb, &mb, &cb, perm.as_deref());
             let mut got = load.clone();
-            rows.solve_with(&t1, &t2, &mut got);
+            let t12: Vec<f64> = t1.iter().chain(&t2).copied().collect();
+            rows.solve_with(&t12, &mut got);
             for (kk, w) in want.iter().enumerate() {
                 let i = perm.as_ref().map_or(kk, |p| p[kk]);
                 assert_eq!(got[i].to_bits(), w.to_bits(), "unknown {i}");

@@ -189,9 +189,8 @@ pub struct Newmark<'a> {
     p_fa: Vec<f64>,
     // Work.
     a: DVector<f64>,
-    tmp1: DVector<f64>,
-    tmp2: DVector<f64>,
-    w2: DVector<f64>,
+    /// `[tmp1; tmp2]` of the step (one vector: the products read both halves).
+    tmp: DVector<f64>,
     qs: DVector<f64>,
     fbuf: DVector<f64>,
     q_prev: Vec<f64>,
@@ -427,9 +426,7 @@ impl<'a> Newmark<'a> {
             p_f,
             p_fa,
             a: DVector::zeros(n),
-            tmp1: DVector::zeros(n),
-            tmp2: DVector::zeros(n),
-            w2: DVector::zeros(2 * n),
+            tmp: DVector::zeros(2 * n),
             qs: DVector::zeros(n),
             fbuf: DVector::zeros(n),
             q_prev: vec![0.0; n],
@@ -582,7 +579,7 @@ impl<'a> Newmark<'a> {
         // tmp1 = a0 q + a2 v + a3 a ; tmp2 = a1 q + a4 v + a5 a.
         {
             let (q, v, a) = (state.q.as_slice(), state.v.as_slice(), self.a.as_slice());
-            let (t1s, t2s) = (self.tmp1.as_mut_slice(), self.tmp2.as_mut_slice());
+            let (t1s, t2s) = self.tmp.as_mut_slice().split_at_mut(n);
             for i in 0..n {
                 t1s[i] = c[0] * q[i] + c[2] * v[i] + c[3] * a[i];
                 t2s[i] = c[1] * q[i] + c[4] * v[i] + c[5] * a[i];
@@ -594,16 +591,14 @@ impl<'a> Newmark<'a> {
                 let qs = self.qs.as_mut_slice();
                 qs.fill(0.0);
                 self.sys.load.add_to(t1, qs);
-                rows.solve_with(self.tmp1.as_slice(), self.tmp2.as_slice(), qs);
+                rows.solve_with(self.tmp.as_slice(), qs);
             }
             Linear::Dense {
                 kinv_mc,
                 kinv_loads,
                 lu,
             } => {
-                self.w2.rows_mut(0, n).copy_from(&self.tmp1);
-                self.w2.rows_mut(n, n).copy_from(&self.tmp2);
-                self.qs.gemv(1.0, kinv_mc, &self.w2, 0.0);
+                self.qs.gemv(1.0, kinv_mc, &self.tmp, 0.0);
                 for (term, y) in self.sys.load.terms.iter().zip(kinv_loads) {
                     self.qs.axpy(term.value(t1), y, 1.0);
                 }
@@ -642,7 +637,7 @@ impl<'a> Newmark<'a> {
         // a1 = a0 q1 - tmp1, v1 = a1 q1 - tmp2.
         {
             let q1 = self.qs.as_slice();
-            let (t1s, t2s) = (self.tmp1.as_slice(), self.tmp2.as_slice());
+            let (t1s, t2s) = self.tmp.as_slice().split_at(n);
             let a = self.a.as_mut_slice();
             let v = state.v.as_mut_slice();
             let q = state.q.as_mut_slice();
@@ -732,6 +727,7 @@ impl<'a> Newmark<'a> {
         let m = self.elems.len();
         let a1 = self.c[1];
         let h = self.h;
+        let n = self.sys.ndof();
         for i in 0..m {
             let e = &self.elems[i];
             self.exc[i] = e.law.excitation(t1);
@@ -742,14 +738,14 @@ impl<'a> Newmark<'a> {
             self.em[i] = em;
             self.arm[i] = arm;
             self.ustar[i] = e.h.dot(self.qs.as_slice());
-            self.s[i] = e.h.dot(self.tmp2.as_slice());
+            self.s[i] = e.h.dot(&self.tmp.as_slice()[n..]);
             // Predictor: Taylor expansion of the last state.
             self.u[i] = e.h.dot(state.q.as_slice())
                 + h * e.h.dot(state.v.as_slice())
                 + 0.5 * h * h * e.h.dot(self.a.as_slice());
             if let (Some(r), Some(g)) = (self.tilt_row[i], e.tilt) {
                 self.ustar[r] = g.dot(self.qs.as_slice());
-                self.s[r] = g.dot(self.tmp2.as_slice());
+                self.s[r] = g.dot(&self.tmp.as_slice()[n..]);
                 self.u[r] = g.dot(state.q.as_slice())
                     + h * g.dot(state.v.as_slice())
                     + 0.5 * h * h * g.dot(self.a.as_slice());
