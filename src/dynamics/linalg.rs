@@ -283,6 +283,81 @@ impl Rows {
     }
 }
 
+/// Independent rows (`x[target] += row . t`) in groups of four, each group's entries
+/// interleaved (`entry e` of its four rows side by side) and the shorter rows padded at
+/// their end with zero terms: one loop runs four addition chains at once and exits once
+/// per group, where one row at a time waits on its own chain and mispredicts its exit.
+/// Each row still adds its terms in its own order (a zero term leaves a finite sum as it
+/// is), so the sums are those of [`Rows::dot`].
+#[derive(Debug, Clone, Default)]
+struct RowGroups {
+    target: Vec<[u32; 4]>,
+    start: Vec<u32>,
+    index: Vec<u32>,
+    value: Vec<f64>,
+    /// The `n % 4` rows left over, one by one, with their targets.
+    tail: Rows,
+    tail_target: Vec<u32>,
+}
+
+impl RowGroups {
+    /// From rows `(target, entries)`; grouped by length (padding the least).
+    fn new(mut rows: Vec<(u32, Vec<(u32, f64)>)>) -> Self {
+        rows.sort_by_key(|(t, e)| (e.len(), *t));
+        let mut g = RowGroups::default();
+        g.start.push(0);
+        let full = rows.len() / 4 * 4;
+        for group in rows[..full].chunks_exact(4) {
+            let len = group.iter().map(|(_, e)| e.len()).max().unwrap_or(0);
+            for e in 0..len {
+                for (_, entries) in group {
+                    // Padding: a zero term at a valid index.
+                    let (j, a) = entries.get(e).copied().unwrap_or((0, 0.0));
+                    g.index.push(j);
+                    g.value.push(a);
+                }
+            }
+            g.target
+                .push([group[0].0, group[1].0, group[2].0, group[3].0]);
+            g.start.push(g.index.len() as u32);
+        }
+        for (t, entries) in &rows[full..] {
+            g.tail.push_row(entries.iter().copied());
+            g.tail_target.push(*t);
+        }
+        g
+    }
+
+    /// `x[target] += row . t` for every row.
+    #[inline]
+    fn mul_add(&self, t: &[f64], x: &mut [f64]) {
+        for (gi, tg) in self.target.iter().enumerate() {
+            let (a, b) = (self.start[gi] as usize, self.start[gi + 1] as usize);
+            let mut s = [
+                x[tg[0] as usize],
+                x[tg[1] as usize],
+                x[tg[2] as usize],
+                x[tg[3] as usize],
+            ];
+            for (ic, vc) in self.index[a..b]
+                .chunks_exact(4)
+                .zip(self.value[a..b].chunks_exact(4))
+            {
+                s[0] += vc[0] * t[ic[0] as usize];
+                s[1] += vc[1] * t[ic[1] as usize];
+                s[2] += vc[2] * t[ic[2] as usize];
+                s[3] += vc[3] * t[ic[3] as usize];
+            }
+            for (r, &i) in tg.iter().enumerate() {
+                x[i as usize] = s[r];
+            }
+        }
+        for (k, &i) in self.tail_target.iter().enumerate() {
+            x[i as usize] = self.tail.dot(k, t, x[i as usize]);
+        }
+    }
+}
+
 /// Newmark's linear step on the non-zeros of its band matrices: `x = K^-1 (b + M t1 + C t2)`
 /// with `K` factorised by [`Band::factor`] in a band order `perm` (`perm[k]`: the caller's
 /// index of unknown `k`), and `M`, `C` in the same order.
@@ -299,7 +374,7 @@ impl Rows {
 pub(crate) struct BandRows {
     order: Vec<u32>,
     /// Row `k` of `M` (indices into `t1`), then row `k` of `C` (indices `n +` into `t2`).
-    mc: Rows,
+    mc: RowGroups,
     lower: Rows,
     upper: Rows,
     inv_diag: Vec<f64>,
@@ -317,17 +392,19 @@ impl BandRows {
                 b.data[j * b.w + i + b.ku - j]
             }
         };
-        let (mut mc, mut lr, mut ur) = (Rows::default(), Rows::default(), Rows::default());
+        let (mut lr, mut ur) = (Rows::default(), Rows::default());
+        let mut mc_rows = Vec::with_capacity(n);
         for k in 0..n {
             let m_row = (0..n).map(|j| (orig(j), entry(m, k, j)));
             let c_row = (0..n).map(|j| (n as u32 + orig(j), entry(c, k, j)));
-            mc.push_row(m_row.chain(c_row));
+            let row: Vec<(u32, f64)> = m_row.chain(c_row).filter(|(_, a)| *a != 0.0).collect();
+            mc_rows.push((orig(k), row));
             lr.push_row((0..k).map(|j| (orig(j), entry(khat, k, j))));
             ur.push_row((k + 1..n).rev().map(|j| (orig(j), entry(khat, k, j))));
         }
         Self {
             order: (0..n).map(orig).collect(),
-            mc,
+            mc: RowGroups::new(mc_rows),
             lower: lr,
             upper: ur,
             inv_diag: khat.inv_diag.clone(),
@@ -341,10 +418,7 @@ impl BandRows {
         // The products first: their rows are independent, so the processor overlaps
         // their addition chains (fused with the forward substitution they would wait on
         // its chain).
-        for (k, &i) in self.order.iter().enumerate() {
-            let i = i as usize;
-            x[i] = self.mc.dot(k, t12, x[i]);
-        }
+        self.mc.mul_add(t12, x);
         for (k, &i) in self.order.iter().enumerate() {
             let i = i as usize;
             x[i] = self.lower.dot_sub(k, x, x[i]);
@@ -518,14 +592,15 @@ mod tests {
     fn band_rows_match_the_band_kernels_bit_for_bit() {
         // BandRows promises the band kernels' results exactly (same additions in the
         // same order, zeros skipped), with and without a reordering.
-        let n = 40;
+        // 42 unknowns: ten groups of four product rows and two rows left over.
+        let n = 42;
         let k = scrambled_sparse_band(n, 0x9e37_79b9);
         let m = scrambled_sparse_band(n, 0x1234_5678);
         let c = scrambled_sparse_band(n, 0xdead_beef).map(|v| 0.1 * v);
         let t1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
         let t2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.91).cos()).collect();
         let load: Vec<f64> = (0..n).map(|i| if i % 4 == 0 { 1.5 } else { 0.0 }).collect();
-        let stride: Vec<usize> = (0..n).map(|i| (i * 7) % n).collect();
+        let stride: Vec<usize> = (0..n).map(|i| (i * 5) % n).collect();
         for perm in [None, Some(stride)] {
             let pm = |a: &DMatrix<f64>| match &perm {
                 Some(p) => permuted(a, p),
