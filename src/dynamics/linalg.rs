@@ -358,6 +358,122 @@ impl RowGroups {
     }
 }
 
+/// A triangular substitution `x_p = d_p (x_p - sum_q a_pq x_q)` over rows `p` in their
+/// processing order, each row's terms ordered by the processing order of `q` (all
+/// before `p`). Rows go in groups of four consecutive ones: the terms on rows before the
+/// group (most of them) run interleaved, four chains in one loop, padded at their end
+/// with zero terms; then the terms within the group, a dense 4 x 4 strict lower block
+/// with zeros where a row has no term, row after row. Every row still subtracts its
+/// terms in its own order with zero terms added (which leave a finite sum as it is),
+/// so the results are those of one row at a time, bit for bit.
+#[derive(Debug, Clone, Default)]
+struct TriangularGroups {
+    /// Per group: the caller's index of each row, its scale `d` (`None`: 1).
+    target: Vec<[u32; 4]>,
+    scale: Vec<[f64; 4]>,
+    start: Vec<u32>,
+    index: Vec<u32>,
+    value: Vec<f64>,
+    /// Per group, `inner[r][c]`: the term of row `r` on row `c < r` of the group.
+    inner: Vec<[[f64; 4]; 4]>,
+    /// The rows after the last whole group, one by one.
+    tail: Rows,
+    tail_target: Vec<u32>,
+    tail_scale: Vec<f64>,
+    scaled: bool,
+}
+
+impl TriangularGroups {
+    /// From the rows in processing order: `(target, scale, terms)`, each term `(row p of
+    /// the processing order, caller's index, value)`, ordered by `p`.
+    fn new(rows: &[(u32, f64, Vec<(usize, u32, f64)>)], scaled: bool) -> Self {
+        let mut g = TriangularGroups {
+            scaled,
+            ..Default::default()
+        };
+        g.start.push(0);
+        let full = rows.len() / 4 * 4;
+        for (gi, group) in rows[..full].chunks_exact(4).enumerate() {
+            let p0 = 4 * gi;
+            let outer: Vec<Vec<(u32, f64)>> = group
+                .iter()
+                .map(|(_, _, t)| {
+                    t.iter()
+                        .filter(|(p, _, _)| *p < p0)
+                        .map(|&(_, j, a)| (j, a))
+                        .collect()
+                })
+                .collect();
+            let len = outer.iter().map(Vec::len).max().unwrap_or(0);
+            for e in 0..len {
+                for o in &outer {
+                    let (j, a) = o.get(e).copied().unwrap_or((0, 0.0));
+                    g.index.push(j);
+                    g.value.push(a);
+                }
+            }
+            g.start.push(g.index.len() as u32);
+            let mut inner = [[0.0; 4]; 4];
+            for (r, (_, _, t)) in group.iter().enumerate() {
+                for &(p, _, a) in t.iter().filter(|(p, _, _)| *p >= p0) {
+                    inner[r][p - p0] = a;
+                }
+            }
+            g.inner.push(inner);
+            g.target
+                .push([group[0].0, group[1].0, group[2].0, group[3].0]);
+            g.scale
+                .push([group[0].1, group[1].1, group[2].1, group[3].1]);
+        }
+        for (t, d, terms) in &rows[full..] {
+            g.tail.push_row(terms.iter().map(|&(_, j, a)| (j, a)));
+            g.tail_target.push(*t);
+            g.tail_scale.push(*d);
+        }
+        g
+    }
+
+    #[inline]
+    fn solve(&self, x: &mut [f64]) {
+        let scaled = self.scaled;
+        let fin = |s: f64, d: f64| if scaled { s * d } else { s };
+        for (gi, tg) in self.target.iter().enumerate() {
+            let (a, b) = (self.start[gi] as usize, self.start[gi + 1] as usize);
+            let mut s = [
+                x[tg[0] as usize],
+                x[tg[1] as usize],
+                x[tg[2] as usize],
+                x[tg[3] as usize],
+            ];
+            for (ic, vc) in self.index[a..b]
+                .chunks_exact(4)
+                .zip(self.value[a..b].chunks_exact(4))
+            {
+                s[0] -= vc[0] * x[ic[0] as usize];
+                s[1] -= vc[1] * x[ic[1] as usize];
+                s[2] -= vc[2] * x[ic[2] as usize];
+                s[3] -= vc[3] * x[ic[3] as usize];
+            }
+            let (inner, d) = (&self.inner[gi], &self.scale[gi]);
+            let y0 = fin(s[0], d[0]);
+            let y1 = fin(s[1] - inner[1][0] * y0, d[1]);
+            let y2 = fin(s[2] - inner[2][0] * y0 - inner[2][1] * y1, d[2]);
+            let y3 = fin(
+                s[3] - inner[3][0] * y0 - inner[3][1] * y1 - inner[3][2] * y2,
+                d[3],
+            );
+            x[tg[0] as usize] = y0;
+            x[tg[1] as usize] = y1;
+            x[tg[2] as usize] = y2;
+            x[tg[3] as usize] = y3;
+        }
+        for (k, &i) in self.tail_target.iter().enumerate() {
+            let s = self.tail.dot_sub(k, x, x[i as usize]);
+            x[i as usize] = fin(s, self.tail_scale[k]);
+        }
+    }
+}
+
 /// Newmark's linear step on the non-zeros of its band matrices: `x = K^-1 (b + M t1 + C t2)`
 /// with `K` factorised by [`Band::factor`] in a band order `perm` (`perm[k]`: the caller's
 /// index of unknown `k`), and `M`, `C` in the same order.
@@ -369,15 +485,17 @@ impl RowGroups {
 /// [`Band::mul_add`] and [`Band::solve`] (the column kernels add a row's terms in the same
 /// column order), so the results agree bit for bit with the band path, with only the
 /// non-zeros visited (a shaft's axial, torsional and bending sets couple through few DOF,
-/// so the bands are half empty) and no permutation copies.
+/// so the bands are half empty) and no permutation copies. The rows run in groups of
+/// four ([`RowGroups`], [`TriangularGroups`]) so that four addition chains overlap.
+/// Measured on the split-torque model (198 DOF, docs/performance.md): band kernels
+/// 10.8 us per Newmark step, rows one by one 7.8 (M and C in separate loops) and 6.7
+/// (one loop), grouped products 6.55, grouped substitutions 6.15.
 #[derive(Debug, Clone)]
 pub(crate) struct BandRows {
-    order: Vec<u32>,
     /// Row `k` of `M` (indices into `t1`), then row `k` of `C` (indices `n +` into `t2`).
     mc: RowGroups,
-    lower: Rows,
-    upper: Rows,
-    inv_diag: Vec<f64>,
+    lower: TriangularGroups,
+    upper: TriangularGroups,
 }
 
 impl BandRows {
@@ -392,22 +510,35 @@ impl BandRows {
                 b.data[j * b.w + i + b.ku - j]
             }
         };
-        let (mut lr, mut ur) = (Rows::default(), Rows::default());
         let mut mc_rows = Vec::with_capacity(n);
+        let nz = |(p, j, a): (usize, u32, f64)| (a != 0.0).then_some((p, j, a));
+        // Forward: rows k ascending, terms on columns j < k ascending. Back: rows k
+        // descending (processing row n - 1 - k), terms on j > k descending.
+        let lower_rows: Vec<(u32, f64, Vec<(usize, u32, f64)>)> = (0..n)
+            .map(|k| {
+                let t = (0..k).filter_map(|j| nz((j, orig(j), entry(khat, k, j))));
+                (orig(k), 1.0, t.collect())
+            })
+            .collect();
+        let upper_rows: Vec<(u32, f64, Vec<(usize, u32, f64)>)> = (0..n)
+            .rev()
+            .map(|k| {
+                let t = (k + 1..n)
+                    .rev()
+                    .filter_map(|j| nz((n - 1 - j, orig(j), entry(khat, k, j))));
+                (orig(k), khat.inv_diag[k], t.collect())
+            })
+            .collect();
         for k in 0..n {
             let m_row = (0..n).map(|j| (orig(j), entry(m, k, j)));
             let c_row = (0..n).map(|j| (n as u32 + orig(j), entry(c, k, j)));
             let row: Vec<(u32, f64)> = m_row.chain(c_row).filter(|(_, a)| *a != 0.0).collect();
             mc_rows.push((orig(k), row));
-            lr.push_row((0..k).map(|j| (orig(j), entry(khat, k, j))));
-            ur.push_row((k + 1..n).rev().map(|j| (orig(j), entry(khat, k, j))));
         }
         Self {
-            order: (0..n).map(orig).collect(),
             mc: RowGroups::new(mc_rows),
-            lower: lr,
-            upper: ur,
-            inv_diag: khat.inv_diag.clone(),
+            lower: TriangularGroups::new(&lower_rows, false),
+            upper: TriangularGroups::new(&upper_rows, true),
         }
     }
 
@@ -419,14 +550,8 @@ impl BandRows {
         // their addition chains (fused with the forward substitution they would wait on
         // its chain).
         self.mc.mul_add(t12, x);
-        for (k, &i) in self.order.iter().enumerate() {
-            let i = i as usize;
-            x[i] = self.lower.dot_sub(k, x, x[i]);
-        }
-        for (k, &i) in self.order.iter().enumerate().rev() {
-            let i = i as usize;
-            x[i] = self.upper.dot_sub(k, x, x[i]) * self.inv_diag[k];
-        }
+        self.lower.solve(x);
+        self.upper.solve(x);
     }
 }
 
