@@ -383,10 +383,14 @@ struct TriangularGroups {
     scaled: bool,
 }
 
+/// A row of a [`TriangularGroups`] in processing order: the caller's index of the row,
+/// its scale, and its terms `(processing row, caller's index, value)`.
+type TriangularRow = (u32, f64, Vec<(usize, u32, f64)>);
+
 impl TriangularGroups {
     /// From the rows in processing order: `(target, scale, terms)`, each term `(row p of
     /// the processing order, caller's index, value)`, ordered by `p`.
-    fn new(rows: &[(u32, f64, Vec<(usize, u32, f64)>)], scaled: bool) -> Self {
+    fn new(rows: &[TriangularRow], scaled: bool) -> Self {
         let mut g = TriangularGroups {
             scaled,
             ..Default::default()
@@ -514,13 +518,13 @@ impl BandRows {
         let nz = |(p, j, a): (usize, u32, f64)| (a != 0.0).then_some((p, j, a));
         // Forward: rows k ascending, terms on columns j < k ascending. Back: rows k
         // descending (processing row n - 1 - k), terms on j > k descending.
-        let lower_rows: Vec<(u32, f64, Vec<(usize, u32, f64)>)> = (0..n)
+        let lower_rows: Vec<TriangularRow> = (0..n)
             .map(|k| {
                 let t = (0..k).filter_map(|j| nz((j, orig(j), entry(khat, k, j))));
                 (orig(k), 1.0, t.collect())
             })
             .collect();
-        let upper_rows: Vec<(u32, f64, Vec<(usize, u32, f64)>)> = (0..n)
+        let upper_rows: Vec<TriangularRow> = (0..n)
             .rev()
             .map(|k| {
                 let t = (k + 1..n)
