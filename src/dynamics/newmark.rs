@@ -52,7 +52,7 @@ use super::linalg::{bandwidth, permuted, reverse_cuthill_mckee, Band, BandRows, 
 use super::mesh_law::{Excitation, MeshEval};
 use super::system::{
     check_divergence, emit_between, emit_initial, whole_steps, Clock, DivergenceCheck, Elem,
-    Observer, RunStats, Sampling, SecondOrderSystem, State,
+    Observer, RunStats, Sampling, SecondOrderSystem, State, FLUSH_BELOW,
 };
 use super::{invalid, DynamicsError, Result};
 
@@ -634,17 +634,19 @@ impl<'a> Newmark<'a> {
                 }
             }
         }
-        // a1 = a0 q1 - tmp1, v1 = a1 q1 - tmp2.
+        // a1 = a0 q1 - tmp1, v1 = a1 q1 - tmp2, with tiny entries flushed
+        // ([`super::system::flush_tiny`]: decayed DOF would otherwise turn subnormal).
         {
             let q1 = self.qs.as_slice();
             let (t1s, t2s) = self.tmp.as_slice().split_at(n);
             let a = self.a.as_mut_slice();
             let v = state.v.as_mut_slice();
             let q = state.q.as_mut_slice();
+            let flush = |x: f64| if x.abs() < FLUSH_BELOW { 0.0 } else { x };
             for i in 0..n {
-                a[i] = c[0] * q1[i] - t1s[i];
-                v[i] = c[1] * q1[i] - t2s[i];
-                q[i] = q1[i];
+                a[i] = flush(c[0] * q1[i] - t1s[i]);
+                v[i] = flush(c[1] * q1[i] - t2s[i]);
+                q[i] = flush(q1[i]);
             }
         }
         state.t = t1;

@@ -13,8 +13,8 @@ use nalgebra::{Cholesky, Complex, DMatrix, DVector, Dyn, Schur, SymmetricEigen};
 
 use super::mesh_law::Excitation;
 use super::system::{
-    check_divergence, emit_between, emit_initial, whole_steps, Clock, DivergenceCheck, Elem,
-    LoadFn, LoadTerm, Observer, RunStats, Sampling, SecondOrderSystem, State,
+    check_divergence, emit_between, emit_initial, flush_tiny, whole_steps, Clock, DivergenceCheck,
+    Elem, LoadFn, LoadTerm, Observer, RunStats, Sampling, SecondOrderSystem, State,
 };
 use super::{invalid, DynamicsError, Result};
 
@@ -476,6 +476,7 @@ impl<'a> Rk4<'a> {
         for i in 0..self.y.len() {
             self.y[i] += h6 * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
         }
+        flush_tiny(&mut self.y);
     }
 
     /// One step from `state` (advanced in place).
@@ -833,6 +834,9 @@ impl<'a> DormandPrince<'a> {
                 let mut hnew = h / fac;
                 errold = err.max(1e-4);
                 stats.steps += 1;
+                // (k7, this step's derivative at y1 and the next step's k1, saw the
+                // unflushed state: they differ by less than 1e-150 times a stiffness.)
+                flush_tiny(&mut self.y1);
                 let (q1, v1) = self.y1.split_at(n);
                 if let Err(e) = check_divergence(&self.rhs.elems, tn, q1, v1, self.limit) {
                     state.t = tn;

@@ -788,6 +788,28 @@ fn check_mesh(mesh: &Mesh, n: usize) -> Result<()> {
     Ok(())
 }
 
+/// State entries below this magnitude are set to zero after every step ([`flush_tiny`]).
+/// Far below anything physical in SI units (a displacement of 1e-150 m, a velocity of
+/// 1e-150 m/s), far above the subnormal range (below 2.2e-308).
+pub const FLUSH_BELOW: f64 = 1e-150;
+
+/// `x` with entries below [`FLUSH_BELOW`] in magnitude set to zero (NaN is kept).
+///
+/// Why: a DOF the excitation does not reach (an axial set decoupled from the meshes, say)
+/// decays from its start value step after step, and over a continuation sweep it reaches
+/// subnormal numbers, on which every multiply costs the processor some hundred cycles.
+/// Measured on paper 000's split-torque sweep: five such DOF from 3400 rpm on made
+/// every later Newmark step 45 % slower (6.2 -> 8.9 us). Flushing them changes no
+/// result that can be told from zero.
+#[inline]
+pub(crate) fn flush_tiny(x: &mut [f64]) {
+    for v in x {
+        if v.abs() < FLUSH_BELOW {
+            *v = 0.0;
+        }
+    }
+}
+
 /// Stops a run on non-finite states or runaway deflections, naming the mesh.
 #[inline]
 pub(crate) fn check_divergence(

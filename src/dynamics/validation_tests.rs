@@ -179,6 +179,45 @@ fn newmark_average_acceleration_energy_and_period_elongation() {
 }
 
 #[test]
+fn decayed_states_are_flushed_to_zero_not_left_subnormal() {
+    // A damped oscillator started at 1e-140 m decays by exp(-zeta w t) (zeta = 0.5,
+    // w = 2 pi): after about 60 periods it passes 1e-150 (FLUSH_BELOW) and every
+    // integrator sets it to zero instead of carrying it down to the subnormal range
+    // below 2.2e-308, where arithmetic is two orders of magnitude slower
+    // (system::flush_tiny). Above the threshold the motion is untouched: the same run
+    // at 1 m scaled down by 1e-140 agrees to rounding.
+    let w = TAU;
+    let sys = sdof(1.0, w, w * w);
+    let h = 1.0 / 50.0;
+    let q0 = 1e-140;
+    let mut nm = Newmark::new(&sys, h, NewmarkParams::default()).unwrap();
+    let mut rk = Rk4::new(&sys, h, Rk4Options::default()).unwrap();
+    let mut sn = State::new(0.0, DVector::from_element(1, q0), DVector::zeros(1));
+    let mut sr = sn.clone();
+    let mut unit = State::new(0.0, DVector::from_element(1, 1.0), DVector::zeros(1));
+    let mut unit_nm = Newmark::new(&sys, h, NewmarkParams::default()).unwrap();
+    nm.start(&sn).unwrap();
+    unit_nm.start(&unit).unwrap();
+    for k in 0..50 * 200 {
+        nm.step(&mut sn).unwrap();
+        rk.step(&mut sr).unwrap();
+        unit_nm.step(&mut unit).unwrap();
+        for x in [sn.q[0], sn.v[0], sr.q[0], sr.v[0]] {
+            assert!(
+                x == 0.0 || x.abs() >= FLUSH_BELOW,
+                "step {k}: {x:e} not flushed"
+            );
+            assert!(!x.is_subnormal());
+        }
+        if k < 50 && unit.q[0].abs() > 1e-3 {
+            let scaled = unit.q[0] * q0;
+            assert!((sn.q[0] - scaled).abs() <= 1e-12 * scaled.abs(), "step {k}");
+        }
+    }
+    assert_eq!((sn.q[0], sn.v[0], sr.q[0], sr.v[0]), (0.0, 0.0, 0.0, 0.0));
+}
+
+#[test]
 fn linear_three_dof_against_modal_superposition() {
     // Chain ground-k1-m1-k2-m2-k3-m3-k4-ground, k2 as a constant mesh H = [1, -1, 0];
     // Rayleigh damping C = a M + b K (the mesh carries b k2). Reference: modal
