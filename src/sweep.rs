@@ -693,6 +693,7 @@ fn run_direction(
             })
         })
         .collect();
+    let mut fixed_rigid: Option<Vec<(Vec<f64>, Vec<f64>)>> = None;
     for (i, &v) in order.iter().enumerate().skip(steps.len()) {
         let (sys, model, speed);
         let owned;
@@ -768,7 +769,20 @@ fn run_direction(
             Err(m) => return Err(fail(m)),
         };
         let lyap = if spec.lyapunov {
-            lyapunov_of(sys, &dm, &r, spec)
+            // The rigid-body modes come from K and M alone, which a speed or
+            // frequency-ratio sweep does not change: one eigenproblem per sweep
+            // (30-40 ms on the split-torque model) instead of one per step.
+            let fresh;
+            let rigid = match source {
+                Source::Fixed(_) => {
+                    &*fixed_rigid.get_or_insert_with(|| rigid_modes(&sys.at_speed(dm.speed)))
+                }
+                Source::Param { .. } => {
+                    fresh = rigid_modes(&sys.at_speed(dm.speed));
+                    &fresh
+                }
+            };
+            lyapunov_of(&dm, &r, spec, rigid)
         } else {
             None
         };
@@ -801,14 +815,13 @@ fn run_direction(
 /// The largest Lyapunov exponent of a computed step, from its end state (`None` when
 /// neither method gives one).
 fn lyapunov_of(
-    sys: &System,
     dm: &simulate::DynamicModel,
     r: &simulate::SimulateResult,
     spec: &SweepSpec,
+    rigid: &[(Vec<f64>, Vec<f64>)],
 ) -> Option<StepLyapunov> {
     let (q, v) = r.end_state.as_ref()?;
     let period = r.step_s * r.points_per_cycle as f64;
-    let rigid = rigid_modes(&sys.at_speed(dm.speed));
     step_lyapunov(&LyapunovInput {
         system: &dm.system,
         integrator: spec.integrator,
@@ -818,7 +831,7 @@ fn lyapunov_of(
         q,
         v,
         periods: r.keep_cycles,
-        rigid: &rigid,
+        rigid,
         dte: r.dte.first().map_or(&[][..], |d| d.as_slice()),
     })
     .ok()
