@@ -207,6 +207,9 @@ pub struct Step {
     /// The parameter (rpm for speed sweeps, SI for params, plain for frequency_ratio).
     pub value: f64,
     pub speed_rpm: f64,
+    /// The class of the whole system's motion ([`post::system_motion`] over the meshes,
+    /// whose own classes can disagree).
+    pub motion: Motion,
     /// The length scale of a dimensionless sweep: the half backlash of the mesh.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub half_backlash_m: Option<f64>,
@@ -845,6 +848,19 @@ fn is_divergence(message: &str) -> bool {
     message.starts_with(DIVERGED)
 }
 
+/// The system's class from its meshes ([`post::system_motion`], default thresholds).
+pub fn system_motion_of(meshes: &[MeshStep]) -> Motion {
+    let parts: Vec<post::MeshMotion<'_>> = meshes
+        .iter()
+        .map(|m| post::MeshMotion {
+            poincare: &m.poincare_dte_m,
+            scale: m.p2p_dte_m,
+            motion: m.motion,
+        })
+        .collect();
+    post::system_motion(&parts, &ClassifyOptions::default())
+}
+
 /// A step whose response diverged: no statistics (NaN, `null` in JSON), motion
 /// `unbounded`, the integrator's message.
 fn unbounded_step(index: usize, value: f64, dm: &simulate::DynamicModel, why: String) -> Step {
@@ -853,6 +869,7 @@ fn unbounded_step(index: usize, value: f64, dm: &simulate::DynamicModel, why: St
         index,
         value,
         speed_rpm: dm.speed * 60.0 / (2.0 * PI),
+        motion: Motion::Unbounded,
         half_backlash_m: None,
         lyapunov_method: None,
         diverged: Some(why),
@@ -994,6 +1011,7 @@ fn summarise(
         index,
         value,
         speed_rpm: dm.speed * 60.0 / (2.0 * PI),
+        motion: system_motion_of(&meshes),
         half_backlash_m: scales.map(|s| s.half_backlash),
         diverged: None,
         lyapunov_method: lyap.map(|l| l.method.to_string()),
@@ -1082,6 +1100,16 @@ impl SweepResult {
                         number(m.rms_dte_m * f),
                         number(m.p2p_dte_m * f),
                         m.motion.to_string()
+                    ));
+                }
+                if st.meshes.len() > 1 {
+                    s.push_str(&format!(
+                        "{:>12} {:<24} {:>12} {:>12} {:>16}\n",
+                        number(st.value),
+                        "(system)",
+                        "",
+                        "",
+                        st.motion.to_string()
                     ));
                 }
             }
@@ -1240,6 +1268,7 @@ pub fn read_csv(
                 index,
                 value,
                 speed_rpm: 0.0,
+                motion: Motion::Unresolved, // set from the meshes below
                 half_backlash_m: None,
                 diverged: None,
                 lyapunov_method: None,
@@ -1249,6 +1278,9 @@ pub fn read_csv(
         }
     }
     for v in [&mut up, &mut down] {
+        for s in v.iter_mut() {
+            s.motion = system_motion_of(&s.meshes);
+        }
         v.sort_by_key(|s| s.index);
         v.dedup_by_key(|s| s.index);
         // Keep the leading run of consecutive steps with a full set of meshes.

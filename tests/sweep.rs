@@ -260,6 +260,8 @@ fn json_has_the_keys_of_issue_5() {
         assert!(m.get(k).is_some(), "missing {k} in {m}");
     }
     assert!(m["motion"].as_str().unwrap().starts_with("period-"));
+    // The system's class (one mesh: the mesh's).
+    assert_eq!(step["motion"], m["motion"]);
     assert!(v["jumps"].is_array());
     for j in v["jumps"].as_array().unwrap() {
         for k in ["direction", "from", "to", "meshes"] {
@@ -780,6 +782,7 @@ fn kahraman_unbounded_step_in_a_parametric_tongue_and_the_sweep_goes_on() {
     let j: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
     assert!(j["runs"][0]["steps"][1]["meshes"][0]["rms_dte_m"].is_null());
     assert_eq!(j["runs"][0]["steps"][1]["meshes"][0]["motion"], "unbounded");
+    assert_eq!(j["runs"][0]["steps"][1]["motion"], "unbounded");
     // The same 2 mm displacement outside the tongue stays bounded.
     let r = resumed(1571.57, 1700.0, 2);
     let s = &r.runs[0].steps[1];

@@ -398,9 +398,111 @@ pub fn classify_motion(
     Ok(c)
 }
 
+/// One mesh's part in [`system_motion`]: its Poincare samples, amplitude scale
+/// (peak-to-peak) and its own class.
+#[derive(Debug, Clone, Copy)]
+pub struct MeshMotion<'a> {
+    pub poincare: &'a [f64],
+    pub scale: f64,
+    pub motion: Motion,
+}
+
+/// The class of the system's motion, of which every mesh's DTE is one projection.
+///
+/// Per-mesh classes can disagree although the system has one attractor: the period test
+/// of [`classify_motion`] is relative to each mesh's own amplitude, so a mesh at 1 % of
+/// the others' amplitude is judged at 1 % of their tolerance, and its numerical noise
+/// reads as period-6 where the others read period-1. Here:
+/// 1. any mesh `unbounded`: unbounded;
+/// 2. period-n for the smallest `n <= max_period` for which every mesh's samples repeat
+///    within `relative_tolerance` times the largest amplitude of all meshes (so two
+///    meshes of period 2 and 3 give period-6);
+/// 3. otherwise the class of the largest-amplitude mesh that is not periodic on its own:
+///    the clearest view of the attractor (one exists, as a mesh failing the joint test
+///    fails its own, tighter one).
+pub fn system_motion(meshes: &[MeshMotion<'_>], o: &ClassifyOptions) -> Motion {
+    if meshes.is_empty() {
+        return Motion::Unresolved;
+    }
+    if meshes.iter().any(|m| m.motion == Motion::Unbounded) {
+        return Motion::Unbounded;
+    }
+    let scale = meshes
+        .iter()
+        .map(|m| m.scale)
+        .filter(|s| s.is_finite())
+        .fold(0.0f64, |a, s| a.max(s.abs()));
+    let tol = o.relative_tolerance * scale;
+    let shortest = meshes.iter().map(|m| m.poincare.len()).min().unwrap_or(0);
+    if shortest > 0 {
+        let joint = (1..=o.max_period)
+            .take_while(|&n| shortest >= 2 * n)
+            .find(|&n| {
+                meshes.iter().all(|m| {
+                    let p = m.poincare;
+                    p.iter().zip(&p[n..]).all(|(a, b)| (a - b).abs() <= tol)
+                })
+            });
+        if let Some(n) = joint {
+            return Motion::Period(n);
+        }
+    }
+    meshes
+        .iter()
+        .filter(|m| !matches!(m.motion, Motion::Period(_)))
+        .max_by(|a, b| a.scale.total_cmp(&b.scale))
+        .map_or(Motion::Unresolved, |m| m.motion)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn system_class_from_the_meshes() {
+        let o = ClassifyOptions::default();
+        let mesh = |p: &'static [f64], scale: f64, motion: Motion| MeshMotion {
+            poincare: p,
+            scale,
+            motion,
+        };
+        // A 300 um period-1 mesh and a 2 um mesh whose 0.1 um wobble reads period-6 on
+        // its own scale (paper 000's model at 8000 rpm): the system is period-1.
+        static BIG: [f64; 12] = [1e-4; 12];
+        static SMALL: [f64; 12] = [
+            1e-6, 1.1e-6, 1e-6, 1.05e-6, 1e-6, 1.02e-6, 1e-6, 1.1e-6, 1e-6, 1.05e-6, 1e-6, 1.02e-6,
+        ];
+        let m = [
+            mesh(&BIG, 3e-4, Motion::Period(1)),
+            mesh(&SMALL, 2e-6, Motion::Period(6)),
+        ];
+        assert_eq!(system_motion(&m, &o), Motion::Period(1));
+        // Periods 2 and 3 at the same amplitude: period-6.
+        static P2: [f64; 12] = [0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0];
+        static P3: [f64; 12] = [0.0, 1.0, 2.0, 0.0, 1.0, 2.0, 0.0, 1.0, 2.0, 0.0, 1.0, 2.0];
+        let m = [
+            mesh(&P2, 1.0, Motion::Period(2)),
+            mesh(&P3, 2.0, Motion::Period(3)),
+        ];
+        assert_eq!(system_motion(&m, &o), Motion::Period(6));
+        // A quasi-periodic mesh dominates a periodic one; the class of the largest
+        // non-periodic mesh is taken (here the chaotic small one loses to it).
+        static QP: [f64; 12] = [
+            0.0, 0.6, -0.4, 0.9, -0.8, 0.3, 0.5, -0.9, 0.7, -0.2, -0.6, 1.0,
+        ];
+        let m = [
+            mesh(&BIG, 3e-4, Motion::Period(1)),
+            mesh(&QP, 2.0, Motion::QuasiPeriodic),
+            mesh(&P3, 0.5, Motion::Chaotic),
+        ];
+        assert_eq!(system_motion(&m, &o), Motion::QuasiPeriodic);
+        let m = [
+            mesh(&BIG, 3e-4, Motion::Unbounded),
+            mesh(&QP, 2.0, Motion::QuasiPeriodic),
+        ];
+        assert_eq!(system_motion(&m, &o), Motion::Unbounded);
+        assert_eq!(system_motion(&[], &o), Motion::Unresolved);
+    }
 
     #[test]
     fn motion_labels_round_trip() {
