@@ -33,6 +33,7 @@ use crate::units::Dim;
 use serde::Serialize;
 use std::f64::consts::PI;
 use std::path::Path;
+use std::sync::OnceLock;
 
 mod lyapunov;
 pub use lyapunov::{rigid_modes, step_lyapunov, LyapunovInput, StepLyapunov};
@@ -591,6 +592,8 @@ pub fn run_sweep(
         Direction::Down => vec![RunDirection::Down],
         Direction::Both => vec![RunDirection::Up, RunDirection::Down],
     };
+    // Threads per direction for the independent steps of a `--no-continuation` sweep.
+    let workers = (std::thread::available_parallelism().map_or(1, |n| n.get()) / dirs.len()).max(1);
     let job = |d: RunDirection| -> Result<Run, SweepError> {
         let (done, state) = match d {
             RunDirection::Up => (resume.up.clone(), resume.up_state.clone()),
@@ -600,7 +603,9 @@ pub fn run_sweep(
             RunDirection::Up => vals.clone(),
             RunDirection::Down => vals.iter().rev().copied().collect(),
         };
-        run_direction(d, &order, spec, &source, &*to_speed, done, state, on_step)
+        run_direction(
+            d, &order, spec, &source, &*to_speed, done, state, on_step, workers,
+        )
     };
     let runs: Vec<Result<Run, SweepError>> = if dirs.len() == 2 {
         std::thread::scope(|s| {
@@ -667,6 +672,7 @@ fn run_direction(
     mut steps: Vec<Step>,
     mut state: Option<(Vec<f64>, Vec<f64>)>,
     on_step: &(dyn Fn(StepEvent<'_>) + Sync),
+    workers: usize,
 ) -> Result<Run, SweepError> {
     steps.truncate(order.len());
     if steps.is_empty() {
@@ -696,8 +702,14 @@ fn run_direction(
             })
         })
         .collect();
-    let mut fixed_rigid: Option<Vec<(Vec<f64>, Vec<f64>)>> = None;
-    for (i, &v) in order.iter().enumerate().skip(steps.len()) {
+    // The rigid-body modes (for `--lyapunov`) come from K and M alone, which a speed or
+    // frequency-ratio sweep does not change: one eigenproblem per sweep (30-40 ms on the
+    // split-torque model) instead of one per step.
+    let fixed_rigid: OnceLock<Vec<(Vec<f64>, Vec<f64>)>> = OnceLock::new();
+    // One step from `start` (the static equilibrium when `None`): the step and its end
+    // state (`None` for an unbounded step, after which the next starts from rest).
+    type EndState = Option<(Vec<f64>, Vec<f64>)>;
+    let compute = |i: usize, v: f64, start: EndState| -> Result<(Step, EndState), SweepError> {
         let (sys, model, speed);
         let owned;
         match source {
@@ -737,14 +749,10 @@ fn run_direction(
                     .unwrap_or_else(|| "the dynamic system cannot be built".into()),
             )
         })?;
-        let start = if spec.continuation {
-            state
-                .as_ref()
-                .filter(|(q, _)| q.len() == dm.system.ndof())
-                .map(|(q, v)| (q.as_slice(), v.as_slice()))
-        } else {
-            None
-        };
+        let start = start
+            .as_ref()
+            .filter(|(q, _)| q.len() == dm.system.ndof())
+            .map(|(q, v)| (q.as_slice(), v.as_slice()));
         let scales = if spec.dimensionless {
             Some(
                 crate::dynamics::MeshScales::for_single_mesh(&dm.system)
@@ -755,30 +763,19 @@ fn run_direction(
         };
         let r = match simulate::simulate(&dm, start, &opts) {
             Ok(r) => r,
+            // The model's response grows without bound at this value (module docs): a
+            // result, not a failure of the sweep. The next step starts again from the
+            // static equilibrium.
             Err(m) if is_divergence(&m) => {
-                // The model's response grows without bound at this value (module docs):
-                // a result, not a failure of the sweep. The next step starts again
-                // from the static equilibrium.
-                let step = unbounded_step(i, out_value(v), &dm, m);
-                state = None;
-                on_step(StepEvent {
-                    direction: d,
-                    step: &step,
-                    end_state: None,
-                });
-                steps.push(step);
-                continue;
+                return Ok((unbounded_step(i, out_value(v), &dm, m), None))
             }
             Err(m) => return Err(fail(m)),
         };
         let lyap = if spec.lyapunov {
-            // The rigid-body modes come from K and M alone, which a speed or
-            // frequency-ratio sweep does not change: one eigenproblem per sweep
-            // (30-40 ms on the split-torque model) instead of one per step.
             let fresh;
             let rigid = match source {
                 Source::Fixed(_) => {
-                    &*fixed_rigid.get_or_insert_with(|| rigid_modes(&sys.at_speed(dm.speed)))
+                    fixed_rigid.get_or_init(|| rigid_modes(&sys.at_speed(dm.speed)))
                 }
                 Source::Param { .. } => {
                     fresh = rigid_modes(&sys.at_speed(dm.speed));
@@ -800,13 +797,53 @@ fn run_direction(
             scales,
         )
         .map_err(fail)?;
-        state = r.end_state.clone();
-        on_step(StepEvent {
-            direction: d,
-            step: &step,
-            end_state: state.as_ref(),
-        });
-        steps.push(step);
+        Ok((step, r.end_state))
+    };
+    let todo: Vec<(usize, f64)> = order
+        .iter()
+        .copied()
+        .enumerate()
+        .skip(steps.len())
+        .collect();
+    // With continuation each step needs the one before; without, the steps are
+    // independent and run `workers` at a time, handed on in order (so the files, the
+    // resume point and every result are those of a serial run).
+    let batch = if spec.continuation { 1 } else { workers.max(1) };
+    for chunk in todo.chunks(batch) {
+        let results: Vec<Result<(Step, EndState), SweepError>> = if chunk.len() == 1 {
+            let start = if spec.continuation {
+                state.take()
+            } else {
+                None
+            };
+            vec![compute(chunk[0].0, chunk[0].1, start)]
+        } else {
+            let compute = &compute;
+            std::thread::scope(|s| {
+                let handles: Vec<_> = chunk[1..]
+                    .iter()
+                    .map(|&(i, v)| s.spawn(move || compute(i, v, None)))
+                    .collect();
+                let first = compute(chunk[0].0, chunk[0].1, None);
+                std::iter::once(first)
+                    .chain(handles.into_iter().map(|h| {
+                        h.join().unwrap_or_else(|_| {
+                            Err(SweepError::Step("a sweep step panicked".into()))
+                        })
+                    }))
+                    .collect()
+            })
+        };
+        for r in results {
+            let (step, end) = r?;
+            state = end;
+            on_step(StepEvent {
+                direction: d,
+                step: &step,
+                end_state: state.as_ref(),
+            });
+            steps.push(step);
+        }
     }
     Ok(Run {
         direction: d,

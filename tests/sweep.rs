@@ -152,6 +152,45 @@ fn sdof_backlash_backward_jump() {
 }
 
 #[test]
+fn no_continuation_steps_in_parallel_equal_one_step_sweeps() {
+    // Without continuation the steps are independent and run several at a time
+    // (sweep::run_direction); each must equal the same value swept alone, from the
+    // static equilibrium, and come back in order.
+    // One direction at a time: each gets every core (`available_parallelism`), so on a
+    // machine with more than one the batch path is taken.
+    let spec = |direction| SweepSpec {
+        continuation: false,
+        ..grid_spec(95, 103, direction)
+    };
+    let up = sweep("sdof_backlash.gear", &spec(Direction::Up))
+        .runs
+        .remove(0);
+    let down = sweep("sdof_backlash.gear", &spec(Direction::Down))
+        .runs
+        .remove(0);
+    for run in [&up, &down] {
+        assert_eq!(run.steps.len(), 9);
+        for (k, st) in run.steps.iter().enumerate() {
+            assert_eq!(st.index, k);
+            let one = sweep(
+                "sdof_backlash.gear",
+                &SweepSpec {
+                    from: st.value,
+                    to: st.value,
+                    steps: 1,
+                    ..spec(Direction::Up)
+                },
+            );
+            assert_eq!(one.runs[0].steps[0].meshes, st.meshes, "value {}", st.value);
+        }
+    }
+    // Up and down visit the same values: the same results, in reverse order.
+    for (a, b) in up.steps.iter().zip(down.steps.iter().rev()) {
+        assert_eq!(a.meshes, b.meshes);
+    }
+}
+
+#[test]
 fn both_directions_in_parallel_equal_serial_runs() {
     let spec = grid_spec(90, 110, Direction::Both);
     let both = sweep("sdof_backlash.gear", &spec);
