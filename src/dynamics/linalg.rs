@@ -283,6 +283,47 @@ impl Rows {
     }
 }
 
+/// Groups of four rows with their entries interleaved (entry `e` of the four rows side by
+/// side), the shorter rows padded at their end with zero terms at index 0.
+#[derive(Debug, Clone, Default)]
+struct Interleaved4 {
+    start: Vec<u32>,
+    index: Vec<u32>,
+    value: Vec<f64>,
+}
+
+impl Interleaved4 {
+    fn push_group(&mut self, rows: [&[(u32, f64)]; 4]) {
+        if self.start.is_empty() {
+            self.start.push(0);
+        }
+        let len = rows.iter().map(|r| r.len()).max().unwrap_or(0);
+        for e in 0..len {
+            for r in &rows {
+                let (j, a) = r.get(e).copied().unwrap_or((0, 0.0));
+                self.index.push(j);
+                self.value.push(a);
+            }
+        }
+        self.start.push(self.index.len() as u32);
+    }
+
+    /// `s[r] += a x[j]` over group `g`'s terms, in order.
+    #[inline(always)]
+    fn accumulate(&self, g: usize, x: &[f64], s: &mut [f64; 4]) {
+        let (a, b) = (self.start[g] as usize, self.start[g + 1] as usize);
+        for (ic, vc) in self.index[a..b]
+            .chunks_exact(4)
+            .zip(self.value[a..b].chunks_exact(4))
+        {
+            s[0] += vc[0] * x[ic[0] as usize];
+            s[1] += vc[1] * x[ic[1] as usize];
+            s[2] += vc[2] * x[ic[2] as usize];
+            s[3] += vc[3] * x[ic[3] as usize];
+        }
+    }
+}
+
 /// Independent rows (`x[target] += row . t`) in groups of four, each group's entries
 /// interleaved (`entry e` of its four rows side by side) and the shorter rows padded at
 /// their end with zero terms: one loop runs four addition chains at once and exits once
@@ -292,9 +333,7 @@ impl Rows {
 #[derive(Debug, Clone, Default)]
 struct RowGroups {
     target: Vec<[u32; 4]>,
-    start: Vec<u32>,
-    index: Vec<u32>,
-    value: Vec<f64>,
+    groups: Interleaved4,
     /// The `n % 4` rows left over, one by one, with their targets.
     tail: Rows,
     tail_target: Vec<u32>,
@@ -305,21 +344,12 @@ impl RowGroups {
     fn new(mut rows: Vec<(u32, Vec<(u32, f64)>)>) -> Self {
         rows.sort_by_key(|(t, e)| (e.len(), *t));
         let mut g = RowGroups::default();
-        g.start.push(0);
         let full = rows.len() / 4 * 4;
         for group in rows[..full].chunks_exact(4) {
-            let len = group.iter().map(|(_, e)| e.len()).max().unwrap_or(0);
-            for e in 0..len {
-                for (_, entries) in group {
-                    // Padding: a zero term at a valid index.
-                    let (j, a) = entries.get(e).copied().unwrap_or((0, 0.0));
-                    g.index.push(j);
-                    g.value.push(a);
-                }
-            }
+            g.groups
+                .push_group([&group[0].1, &group[1].1, &group[2].1, &group[3].1]);
             g.target
                 .push([group[0].0, group[1].0, group[2].0, group[3].0]);
-            g.start.push(g.index.len() as u32);
         }
         for (t, entries) in &rows[full..] {
             g.tail.push_row(entries.iter().copied());
@@ -332,22 +362,8 @@ impl RowGroups {
     #[inline]
     fn mul_add(&self, t: &[f64], x: &mut [f64]) {
         for (gi, tg) in self.target.iter().enumerate() {
-            let (a, b) = (self.start[gi] as usize, self.start[gi + 1] as usize);
-            let mut s = [
-                x[tg[0] as usize],
-                x[tg[1] as usize],
-                x[tg[2] as usize],
-                x[tg[3] as usize],
-            ];
-            for (ic, vc) in self.index[a..b]
-                .chunks_exact(4)
-                .zip(self.value[a..b].chunks_exact(4))
-            {
-                s[0] += vc[0] * t[ic[0] as usize];
-                s[1] += vc[1] * t[ic[1] as usize];
-                s[2] += vc[2] * t[ic[2] as usize];
-                s[3] += vc[3] * t[ic[3] as usize];
-            }
+            let mut s = tg.map(|i| x[i as usize]);
+            self.groups.accumulate(gi, t, &mut s);
             for (r, &i) in tg.iter().enumerate() {
                 x[i as usize] = s[r];
             }
@@ -371,9 +387,8 @@ struct TriangularGroups {
     /// Per group: the caller's index of each row, its scale `d` (`None`: 1).
     target: Vec<[u32; 4]>,
     scale: Vec<[f64; 4]>,
-    start: Vec<u32>,
-    index: Vec<u32>,
-    value: Vec<f64>,
+    /// The terms on rows before each group, negated: `s + (-a) x` is `s - a x` exactly.
+    outer: Interleaved4,
     /// Per group, `inner[r][c]`: the term of row `r` on row `c < r` of the group.
     inner: Vec<[[f64; 4]; 4]>,
     /// The rows after the last whole group, one by one.
@@ -395,7 +410,6 @@ impl TriangularGroups {
             scaled,
             ..Default::default()
         };
-        g.start.push(0);
         let full = rows.len() / 4 * 4;
         for (gi, group) in rows[..full].chunks_exact(4).enumerate() {
             let p0 = 4 * gi;
@@ -404,19 +418,12 @@ impl TriangularGroups {
                 .map(|(_, _, t)| {
                     t.iter()
                         .filter(|(p, _, _)| *p < p0)
-                        .map(|&(_, j, a)| (j, a))
+                        .map(|&(_, j, a)| (j, -a))
                         .collect()
                 })
                 .collect();
-            let len = outer.iter().map(Vec::len).max().unwrap_or(0);
-            for e in 0..len {
-                for o in &outer {
-                    let (j, a) = o.get(e).copied().unwrap_or((0, 0.0));
-                    g.index.push(j);
-                    g.value.push(a);
-                }
-            }
-            g.start.push(g.index.len() as u32);
+            g.outer
+                .push_group([&outer[0], &outer[1], &outer[2], &outer[3]]);
             let mut inner = [[0.0; 4]; 4];
             for (r, (_, _, t)) in group.iter().enumerate() {
                 for &(p, _, a) in t.iter().filter(|(p, _, _)| *p >= p0) {
@@ -442,22 +449,8 @@ impl TriangularGroups {
         let scaled = self.scaled;
         let fin = |s: f64, d: f64| if scaled { s * d } else { s };
         for (gi, tg) in self.target.iter().enumerate() {
-            let (a, b) = (self.start[gi] as usize, self.start[gi + 1] as usize);
-            let mut s = [
-                x[tg[0] as usize],
-                x[tg[1] as usize],
-                x[tg[2] as usize],
-                x[tg[3] as usize],
-            ];
-            for (ic, vc) in self.index[a..b]
-                .chunks_exact(4)
-                .zip(self.value[a..b].chunks_exact(4))
-            {
-                s[0] -= vc[0] * x[ic[0] as usize];
-                s[1] -= vc[1] * x[ic[1] as usize];
-                s[2] -= vc[2] * x[ic[2] as usize];
-                s[3] -= vc[3] * x[ic[3] as usize];
-            }
+            let mut s = tg.map(|i| x[i as usize]);
+            self.outer.accumulate(gi, x, &mut s);
             let (inner, d) = (&self.inner[gi], &self.scale[gi]);
             let y0 = fin(s[0], d[0]);
             let y1 = fin(s[1] - inner[1][0] * y0, d[1]);
