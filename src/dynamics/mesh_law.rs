@@ -185,10 +185,71 @@ pub enum Stiffness {
     Table(PeriodicTable),
 }
 
+/// `sin(j theta)`, `cos(j theta)` for `j = 1, 2, ...` from one `sin_cos(theta)` by the
+/// angle-addition recurrence, re-seeded with a direct `sin_cos` every [`Harmonics::RESEED`]
+/// terms. A Fourier series of S terms then costs S / 16 + 1 trigonometric calls instead of
+/// S: paper 004's HTE error (10 terms) and stiffness (3) made `sin_cos` 30 % of its
+/// 1-DOF sweep. The recurrence is a rotation by `theta`, whose round-off grows linearly
+/// with `j` (about `j` ulp, some 4e-15 at most within a re-seed interval).
+pub(crate) struct Harmonics {
+    theta: f64,
+    j: usize,
+    s1: f64,
+    c1: f64,
+    s: f64,
+    c: f64,
+}
+
+impl Harmonics {
+    pub(crate) const RESEED: usize = 16;
+
+    #[cfg(test)]
+    pub(crate) fn new(theta: f64) -> Self {
+        Self::with_base(theta, theta.sin_cos())
+    }
+
+    /// From `sin_cos(theta)` already computed (shared by the series of one angle).
+    #[inline]
+    pub(crate) fn with_base(theta: f64, (s1, c1): (f64, f64)) -> Self {
+        Self {
+            theta,
+            j: 0,
+            s1,
+            c1,
+            s: 0.0,
+            c: 1.0,
+        }
+    }
+
+    /// `(sin(j theta), cos(j theta))` for the next `j`.
+    #[inline]
+    pub(crate) fn next_sin_cos(&mut self) -> (f64, f64) {
+        self.j += 1;
+        if self.j == 1 {
+            (self.s, self.c) = (self.s1, self.c1);
+        } else if self.j % Self::RESEED == 1 {
+            (self.s, self.c) = (self.j as f64 * self.theta).sin_cos();
+        } else {
+            (self.s, self.c) = (
+                self.s * self.c1 + self.c * self.s1,
+                self.c * self.c1 - self.s * self.s1,
+            );
+        }
+        (self.s, self.c)
+    }
+}
+
 impl Stiffness {
     /// `k(theta)`.
     #[inline]
     pub fn value(&self, theta: f64) -> f64 {
+        self.value_cached(theta, &mut None)
+    }
+
+    /// [`Stiffness::value`], sharing `sin_cos(theta)` through `base` with the other series
+    /// evaluated at the same angle (computed on first use).
+    #[inline]
+    pub(crate) fn value_cached(&self, theta: f64, base: &mut Option<(f64, f64)>) -> f64 {
         match self {
             Stiffness::Constant(k) => *k,
             Stiffness::Harmonic {
@@ -206,9 +267,10 @@ impl Stiffness {
             Stiffness::Fourier { k0, a, b } => {
                 let mut k = *k0;
                 let m = a.len().max(b.len());
+                let mut h =
+                    Harmonics::with_base(theta, *base.get_or_insert_with(|| theta.sin_cos()));
                 for j in 0..m {
-                    let x = (j + 1) as f64 * theta;
-                    let (sn, cs) = x.sin_cos();
+                    let (sn, cs) = h.next_sin_cos();
                     k += a.get(j).copied().unwrap_or(0.0) * cs
                         + b.get(j).copied().unwrap_or(0.0) * sn;
                 }
@@ -362,6 +424,17 @@ impl TransmissionError {
     /// `e(theta)` and `de/dt` for a mesh running at `omega_m` (`theta' = omega_m`).
     #[inline]
     pub fn eval(&self, theta: f64, omega_m: f64) -> (f64, f64) {
+        self.eval_cached(theta, omega_m, &mut None)
+    }
+
+    /// [`TransmissionError::eval`] sharing `sin_cos(theta)` through `base`.
+    #[inline]
+    pub(crate) fn eval_cached(
+        &self,
+        theta: f64,
+        omega_m: f64,
+        base: &mut Option<(f64, f64)>,
+    ) -> (f64, f64) {
         match self {
             TransmissionError::None => (0.0, 0.0),
             TransmissionError::Harmonic { amplitudes, phases } => {
@@ -378,9 +451,11 @@ impl TransmissionError {
             TransmissionError::Fourier { e0, a, b } => {
                 let (mut e, mut de) = (*e0, 0.0);
                 let m = a.len().max(b.len());
+                let mut h =
+                    Harmonics::with_base(theta, *base.get_or_insert_with(|| theta.sin_cos()));
                 for j in 0..m {
                     let jj = (j + 1) as f64;
-                    let (sn, cs) = (jj * theta).sin_cos();
+                    let (sn, cs) = h.next_sin_cos();
                     let (aj, bj) = (
                         a.get(j).copied().unwrap_or(0.0),
                         b.get(j).copied().unwrap_or(0.0),
@@ -825,7 +900,9 @@ impl MeshLaw {
     #[inline]
     pub fn excitation(&self, t: f64) -> Excitation {
         let theta = self.angle(t);
-        let k_drive = self.stiffness.value(theta);
+        // sin_cos(theta), computed once for every Fourier series at this angle.
+        let mut base = None;
+        let k_drive = self.stiffness.value_cached(theta, &mut base);
         let (k_back, theta_back) = match &self.back {
             None => (k_drive, theta),
             Some(b) => (
@@ -836,7 +913,9 @@ impl MeshLaw {
                 theta + b.phase,
             ),
         };
-        let (error, error_rate) = self.error.eval(theta, self.mesh_frequency);
+        let (error, error_rate) = self
+            .error
+            .eval_cached(theta, self.mesh_frequency, &mut base);
         let (kx_drive, kg_drive, kx_back, kg_back) = match &self.tilt {
             None => (0.0, 0.0, 0.0, 0.0),
             Some(t) => {
@@ -954,6 +1033,29 @@ impl MeshLaw {
     /// Convenience: excitation and force in one call.
     pub fn eval(&self, t: f64, u: f64, u_dot: f64) -> MeshEval {
         self.force(&self.excitation(t), u, u_dot)
+    }
+}
+
+#[cfg(test)]
+mod harmonics_tests {
+    use super::Harmonics;
+
+    #[test]
+    fn recurrence_matches_direct_evaluation() {
+        // Against sin_cos(j theta) directly, for angles up to 1e5 rad (late times of a
+        // long run) and 40 harmonics (two re-seeds).
+        for theta in [0.0, 1e-3, 0.7, 2.5, -1.3, 123.456, 98765.4321] {
+            let mut h = Harmonics::new(theta);
+            for j in 1..=40 {
+                let (s, c) = h.next_sin_cos();
+                let (se, ce) = (j as f64 * theta).sin_cos();
+                // Direct evaluation of sin(j theta) itself carries j theta's rounding
+                // (about 1e-16 |j theta|); the recurrence is within a few ulp of 1.
+                let tol = 4e-15 + 2e-16 * (j as f64 * theta).abs();
+                assert!((s - se).abs() <= tol, "sin {j} x {theta}: {s} vs {se}");
+                assert!((c - ce).abs() <= tol, "cos {j} x {theta}: {c} vs {ce}");
+            }
+        }
     }
 }
 
