@@ -1128,26 +1128,22 @@ impl SweepResult {
                 format!("p2p DTE{unit}"),
                 "motion"
             ));
+            let row =
+                |s: &mut String, value: f64, name: &str, rms: &str, p2p: &str, motion: Motion| {
+                    s.push_str(&format!(
+                        "{:>12} {:<24} {rms:>12} {p2p:>12} {:>16}\n",
+                        number(value),
+                        name,
+                        motion.to_string()
+                    ));
+                };
             for st in &r.steps {
                 for m in &st.meshes {
-                    s.push_str(&format!(
-                        "{:>12} {:<24} {:>12} {:>12} {:>16}\n",
-                        number(st.value),
-                        m.name,
-                        number(m.rms_dte_m * f),
-                        number(m.p2p_dte_m * f),
-                        m.motion.to_string()
-                    ));
+                    let (rms, p2p) = (number(m.rms_dte_m * f), number(m.p2p_dte_m * f));
+                    row(&mut s, st.value, &m.name, &rms, &p2p, m.motion);
                 }
                 if st.meshes.len() > 1 {
-                    s.push_str(&format!(
-                        "{:>12} {:<24} {:>12} {:>12} {:>16}\n",
-                        number(st.value),
-                        "(system)",
-                        "",
-                        "",
-                        st.motion.to_string()
-                    ));
+                    row(&mut s, st.value, "(system)", "", "", st.motion);
                 }
             }
         }

@@ -919,7 +919,10 @@ impl MeshLaw {
         let (kx_drive, kg_drive, kx_back, kg_back) = match &self.tilt {
             None => (0.0, 0.0, 0.0, 0.0),
             Some(t) => {
-                let (kx, kg) = (t.cross.value(theta), t.tilt.value(theta));
+                let (kx, kg) = (
+                    t.cross.value_cached(theta, &mut base),
+                    t.tilt.value_cached(theta, &mut base),
+                );
                 let (kxb, kgb) = if theta_back == theta {
                     (kx, kg)
                 } else {
@@ -938,6 +941,16 @@ impl MeshLaw {
             kg_drive,
             kx_back,
             kg_back,
+        }
+    }
+
+    /// The mesh damping coefficient in contact state `state` (none across the gap when
+    /// the damping acts in contact only).
+    #[inline]
+    fn damping_in(&self, state: ContactState) -> f64 {
+        match (self.damping_mode, state) {
+            (DampingMode::InContact, ContactState::Open) => 0.0,
+            _ => self.damping,
         }
     }
 
@@ -978,10 +991,7 @@ impl MeshLaw {
         let ct = self.contact(delta);
         let k = ct.factor * if ct.back { x.k_back } else { x.k_drive };
         let elastic = k * ct.d;
-        let c = match (self.damping_mode, ct.state) {
-            (DampingMode::InContact, ContactState::Open) => 0.0,
-            _ => self.damping,
-        };
+        let c = self.damping_in(ct.state);
         MeshEval {
             deflection: delta,
             deflection_rate: rate,
@@ -1008,10 +1018,7 @@ impl MeshLaw {
         };
         let f = ct.factor;
         let elastic = f * (k * ct.d + kx * w);
-        let c = match (self.damping_mode, ct.state) {
-            (DampingMode::InContact, ContactState::Open) => 0.0,
-            _ => self.damping,
-        };
+        let c = self.damping_in(ct.state);
         (
             MeshEval {
                 deflection: delta,

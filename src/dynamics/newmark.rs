@@ -51,8 +51,8 @@ use nalgebra::{DMatrix, DVector, Dyn, LU};
 use super::linalg::{bandwidth, permuted, reverse_cuthill_mckee, Band, BandRows, SmallLu};
 use super::mesh_law::{Excitation, MeshEval};
 use super::system::{
-    check_divergence, emit_between, emit_initial, whole_steps, Clock, DivergenceCheck, Elem,
-    Observer, RunStats, Sampling, SecondOrderSystem, State, FLUSH_BELOW,
+    check_divergence, emit_between, emit_initial, flushed, whole_steps, Clock, DivergenceCheck,
+    Elem, Observer, RunStats, Sampling, SecondOrderSystem, State,
 };
 use super::{invalid, DynamicsError, Result};
 
@@ -642,11 +642,10 @@ impl<'a> Newmark<'a> {
             let a = self.a.as_mut_slice();
             let v = state.v.as_mut_slice();
             let q = state.q.as_mut_slice();
-            let flush = |x: f64| if x.abs() < FLUSH_BELOW { 0.0 } else { x };
             for i in 0..n {
-                a[i] = flush(c[0] * q1[i] - t1s[i]);
-                v[i] = flush(c[1] * q1[i] - t2s[i]);
-                q[i] = flush(q1[i]);
+                a[i] = flushed(c[0] * q1[i] - t1s[i]);
+                v[i] = flushed(c[1] * q1[i] - t2s[i]);
+                q[i] = flushed(q1[i]);
             }
         }
         state.t = t1;

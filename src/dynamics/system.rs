@@ -804,9 +804,17 @@ pub const FLUSH_BELOW: f64 = 1e-150;
 #[inline]
 pub(crate) fn flush_tiny(x: &mut [f64]) {
     for v in x {
-        if v.abs() < FLUSH_BELOW {
-            *v = 0.0;
-        }
+        *v = flushed(*v);
+    }
+}
+
+/// One entry of [`flush_tiny`], for loops that compute the state entry by entry.
+#[inline(always)]
+pub(crate) fn flushed(x: f64) -> f64 {
+    if x.abs() < FLUSH_BELOW {
+        0.0
+    } else {
+        x
     }
 }
 

@@ -176,7 +176,12 @@ pub struct Classification {
 fn find_period(p: &[f64], max_n: usize, tol: f64) -> Option<usize> {
     (1..=max_n)
         .take_while(|&n| p.len() >= 2 * n)
-        .find(|&n| p.iter().zip(&p[n..]).all(|(a, b)| (a - b).abs() <= tol))
+        .find(|&n| repeats_after(p, n, tol))
+}
+
+/// Whether `|p[k + n] - p[k]| <= tol` for every `k`.
+fn repeats_after(p: &[f64], n: usize, tol: f64) -> bool {
+    p.iter().zip(&p[n..]).all(|(a, b)| (a - b).abs() <= tol)
 }
 
 fn normalise(v: &[f64]) -> Option<Vec<f64>> {
@@ -437,12 +442,7 @@ pub fn system_motion(meshes: &[MeshMotion<'_>], o: &ClassifyOptions) -> Motion {
     if shortest > 0 {
         let joint = (1..=o.max_period)
             .take_while(|&n| shortest >= 2 * n)
-            .find(|&n| {
-                meshes.iter().all(|m| {
-                    let p = m.poincare;
-                    p.iter().zip(&p[n..]).all(|(a, b)| (a - b).abs() <= tol)
-                })
-            });
+            .find(|&n| meshes.iter().all(|m| repeats_after(m.poincare, n, tol)));
         if let Some(n) = joint {
             return Motion::Period(n);
         }
