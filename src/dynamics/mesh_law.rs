@@ -794,38 +794,12 @@ impl MeshLaw {
         if !(cross_ok && t.back_scale.is_finite() && t.back_scale >= 0.0) {
             return Err(invalid(what, "a parameter of the tilt part is not finite"));
         }
-        let mut fractions: Vec<f64> = (0..512).map(|i| i as f64 / 512.0).collect();
-        for s in [&self.stiffness, &t.cross, &t.tilt] {
-            if let Stiffness::Table(tab) = s {
-                fractions.extend_from_slice(&tab.s);
-            }
-        }
-        let back_phase = self.back.as_ref().map_or(0.0, |b| b.phase);
-        let back_k = self
-            .back
-            .as_ref()
-            .and_then(|b| b.stiffness.as_ref())
-            .unwrap_or(&self.stiffness);
-        for &f in &fractions {
-            let th = f * TAU;
-            for (k, kx, kg) in [
-                (
-                    self.stiffness.value(th),
-                    t.cross.value(th),
-                    t.tilt.value(th),
-                ),
-                (
-                    back_k.value(th + back_phase),
-                    t.back_scale * t.cross.value(th + back_phase),
-                    t.back_scale * t.tilt.value(th + back_phase),
-                ),
-            ] {
-                if k * kg - kx * kx < -1e-9 * (k * kg).abs().max(kx * kx) {
-                    return Err(invalid(
-                        what,
-                        format!("the stiffness of its line and tilt parts is not positive semi-definite at cycle fraction {f} (k = {k:e}, k_x = {kx:e}, k_g = {kg:e}: k k_g < k_x^2)"),
-                    ));
-                }
+        for (f, [k, kx, kg]) in self.tilt_samples(t) {
+            if k * kg - kx * kx < -1e-9 * (k * kg).abs().max(kx * kx) {
+                return Err(invalid(
+                    what,
+                    format!("the stiffness of its line and tilt parts is not positive semi-definite at cycle fraction {f} (k = {k:e}, k_x = {kx:e}, k_g = {kg:e}: k k_g < k_x^2)"),
+                ));
             }
         }
         Ok(())
@@ -847,11 +821,10 @@ impl MeshLaw {
         self.stiffness.max_value().max(back)
     }
 
-    /// For a law with a tilt part: the line, cross and tilt stiffness `(k, k_x, k_g)` at the
-    /// sample of the cycle (512 points and the table points, both sides) where the largest
-    /// eigenvalue of `[[k, k_x], [k_x, k_g]]` is largest (the stability estimate of RK4).
-    pub fn stiffest_tilt_matrix(&self) -> Option<[f64; 3]> {
-        let t = self.tilt.as_ref()?;
+    /// `(cycle fraction, [k, k_x, k_g])` of the tilt part on both sides (drive, then back
+    /// at its phase) at 512 points of the cycle and at the points of every table (set-up
+    /// checks).
+    fn tilt_samples(&self, t: &TiltStiffness) -> Vec<(f64, [f64; 3])> {
         let back_phase = self.back.as_ref().map_or(0.0, |b| b.phase);
         let back_k = self
             .back
@@ -864,27 +837,41 @@ impl MeshLaw {
                 fractions.extend_from_slice(&tab.s);
             }
         }
-        let mut best = [0.0; 3];
-        let mut best_eig = f64::NEG_INFINITY;
+        let mut out = Vec::with_capacity(2 * fractions.len());
         for &f in &fractions {
             let th = f * TAU;
-            for m in [
+            out.push((
+                f,
                 [
                     self.stiffness.value(th),
                     t.cross.value(th),
                     t.tilt.value(th),
                 ],
+            ));
+            out.push((
+                f,
                 [
                     back_k.value(th + back_phase),
                     t.back_scale * t.cross.value(th + back_phase),
                     t.back_scale * t.tilt.value(th + back_phase),
                 ],
-            ] {
-                let eig = 0.5 * (m[0] + m[2]) + (0.25 * (m[0] - m[2]).powi(2) + m[1] * m[1]).sqrt();
-                if eig > best_eig {
-                    best_eig = eig;
-                    best = m;
-                }
+            ));
+        }
+        out
+    }
+
+    /// For a law with a tilt part: the line, cross and tilt stiffness `(k, k_x, k_g)` at the
+    /// sample of the cycle (512 points and the table points, both sides) where the largest
+    /// eigenvalue of `[[k, k_x], [k_x, k_g]]` is largest (the stability estimate of RK4).
+    pub fn stiffest_tilt_matrix(&self) -> Option<[f64; 3]> {
+        let t = self.tilt.as_ref()?;
+        let mut best = [0.0; 3];
+        let mut best_eig = f64::NEG_INFINITY;
+        for (_, m) in self.tilt_samples(t) {
+            let eig = 0.5 * (m[0] + m[2]) + (0.25 * (m[0] - m[2]).powi(2) + m[1] * m[1]).sqrt();
+            if eig > best_eig {
+                best_eig = eig;
+                best = m;
             }
         }
         Some(best)
