@@ -202,6 +202,13 @@ fn split_torque_campbell_svg_order_lines_are_clipped_and_labelled() {
             .find(|(_, t)| t.trim() == o.order)
             .unwrap_or_else(|| panic!("no label for order {}", o.order));
         let colour = attr(label, "fill").unwrap();
+        // Labels at the line ends overlapped where several orders leave the top close
+        // together: each order is named in the legend right of the frame instead.
+        assert!(
+            num(label, "x") > fx + fw,
+            "the label of order {} is not in the legend",
+            o.order
+        );
         let segments: Vec<[(f64, f64); 2]> = lines
             .iter()
             .filter(|(el, _)| attr(el, "stroke") == Some(colour))
@@ -217,6 +224,8 @@ fn split_torque_campbell_svg_order_lines_are_clipped_and_labelled() {
                 assert_eq!(p.len(), 2, "order {} drawn as {el}", o.order);
                 [p[0], p[1]]
             })
+            // The legend's glyph of the order lies wholly right of the frame.
+            .filter(|[a, b]| !(a.0 > fx + fw + 1.0 && b.0 > fx + fw + 1.0))
             .collect();
         assert_eq!(segments.len(), 1, "order {}", o.order);
         let [a, b] = segments[0];

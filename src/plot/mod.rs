@@ -200,6 +200,23 @@ pub(crate) fn outside_legend_width(entries: usize, longest: usize) -> i32 {
 pub(crate) enum Glyph {
     Line(ShapeStyle),
     Dashed(ShapeStyle),
+    /// A cross (a marker such as the Campbell diagram's unstable points).
+    Cross(ShapeStyle),
+    /// A filled dot (a marker such as the Campbell diagram's critical speeds).
+    Dot(RGBColor),
+}
+
+/// The size of [`outside_legend`]'s box for `entries` (drawing units).
+pub(crate) fn outside_legend_size(entries: &[(String, Glyph)]) -> (i32, i32) {
+    let longest = entries
+        .iter()
+        .map(|e| e.0.chars().count())
+        .max()
+        .unwrap_or(0) as i32;
+    (
+        px(44) + px(8) * longest,
+        px(22) * entries.len() as i32 + px(10),
+    )
 }
 
 /// A legend drawn on the whole figure (outside the frame), top-left corner at `at`
@@ -209,14 +226,23 @@ pub(crate) fn outside_legend(
     at: (i32, i32),
     entries: &[(String, Glyph)],
 ) -> Result<(), PostError> {
-    let row = px(22);
-    let longest = entries
+    let coloured: Vec<(String, Glyph, RGBColor)> = entries
         .iter()
-        .map(|e| e.0.chars().count())
-        .max()
-        .unwrap_or(0) as i32;
-    let w = px(44) + px(8) * longest;
-    let h = row * entries.len() as i32 + px(10);
+        .map(|(l, g)| (l.clone(), *g, BLACK))
+        .collect();
+    outside_legend_coloured(root, at, &coloured)
+}
+
+/// [`outside_legend`] with each label in its own colour (the colour of what it names,
+/// where several thin lines are told apart by colour alone).
+pub(crate) fn outside_legend_coloured(
+    root: &Area<'_>,
+    at: (i32, i32),
+    entries: &[(String, Glyph, RGBColor)],
+) -> Result<(), PostError> {
+    let row = px(22);
+    let plain: Vec<(String, Glyph)> = entries.iter().map(|(l, g, _)| (l.clone(), *g)).collect();
+    let (w, h) = outside_legend_size(&plain);
     let (x0, y0) = at;
     root.draw(&Rectangle::new(
         [(x0, y0), (x0 + w, y0 + h)],
@@ -228,7 +254,7 @@ pub(crate) fn outside_legend(
             plotters::style::text_anchor::HPos::Left,
             plotters::style::text_anchor::VPos::Center,
         ));
-    for (i, (label, glyph)) in entries.iter().enumerate() {
+    for (i, (label, glyph, colour)) in entries.iter().enumerate() {
         let y = y0 + px(5) + row * i as i32 + row / 2;
         let (a, b) = (x0 + px(8), x0 + px(32));
         match glyph {
@@ -236,10 +262,16 @@ pub(crate) fn outside_legend(
             Glyph::Dashed(st) => root
                 .draw(&PathElement::new(vec![(a, y), (a + px(9), y)], *st))
                 .and_then(|_| root.draw(&PathElement::new(vec![(a + px(15), y), (b, y)], *st))),
+            Glyph::Cross(st) => root.draw(&Cross::new(((a + b) / 2, y), px(5), *st)),
+            Glyph::Dot(c) => root.draw(&Circle::new(((a + b) / 2, y), px(4), c.filled())),
         }
         .map_err(plot_err)?;
-        root.draw(&Text::new(label.clone(), (x0 + px(40), y), text.clone()))
-            .map_err(plot_err)?;
+        root.draw(&Text::new(
+            label.clone(),
+            (x0 + px(40), y),
+            text.clone().color(colour),
+        ))
+        .map_err(plot_err)?;
     }
     Ok(())
 }

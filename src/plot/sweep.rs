@@ -143,6 +143,13 @@ pub fn rms_curves(fig: &Figure, curves: &[SweepCurve]) -> Result<String, PostErr
                                 + PathElement::new(vec![(px(14), 0), (px(24), 0)], st)
                         });
                     }
+                    Glyph::Cross(st) => {
+                        series.legend(move |(x, y)| Cross::new((x + px(12), y), px(5), st));
+                    }
+                    Glyph::Dot(c) => {
+                        series
+                            .legend(move |(x, y)| Circle::new((x + px(12), y), px(4), c.filled()));
+                    }
                 }
             }
             let pts = curves

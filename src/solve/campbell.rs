@@ -495,132 +495,164 @@ impl CampbellResult {
         s
     }
 
-    /// SVG Campbell plot: curves coloured by whirl (blue forward, red backward, grey none,
-    /// with a legend), every excitation order as its own line clipped to the plot (labelled
-    /// with its order, in its own colour), the critical speeds as dots in the colour of their
-    /// order, unstable points (negative damping ratio) as crosses, the reference body named on
-    /// the speed axis.
+    /// SVG Campbell plot: curves coloured by whirl (blue forward, red backward, grey for
+    /// modes without whirl), every excitation order as its own thin line clipped to the plot,
+    /// the critical speeds as dots in the colour of their order, unstable points (negative
+    /// damping ratio) as crosses, the reference body named on the speed axis. The legend sits
+    /// right of the frame and names every order in its own colour (labels at the line ends
+    /// overlap where several orders leave the top of the plot close together); orders past
+    /// what the legend has room for are drawn and counted in its last row.
     pub fn to_svg(&self) -> Result<String, String> {
-        use crate::plot::{FONT, TICK_SIZE};
+        use crate::plot::{self, px, Figure, Glyph, S};
         use plotters::prelude::*;
-        use plotters::style::text_anchor::{HPos, Pos, VPos};
-        let mut out = String::new();
+        let finite = |v: &&f64| v.is_finite();
+        let x0 = self
+            .speeds_rpm
+            .iter()
+            .filter(finite)
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        let x1 = self
+            .speeds_rpm
+            .iter()
+            .filter(finite)
+            .cloned()
+            .fold(f64::NEG_INFINITY, f64::max);
+        let (x0, x1) = if x0 <= x1 { (x0, x1) } else { (0.0, 1.0) };
+        let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
+        let ymax = self
+            .curves
+            .iter()
+            .flat_map(|c| c.frequency_hz.iter())
+            .filter(finite)
+            .cloned()
+            .fold(1.0, f64::max)
+            * 1.1;
+        let x_label = match &self.reference {
+            Some(r) => format!("speed of {r} (rpm)"),
+            None => "reference speed (rpm)".to_string(),
+        };
+        let whirl_color = |w: Whirl| match w {
+            Whirl::Forward => BLUE,
+            Whirl::Backward => RED,
+            Whirl::None => RGBColor(60, 60, 60),
+        };
+        let whirl_text = |w: Whirl| match w {
+            Whirl::Forward => "forward whirl",
+            Whirl::Backward => "backward whirl",
+            Whirl::None => "no whirl (torsion, axial)",
+        };
+        let magenta = RGBColor(200, 0, 200);
+        let unstable: Vec<(f64, f64)> = self
+            .curves
+            .iter()
+            .flat_map(|c| {
+                self.speeds_rpm
+                    .iter()
+                    .zip(&c.frequency_hz)
+                    .zip(&c.damping_ratio)
+                    .filter(|(_, &z)| z < 0.0)
+                    .map(|((&s, &f), _)| (s, f))
+            })
+            .collect();
+        let mut entries: Vec<(String, Glyph, RGBColor)> = Vec::new();
+        for w in [Whirl::Forward, Whirl::Backward, Whirl::None] {
+            if self.curves.iter().any(|c| c.whirl == w) {
+                let st = ShapeStyle::from(&whirl_color(w)).stroke_width(2 * S);
+                entries.push((whirl_text(w).into(), Glyph::Line(st), BLACK));
+            }
+        }
+        if !unstable.is_empty() {
+            let st = ShapeStyle::from(&magenta).stroke_width(2 * S);
+            entries.push((
+                "unstable (damping ratio < 0)".into(),
+                Glyph::Cross(st),
+                BLACK,
+            ));
+        }
+        if !self.critical_speeds.is_empty() {
+            let grey = RGBColor(80, 80, 80);
+            entries.push(("critical speed".into(), Glyph::Dot(grey), BLACK));
+        }
+        // Rows the figure's height has room for (22 px each), the last one kept for a count.
+        const ROWS: usize = 22;
+        let room = ROWS.saturating_sub(entries.len() + 1);
+        let named = if self.orders.len() <= room + 1 {
+            self.orders.len()
+        } else {
+            room
+        };
+        for (i, o) in self.orders.iter().take(named).enumerate() {
+            let c = order_color(i);
+            entries.push((
+                o.order.clone(),
+                Glyph::Line(ShapeStyle::from(&c).stroke_width(S)),
+                c,
+            ));
+        }
+        if named < self.orders.len() {
+            let grey = RGBColor(150, 150, 150);
+            entries.push((
+                format!("{} more orders (CSV, JSON)", self.orders.len() - named),
+                Glyph::Line(ShapeStyle::from(&grey).stroke_width(S)),
+                BLACK,
+            ));
+        }
+        let plain: Vec<(String, Glyph)> = entries.iter().map(|(l, g, _)| (l.clone(), *g)).collect();
+        let legend_w = plot::outside_legend_size(&plain).0 / S as i32 + 24;
+        let fig = Figure {
+            width: 700 + legend_w as u32,
+            height: 600,
+            ..Figure::new("Campbell diagram", &x_label, "frequency (Hz)")
+        };
+        let mut svg = String::new();
+        let e = |e: crate::post::PostError| e.to_string();
         {
-            let root = SVGBackend::with_string(&mut out, (900, 600)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
-            let x0 = self
-                .speeds_rpm
-                .iter()
-                .cloned()
-                .fold(f64::INFINITY, f64::min);
-            let x1 = self
-                .speeds_rpm
-                .iter()
-                .cloned()
-                .fold(f64::NEG_INFINITY, f64::max);
-            let ymax = self
-                .curves
-                .iter()
-                .flat_map(|c| c.frequency_hz.iter())
-                .cloned()
-                .fold(1.0, f64::max)
-                * 1.1;
-            let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
-            let x_desc = match &self.reference {
-                Some(r) => format!("speed of {r} (rpm)"),
-                None => "reference speed (rpm)".to_string(),
-            };
-            let mut chart = ChartBuilder::on(&root)
-                .caption("Campbell diagram", ("sans-serif", 20))
-                .margin(10)
-                .x_label_area_size(40)
-                .y_label_area_size(60)
-                .build_cartesian_2d(x0..x1, 0.0..ymax)
-                .map_err(|e| e.to_string())?;
-            chart
-                .configure_mesh()
-                .x_desc(x_desc)
-                .y_desc("frequency (Hz)")
-                .draw()
-                .map_err(|e| e.to_string())?;
-            // The plot rectangle, drawn: order lines and labels stay inside it.
+            let root = plot::backend(&mut svg, &fig);
+            let mut chart =
+                plot::linear_chart(&root, &fig, (x0, x1), (0.0, ymax), legend_w).map_err(e)?;
+            let err = |e: DrawingAreaErrorKind<_>| e.to_string();
+            // The plot rectangle, drawn: order lines stay inside it.
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(x0, 0.0), (x1, ymax)],
-                    BLACK.stroke_width(1),
+                    BLACK.stroke_width(S),
                 )))
-                .map_err(|e| e.to_string())?;
-            let label_style = TextStyle::from((FONT, TICK_SIZE / 3.0).into_font())
-                .pos(Pos::new(HPos::Right, VPos::Bottom));
+                .map_err(err)?;
             for (i, o) in self.orders.iter().enumerate() {
                 let c = order_color(i);
                 for (a, b) in order_segments(o.hz_per_rpm, (x0, x1), ymax) {
                     chart
                         .draw_series(LineSeries::new(
                             [(a, o.hz_per_rpm * a.abs()), (b, o.hz_per_rpm * b.abs())],
-                            c.stroke_width(1),
+                            c.stroke_width(S),
                         ))
-                        .map_err(|e| e.to_string())?;
-                    // The label at the far end of the segment, inside the plot.
-                    let end = if b.abs() >= a.abs() { b } else { a };
-                    chart
-                        .draw_series(std::iter::once(Text::new(
-                            o.order.clone(),
-                            (end, o.hz_per_rpm * end.abs()),
-                            label_style.color(&c),
-                        )))
-                        .map_err(|e| e.to_string())?;
+                        .map_err(err)?;
                 }
             }
-            let whirl_color = |w: Whirl| match w {
-                Whirl::Forward => BLUE,
-                Whirl::Backward => RED,
-                Whirl::None => RGBColor(60, 60, 60),
-            };
-            let mut labelled = Vec::new();
             for c in &self.curves {
-                let color = whirl_color(c.whirl);
                 let pts: Vec<(f64, f64)> = self
                     .speeds_rpm
                     .iter()
                     .cloned()
                     .zip(c.frequency_hz.iter().cloned())
+                    .filter(|p| p.0.is_finite() && p.1.is_finite())
                     .collect();
-                let series = chart
-                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                    .map_err(|e| e.to_string())?;
-                if !labelled.contains(&c.whirl) {
-                    labelled.push(c.whirl);
-                    series
-                        .label(format!("{} whirl", c.whirl.name()))
-                        .legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                        });
-                }
+                chart
+                    .draw_series(LineSeries::new(
+                        pts,
+                        whirl_color(c.whirl).stroke_width(2 * S),
+                    ))
+                    .map_err(err)?;
             }
-            let unstable: Vec<(f64, f64)> = self
-                .curves
-                .iter()
-                .flat_map(|c| {
-                    self.speeds_rpm
-                        .iter()
-                        .zip(&c.frequency_hz)
-                        .zip(&c.damping_ratio)
-                        .filter(|(_, &z)| z < 0.0)
-                        .map(|((&s, &f), _)| (s, f))
-                })
-                .collect();
             if !unstable.is_empty() {
-                let magenta = RGBColor(200, 0, 200);
                 chart
                     .draw_series(
                         unstable
                             .into_iter()
-                            .map(|p| Cross::new(p, 5, magenta.stroke_width(2))),
+                            .map(|p| Cross::new(p, px(5), magenta.stroke_width(2 * S))),
                     )
-                    .map_err(|e| e.to_string())?
-                    .label("unstable (damping ratio < 0)")
-                    .legend(move |(x, y)| Cross::new((x + 10, y), 5, magenta.stroke_width(2)));
+                    .map_err(err)?;
             }
             for (i, o) in self.orders.iter().enumerate() {
                 let c = order_color(i);
@@ -629,21 +661,18 @@ impl CampbellResult {
                         self.critical_speeds
                             .iter()
                             .filter(|cs| cs.order == o.order && cs.frequency_hz <= ymax)
-                            .map(|cs| Circle::new((cs.speed_rpm, cs.frequency_hz), 4, c.filled())),
+                            .map(|cs| {
+                                Circle::new((cs.speed_rpm, cs.frequency_hz), px(4), c.filled())
+                            }),
                     )
-                    .map_err(|e| e.to_string())?;
+                    .map_err(err)?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.9))
-                .border_style(RGBColor(150, 150, 150))
-                .label_font((FONT, TICK_SIZE / 3.0))
-                .draw()
-                .map_err(|e| e.to_string())?;
-            root.present().map_err(|e| e.to_string())?;
+            let (xs, ys) = chart.plotting_area().get_pixel_range();
+            plot::outside_legend_coloured(&root, (xs.end + px(12), ys.start), &entries)
+                .map_err(e)?;
+            root.present().map_err(err)?;
         }
-        Ok(out)
+        Ok(plot::finish(svg, &fig))
     }
 }
 
