@@ -12,6 +12,7 @@ pub mod dynamics;
 pub mod elements;
 pub mod expand;
 pub mod fmt;
+pub mod gear_kind;
 pub mod limits;
 pub mod lower;
 pub mod model;

@@ -5,6 +5,7 @@
 //! Architecture invariant: nothing here refers to the text except through spans; a
 //! `Model` is only ever built by `check`, so holding one means the file was valid.
 
+use crate::gear_kind::{GearKind, PairKind};
 use crate::syntax::ast::Span;
 use crate::units::Dim;
 use std::collections::{BTreeMap, BTreeSet};
@@ -150,7 +151,7 @@ pub struct Node {
 #[derive(Debug, Clone, PartialEq)]
 pub struct GearGeometry {
     pub name: String,
-    pub kind: String,
+    pub kind: GearKind,
     pub teeth: i64,
     pub module: f64,
     /// Pitch radius (transverse for helical gears): where the gear meets its mate.
@@ -167,8 +168,7 @@ pub struct MeshGeometry {
     pub name: String,
     pub pinion: String,
     pub gear: String,
-    /// spur, helical, internal, face, bevel, spiral_bevel
-    pub kind: String,
+    pub kind: PairKind,
     /// Speed of the gear over the speed of the pinion, signed about each one's axis.
     pub ratio: f64,
     /// Pitch (contact) point in the global frame, when both gears are placed.

@@ -203,7 +203,7 @@ pub fn summary_json(model: &Model) -> serde_json::Value {
         .map(|g| {
             json!({
                 "name": g.name,
-                "kind": g.kind,
+                "kind": g.kind.as_str(),
                 "teeth": g.teeth,
                 "module_m": g.module,
                 "pitch_radius_m": g.pitch_radius,
@@ -223,7 +223,7 @@ pub fn summary_json(model: &Model) -> serde_json::Value {
             });
             json!({
                 "name": m.name,
-                "kind": m.kind,
+                "kind": m.kind.as_str(),
                 "pinion": m.pinion,
                 "gear": m.gear,
                 "ratio": m.ratio,
@@ -511,7 +511,7 @@ pub fn system_json(sys: &crate::assemble::System) -> String {
         .iter()
         .map(|m| {
             json!({
-                "name": m.name, "kind": m.kind, "pinion": m.pinion, "gear": m.gear,
+                "name": m.name, "kind": m.kind.as_str(), "pinion": m.pinion, "gear": m.gear,
                 "line_of_action": m.line_of_action, "contact_point_m": m.contact,
                 "h": m.h, "arms_m": m.arms, "pitch_radii_m": m.radii,
                 "mean_stiffness_n_per_m": m.k_mean, "stiffness_how": m.stiffness_how,

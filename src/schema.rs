@@ -160,6 +160,64 @@ const fn def(
     }
 }
 
+/// Defaults that the code reads as numbers and the schema shows as text, each written
+/// once: `NAME` is the value (in the unit of the text), `NAME_TEXT` the schema's default
+/// (what `docs/language.md` prints and the checker fills in). A reader that falls back on
+/// a default uses `NAME`, never its own literal.
+pub mod defaults {
+    /// `NAME: TYPE, NAME_TEXT = VALUE "UNIT"`: the constant and its schema text from one
+    /// literal.
+    macro_rules! shared {
+        ($(#[$doc:meta])* $name:ident: $ty:ty, $text:ident = $value:literal $unit:literal) => {
+            $(#[$doc])*
+            pub const $name: $ty = $value as $ty;
+            #[doc = concat!("The schema's text of [`", stringify!($name), "`].")]
+            pub const $text: &str = concat!($value, $unit);
+        };
+    }
+    shared!(
+        /// Normal pressure angle of a mesh, in degrees.
+        PRESSURE_ANGLE_DEG: f64, PRESSURE_ANGLE_TEXT = 20 " deg"
+    );
+    shared!(
+        /// Angle between the axes of a face or bevel pair, in degrees.
+        SHAFT_ANGLE_DEG: f64, SHAFT_ANGLE_TEXT = 90 " deg"
+    );
+    shared!(
+        /// Profile shift coefficient of a gear.
+        PROFILE_SHIFT: f64, PROFILE_SHIFT_TEXT = 0 ""
+    );
+    shared!(
+        /// Addendum coefficient of a gear (times the module).
+        ADDENDUM: f64, ADDENDUM_TEXT = 1 ""
+    );
+    shared!(
+        /// Dedendum coefficient of a gear (times the module).
+        DEDENDUM: f64, DEDENDUM_TEXT = 1.25 ""
+    );
+    shared!(
+        /// ISO 6336-1 correction factor C_M of `iso6336()`, also used for the single
+        /// stiffness c' that `helical_analytic` starts from.
+        ISO_C_M: f64, ISO_C_M_TEXT = 0.8 ""
+    );
+    shared!(
+        /// ISO 6336-1 gear blank factor C_R of `iso6336()` (and of `helical_analytic`'s c').
+        ISO_C_R: f64, ISO_C_R_TEXT = 1 ""
+    );
+    shared!(
+        /// Fluctuation coefficient alpha_k of `helical_analytic`.
+        ALPHA_K: f64, ALPHA_K_TEXT = 0.8 ""
+    );
+    shared!(
+        /// Samples per mesh period of `helical_analytic`.
+        HELICAL_SAMPLES: u32, HELICAL_SAMPLES_TEXT = 256 ""
+    );
+    shared!(
+        /// Timoshenko elements per shaft segment.
+        ELEMENTS_PER_SEGMENT: usize, ELEMENTS_PER_SEGMENT_TEXT = 1 ""
+    );
+}
+
 const DEG: f64 = std::f64::consts::PI / 180.0;
 const NUMBER: Ty = Ty::Qty(Dim::NONE);
 const LENGTH: Ty = Ty::Qty(Dim::LENGTH);
@@ -258,7 +316,7 @@ const SHAFT: &[Prop] = &[
     opt("sections", Ty::List(&SECTION), Range::Any, "One section per segment (stations - 1 of them), instead of `section`."),
     req("stations", Ty::NamedList(&LENGTH), Range::Any,
         "Named stations along the axis, strictly increasing: `[a = 0 mm, b = 40 mm]`. Each name declares a node."),
-    def("elements_per_segment", Ty::Int, Range::AtLeast(1.0), "1", "Timoshenko elements per segment between stations."),
+    def("elements_per_segment", Ty::Int, Range::AtLeast(1.0), defaults::ELEMENTS_PER_SEGMENT_TEXT, "Timoshenko elements per segment between stations."),
 ];
 
 const BODY_MASS: [Prop; 7] = [
@@ -337,9 +395,9 @@ const GEAR: &[Prop] = &[
         "Pitch radius, where the gear is placed against its mate; defaults to m z / 2 (transverse m_n z / (2 cos beta) in a helical mesh)."),
     opt("force_arm", LENGTH, Range::Positive,
         "Base radius: the lever arm of the mesh force about the gear axis (paper 000's force arm; times cos beta_b for helical gears). Defaults to pitch radius x cos(transverse pressure angle) of each mesh and is checked against it within 1%. Lumped models use it as the lever arm; placed models take the arm from the geometry."),
-    def("profile_shift", NUMBER, Range::Open(-1.5, 1.5), "0", "Profile shift coefficient x."),
-    def("addendum", NUMBER, Range::Positive, "1", "Addendum coefficient (times the module)."),
-    def("dedendum", NUMBER, Range::Positive, "1.25", "Dedendum coefficient (times the module)."),
+    def("profile_shift", NUMBER, Range::Open(-1.5, 1.5), defaults::PROFILE_SHIFT_TEXT, "Profile shift coefficient x."),
+    def("addendum", NUMBER, Range::Positive, defaults::ADDENDUM_TEXT, "Addendum coefficient (times the module)."),
+    def("dedendum", NUMBER, Range::Positive, defaults::DEDENDUM_TEXT, "Dedendum coefficient (times the module)."),
     opt("hand", Ty::Word(&["left", "right"]), Range::Any, "Helix or spiral hand. External pairs (also face and spiral bevel) have opposite hands, internal pairs the same; omitted, it follows from the mating gear (required when the model keeps z, rx or ry)."),
     opt("pitch_angle", ANGLE, Range::Open(0.0, 90.0 * DEG), "Pitch cone angle of a bevel gear; derived from the tooth counts when omitted."),
     opt("inner_radius", LENGTH, Range::Positive, "Inner radius of a face gear's toothed annulus."),
@@ -613,14 +671,14 @@ const MESH_STIFFNESS: &[Ctor] = &[
                 "c_m",
                 NUMBER,
                 Range::Positive,
-                "0.8",
+                defaults::ISO_C_M_TEXT,
                 "Correction factor C_M.",
             ),
             def(
                 "c_r",
                 NUMBER,
                 Range::Positive,
-                "1",
+                defaults::ISO_C_R_TEXT,
                 "Gear blank factor C_R.",
             ),
             def(
@@ -646,14 +704,14 @@ const MESH_STIFFNESS: &[Ctor] = &[
                 "alpha_k",
                 NUMBER,
                 Range::Positive,
-                "0.8",
+                defaults::ALPHA_K_TEXT,
                 "Fluctuation coefficient alpha_k of the single-pair unit stiffness parabola: k(u) is alpha_k times its mid-path value at the ends of the path of contact (paper 003).",
             ),
             def(
                 "samples",
                 Ty::Int,
                 Range::AtLeast(8.0),
-                "256",
+                defaults::HELICAL_SAMPLES_TEXT,
                 "Samples per mesh period of k_l(u), k_a(u) and k_t(u) (8 to 65536), interpolated linearly in the time response.",
             ),
         ],
@@ -771,10 +829,10 @@ const MESH_BACKLASH: &[Ctor] = &[Ctor {
 const MESH: &[Prop] = &[
     req("pinion", Ty::Ref(&["gear"]), Range::Any, "The driving (or smaller) gear."),
     req("gear", Ty::Ref(&["gear"]), Range::Any, "The mating gear."),
-    def("pressure_angle", ANGLE, Range::Open(0.0, 45.0 * DEG), "20 deg", "Normal pressure angle, in (0, 45) deg."),
+    def("pressure_angle", ANGLE, Range::Open(0.0, 45.0 * DEG), defaults::PRESSURE_ANGLE_TEXT, "Normal pressure angle, in (0, 45) deg."),
     def("helix_angle", ANGLE, Range::HalfOpen(0.0, 60.0 * DEG), "0 deg", "Helix angle of helical gears."),
     def("spiral_angle", ANGLE, Range::HalfOpen(0.0, 60.0 * DEG), "0 deg", "Mean spiral angle of spiral bevel gears."),
-    def("shaft_angle", ANGLE, Range::Open(0.0, 180.0 * DEG), "90 deg", "Angle between the axes of face and bevel gears."),
+    def("shaft_angle", ANGLE, Range::Open(0.0, 180.0 * DEG), defaults::SHAFT_ANGLE_TEXT, "Angle between the axes of face and bevel gears."),
     opt("angle", ANGLE, Range::Any, "Distribution angle of the pinion around the central gear's axis."),
     opt("side", Ty::Word(&["upper", "lower"]), Range::Any, "Which face gear of a coaxial pair: `upper` or `lower` (face gears)."),
     opt("center_distance", LENGTH, Range::Positive, "Operating center distance of parallel axes; checked against the radii."),

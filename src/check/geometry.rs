@@ -7,9 +7,11 @@
 //! positions use the kind's convention (external -1, internal +1).
 
 use super::Checker;
-use crate::diagnostics::{codes, Diagnostic};
-use crate::model::{GearGeometry, MeshGeometry, ModelItem, Value};
+use crate::diagnostics::{codes, Code, Diagnostic};
+use crate::gear_kind::{AxisLayout, GearKind, PairKind};
+use crate::model::{GearGeometry, MeshGeometry, ModelItem, Node, Value};
 use crate::render::{number, quantity};
+use crate::schema::defaults;
 use crate::syntax::ast::Span;
 use crate::units::Dim;
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
@@ -80,6 +82,79 @@ struct MeshIn {
     gear_span: Span,
 }
 
+/// A mesh with a leading angle (helix or spiral) and how its gears' hands relate
+/// (`+1` the same hand, `-1` opposite hands).
+type LeadingPair<'a> = (&'a MeshIn, i8);
+
+/// Hands known so far: `-1` left, `+1` right, with the span of the `hand` when given.
+type Hands = BTreeMap<String, (i8, Option<Span>)>;
+
+/// Edges between rotating groups through meshes: `(other group, speed ratio, mesh index)`.
+type MeshEdges = BTreeMap<String, Vec<(String, f64, usize)>>;
+
+/// The group each group's ratio was found from, and through which mesh.
+type Parents = BTreeMap<String, (String, usize)>;
+
+/// A mesh that closes a loop of meshes with a ratio that disagrees: the groups it joins
+/// (`from` reached, `to` already had a ratio), its index, and the two ratios of `to`.
+struct LoopClosure<'a> {
+    from: &'a str,
+    to: &'a str,
+    closing: usize,
+    have: f64,
+    want: f64,
+}
+
+fn hand_word(h: i8) -> &'static str {
+    if h < 0 {
+        "left"
+    } else {
+        "right"
+    }
+}
+
+/// The hand written on a gear (`-1` left, `+1` right) and where.
+fn given_hand(it: &ModelItem) -> Option<(i8, Span)> {
+    let c = it.get("hand").filter(|c| !c.defaulted)?;
+    Some((if c.word() == Some("left") { -1 } else { 1 }, c.span))
+}
+
+/// The two gears of a mesh placed in space (at least one of them), as `placement` checks
+/// them.
+struct Placed<'a> {
+    mesh: &'a ModelItem,
+    p: &'a GearGeometry,
+    g: &'a GearGeometry,
+    pn: Node,
+    gn: Node,
+    /// Tolerance of the placement checks.
+    tol: f64,
+}
+
+impl Placed<'_> {
+    /// Positions and axes: pinion origin, pinion axis, gear origin, gear axis.
+    fn frames(&self) -> (V3, V3, V3, V3) {
+        (
+            self.pn.position,
+            self.pn.axis,
+            self.gn.position,
+            self.gn.axis,
+        )
+    }
+
+    /// A placement error on the mesh, pointing at both gears' nodes.
+    fn fail(&self, ck: &mut Checker, code: Code, msg: String, help: &str) {
+        let (m, p, g, pn, gn) = (self.mesh, self.p, self.g, &self.pn, &self.gn);
+        ck.push(
+            Diagnostic::error(code, msg)
+                .primary(m.name_span, "in this mesh")
+                .secondary(pn.span, format!("`{}` at node `{}`", p.name, pn.name))
+                .secondary(gn.span, format!("`{}` at node `{}`", g.name, gn.name))
+                .help(help.to_string()),
+        );
+    }
+}
+
 impl Checker {
     pub(super) fn geometry(&mut self) {
         let gear_items: Vec<ModelItem> = self.model.items_of("gear").cloned().collect();
@@ -101,7 +176,9 @@ impl Checker {
                 g.name.clone(),
                 GearGeometry {
                     name: g.name.clone(),
-                    kind: g.word("kind").unwrap_or("spur").into(),
+                    // A kind the schema refused reads as the default: the pairing rules
+                    // still run on it, so the file's other errors are reported too.
+                    kind: g.word("kind").and_then(GearKind::parse).unwrap_or_default(),
                     teeth,
                     module,
                     pitch_radius,
@@ -131,16 +208,30 @@ impl Checker {
     /// pinion, the pinion's tooth line at its lowest point runs along `(+x, +y)`, so viewed
     /// from the face the outer half of the face gear's tooth turns counterclockwise from the
     /// radius: left hand in the bevel convention. So a face pair, like a bevel pair, has
-    /// opposite hands. A missing hand follows from a mating gear's; one that nothing
-    /// determines is an error only when the hand matters, i.e. the model keeps the axial
-    /// translation or the tilts (the axial mesh force and its moments).
+    /// opposite hands (`PairKind::hand_relation`). A missing hand follows from a mating
+    /// gear's; one that nothing determines is an error only when the hand matters, i.e. the
+    /// model keeps the axial translation or the tilts (the axial mesh force and its moments).
     fn hands(&mut self, meshes: &[MeshIn]) {
-        let hand_of = |it: &ModelItem| -> Option<(i8, Span)> {
-            let c = it.get("hand").filter(|c| !c.defaulted)?;
-            Some((if c.word() == Some("left") { -1 } else { 1 }, c.span))
-        };
-        // (mesh, pinion, gear, +1 same hand / -1 opposite)
-        let mut pairs: Vec<(&MeshIn, i8)> = Vec::new();
+        let pairs = self.leading_pairs(meshes);
+        let mut hands: Hands = BTreeMap::new();
+        for (m, _) in &pairs {
+            for g in [&m.pinion, &m.gear] {
+                if let Some((h, span)) = self.model.items.get(g).and_then(given_hand) {
+                    hands.insert(g.clone(), (h, Some(span)));
+                }
+            }
+        }
+        self.hand_mismatches(&pairs, &hands);
+        self.derive_hands(&pairs, &mut hands);
+        let hand_matters = self.model.dofs().iter().any(|d| (2..5).contains(d));
+        if hand_matters {
+            self.unknown_hands(&pairs, &hands);
+        }
+    }
+
+    /// The meshes whose teeth lead at a positive helix or spiral angle.
+    fn leading_pairs<'a>(&self, meshes: &'a [MeshIn]) -> Vec<LeadingPair<'a>> {
+        let mut pairs = Vec::new();
         for m in meshes {
             let (Some(geom), Some(item)) = (
                 self.model.meshes.get(&m.name),
@@ -148,26 +239,17 @@ impl Checker {
             ) else {
                 continue;
             };
-            let lead = match geom.kind.as_str() {
-                "spiral_bevel" => item.si("spiral_angle"),
-                "bevel" | "spur" => None,
-                _ => item.si("helix_angle"),
-            };
+            let lead = geom.kind.lead_angle_property().and_then(|p| item.si(p));
             if lead.is_some_and(|b| b > 0.0) {
-                pairs.push((m, if geom.kind == "internal" { 1 } else { -1 }));
+                pairs.push((m, geom.kind.hand_relation()));
             }
         }
-        let mut hands: BTreeMap<String, (i8, Option<Span>)> = BTreeMap::new();
-        for (m, _) in &pairs {
-            for g in [&m.pinion, &m.gear] {
-                if let Some((h, span)) = self.model.items.get(g).and_then(hand_of) {
-                    hands.insert(g.clone(), (h, Some(span)));
-                }
-            }
-        }
-        let word = |h: i8| if h < 0 { "left" } else { "right" };
-        // Given hands against each other.
-        for (m, rel) in &pairs {
+        pairs
+    }
+
+    /// Given hands against each other.
+    fn hand_mismatches(&mut self, pairs: &[LeadingPair<'_>], hands: &Hands) {
+        for (m, rel) in pairs {
             if let (Some(&(hp, Some(sp))), Some(&(hg, Some(sg)))) =
                 (hands.get(&m.pinion), hands.get(&m.gear))
             {
@@ -183,26 +265,30 @@ impl Checker {
                             format!(
                                 "`{}` is {}-handed and `{}` is {}-handed, but {kind} pair needs {want}",
                                 m.pinion,
-                                word(hp),
+                                hand_word(hp),
                                 m.gear,
-                                word(hg)
+                                hand_word(hg)
                             ),
                         )
                         .primary(sg, format!("hand of `{}`", m.gear))
                         .secondary(sp, format!("hand of `{}`", m.pinion))
                         .secondary(m.span, "in this mesh")
-                        .help(format!("make `{}` `hand = {}`, or omit it to take it from `{}`", m.gear, word(hp * rel), m.pinion)),
+                        .help(format!("make `{}` `hand = {}`, or omit it to take it from `{}`", m.gear, hand_word(hp * rel), m.pinion)),
                     );
                 }
             }
         }
-        // Missing hands from the mating gears, through the chain of helical meshes.
+    }
+
+    /// Missing hands from the mating gears, through the chain of helical meshes: each is
+    /// written on its gear (as a default) and recorded as a derivation.
+    fn derive_hands(&mut self, pairs: &[LeadingPair<'_>], hands: &mut Hands) {
         let mut queue: VecDeque<String> = hands.keys().cloned().collect();
         while let Some(g) = queue.pop_front() {
             let Some(&(h, _)) = hands.get(&g) else {
                 continue;
             };
-            for (m, rel) in &pairs {
+            for (m, rel) in pairs {
                 let other = if m.pinion == g {
                     &m.gear
                 } else if m.gear == g {
@@ -223,7 +309,11 @@ impl Checker {
                     } else {
                         "opposite to"
                     },
-                    if *rel > 0 { "internal" } else { "the" },
+                    if *rel > 0 {
+                        PairKind::Internal.as_str()
+                    } else {
+                        "the"
+                    },
                     m.name
                 );
                 if let Some(it) = self.model.items.get_mut(other) {
@@ -231,7 +321,7 @@ impl Checker {
                     it.props.insert(
                         "hand".into(),
                         crate::model::Checked {
-                            value: Value::Word(word(oh).into()),
+                            value: Value::Word(hand_word(oh).into()),
                             span,
                             defaulted: true,
                         },
@@ -240,17 +330,17 @@ impl Checker {
                 self.model.derivations.push(crate::model::Derivation {
                     item: other.clone(),
                     quantity: "hand".into(),
-                    value: word(oh).into(),
+                    value: hand_word(oh).into(),
                     how,
                 });
             }
         }
-        let hand_matters = self.model.dofs().iter().any(|d| (2..5).contains(d));
-        if !hand_matters {
-            return;
-        }
+    }
+
+    /// Gears of leading pairs whose hand nothing determines.
+    fn unknown_hands(&mut self, pairs: &[LeadingPair<'_>], hands: &Hands) {
         let mut reported = BTreeSet::new();
-        for (m, _) in &pairs {
+        for (m, _) in pairs {
             for g in [&m.pinion, &m.gear] {
                 if hands.contains_key(g) || !reported.insert(g.clone()) {
                     continue;
@@ -271,6 +361,17 @@ impl Checker {
         }
     }
 
+    /// Span of a property of an item, if both exist.
+    fn prop_span(&self, item: &str, prop: &str) -> Option<Span> {
+        self.model
+            .items
+            .get(item)
+            .and_then(|i| i.get(prop))
+            .map(|c| c.span)
+    }
+
+    /// The rules of one mesh: its gears pair, their modules agree, its angles and
+    /// backlash fit its kind; then its geometry (ratio, contact point) is recorded.
     fn mesh_rules(&mut self, m: &ModelItem) -> Option<MeshIn> {
         let (pc, gc) = (m.get("pinion")?, m.get("gear")?);
         let (pn, gn) = (pc.word()?.to_string(), gc.word()?.to_string());
@@ -288,19 +389,15 @@ impl Checker {
         }
         let p = self.model.gears.get(&pn)?.clone();
         let g = self.model.gears.get(&gn)?.clone();
-        let pdecl = self
-            .model
-            .items
-            .get(&pn)
-            .map(|i| i.name_span)
-            .unwrap_or_default();
-        let gdecl = self
-            .model
-            .items
-            .get(&gn)
-            .map(|i| i.name_span)
-            .unwrap_or_default();
-        let kind = match pair_kind(&p.kind, &g.kind) {
+        let decl = |ck: &Checker, gear: &str| {
+            ck.model
+                .items
+                .get(gear)
+                .map(|i| i.name_span)
+                .unwrap_or_default()
+        };
+        let (pdecl, gdecl) = (decl(self, &pn), decl(self, &gn));
+        let kind = match PairKind::of(p.kind, g.kind) {
             Ok(k) => k,
             Err(why) => {
                 self.push(
@@ -314,27 +411,15 @@ impl Checker {
                     .primary(m.name_span, "in this mesh")
                     .secondary(pdecl, format!("{} gear", p.kind))
                     .secondary(gdecl, format!("{} gear", g.kind))
-                    .help(pairing_help(&p.kind, &g.kind)),
+                    .help(PairKind::pairing_help(p.kind, g.kind)),
                 );
                 return None;
             }
         };
         let module_mismatch = (p.module - g.module).abs() > 1e-9 * p.module.max(g.module);
         if module_mismatch {
-            let ps = self
-                .model
-                .items
-                .get(&pn)
-                .and_then(|i| i.get("module"))
-                .map(|c| c.span)
-                .unwrap_or(pdecl);
-            let gs = self
-                .model
-                .items
-                .get(&gn)
-                .and_then(|i| i.get("module"))
-                .map(|c| c.span)
-                .unwrap_or(gdecl);
+            let ps = self.prop_span(&pn, "module").unwrap_or(pdecl);
+            let gs = self.prop_span(&gn, "module").unwrap_or(gdecl);
             self.push(
                 Diagnostic::error(
                     codes::MODULE_MISMATCH,
@@ -351,10 +436,56 @@ impl Checker {
                 .help("meshing gears need the same (normal) module"),
             );
         }
-        // Angles that belong to one kind of mesh.
+        self.kind_angle_rules(m, &p, &g, kind, pdecl);
+        self.backlash_rule(m);
+        let mesh_in = MeshIn {
+            name: m.name.clone(),
+            span: m.name_span,
+            pinion: pn.clone(),
+            gear: gn.clone(),
+            pinion_span: pc.span,
+            gear_span: gc.span,
+        };
+        let ratio_mag = p.teeth as f64 / g.teeth as f64;
+        self.force_arm_rule(m, &p, kind);
+        self.force_arm_rule(m, &g, kind);
+        // With different modules the radii cannot match the tooth counts: the placement
+        // errors that would follow are the module mismatch again.
+        let placed = if module_mismatch {
+            None
+        } else {
+            self.placement(m, &p, &g, kind, ratio_mag)
+        };
+        let lower_side = m.word("side") == Some("lower");
+        let (sign, contact) = placed.unwrap_or((kind.unplaced_ratio_sign(lower_side), None));
+        self.model.meshes.insert(
+            m.name.clone(),
+            MeshGeometry {
+                name: m.name.clone(),
+                pinion: pn,
+                gear: gn,
+                kind,
+                ratio: sign * ratio_mag,
+                contact_point: contact,
+            },
+        );
+        Some(mesh_in)
+    }
+
+    /// Angles and properties that belong to one kind of mesh: the helix angle of helical
+    /// pairs, the side and distribution angle of face pairs, the spiral angle of spiral
+    /// bevel pairs.
+    fn kind_angle_rules(
+        &mut self,
+        m: &ModelItem,
+        p: &GearGeometry,
+        g: &GearGeometry,
+        kind: PairKind,
+        pdecl: Span,
+    ) {
         let helix = m.si("helix_angle").unwrap_or(0.0);
         let helix_span = m.get("helix_angle").map(|c| c.span).unwrap_or(m.name_span);
-        let helical_pair = p.kind == "helical" || g.kind == "helical";
+        let helical_pair = p.kind == GearKind::Helical || g.kind == GearKind::Helical;
         if helical_pair && helix <= 0.0 && !self.failed(&m.name, "helix_angle") {
             self.push(
                 Diagnostic::error(
@@ -364,7 +495,7 @@ impl Checker {
                 .primary(m.name_span, "no helix angle")
                 .help("add `helix_angle = 15 deg` (or make the gears `spur`)"),
             );
-        } else if !helical_pair && helix > 0.0 && kind != "face" {
+        } else if !helical_pair && helix > 0.0 && kind != PairKind::Face {
             self.push(
                 Diagnostic::error(
                     codes::CONFLICTING_PROPERTIES,
@@ -378,7 +509,7 @@ impl Checker {
                 .help("make the gears `kind = helical`, or remove `helix_angle`"),
             );
         }
-        if kind == "face" {
+        if kind == PairKind::Face {
             for key in ["side", "angle"] {
                 if m.get(key).is_none() && !self.failed(&m.name, key) {
                     self.push(
@@ -405,7 +536,7 @@ impl Checker {
                 .help("remove `side`"),
             );
         }
-        if kind != "spiral_bevel" {
+        if kind != PairKind::SpiralBevel {
             if let Some(s) = m
                 .get("spiral_angle")
                 .filter(|c| !c.defaulted && c.si().unwrap_or(0.0) > 0.0)
@@ -423,6 +554,10 @@ impl Checker {
                 );
             }
         }
+    }
+
+    /// A backlash call gives exactly one of `total` and `half`.
+    fn backlash_rule(&mut self, m: &ModelItem) {
         if let Some(Value::Call { name, args }) = m.get("backlash").map(|c| &c.value) {
             let span = m.get("backlash").map(|c| c.span).unwrap_or(m.name_span);
             match (args.get("total"), args.get("half")) {
@@ -445,37 +580,6 @@ impl Checker {
                 _ => {}
             }
         }
-        let mesh_in = MeshIn {
-            name: m.name.clone(),
-            span: m.name_span,
-            pinion: pn.clone(),
-            gear: gn.clone(),
-            pinion_span: pc.span,
-            gear_span: gc.span,
-        };
-        let ratio_mag = p.teeth as f64 / g.teeth as f64;
-        self.force_arm_rule(m, &p, &kind);
-        self.force_arm_rule(m, &g, &kind);
-        // With different modules the radii cannot match the tooth counts: the placement
-        // errors that would follow are the module mismatch again.
-        let placed = if module_mismatch {
-            None
-        } else {
-            self.placement(m, &p, &g, &kind, ratio_mag)
-        };
-        let (sign, contact) = placed.unwrap_or((default_sign(&kind, m), None));
-        self.model.meshes.insert(
-            m.name.clone(),
-            MeshGeometry {
-                name: m.name.clone(),
-                pinion: pn,
-                gear: gn,
-                kind,
-                ratio: sign * ratio_mag,
-                contact_point: contact,
-            },
-        );
-        Some(mesh_in)
     }
 
     /// Check placement and derive the ratio sign and contact point, if either gear is placed.
@@ -484,7 +588,7 @@ impl Checker {
         m: &ModelItem,
         p: &GearGeometry,
         g: &GearGeometry,
-        kind: &str,
+        kind: PairKind,
         ratio_mag: f64,
     ) -> Option<(f64, Option<[f64; 3]>)> {
         let pn = self.model.nodes.get(&p.node)?.clone();
@@ -495,219 +599,269 @@ impl Checker {
         if !pn.placed && !gn.placed {
             return None;
         }
-        let (op, ap, og, ag) = (pn.position, pn.axis, gn.position, gn.axis);
         let (rp, rg) = (p.pitch_radius, g.pitch_radius);
         let tol = 1e-3 * rp.max(rg) + 1e-6;
-        let fail = |ck: &mut Checker, code, msg: String, help: &str| {
-            ck.push(
-                Diagnostic::error(code, msg)
-                    .primary(m.name_span, "in this mesh")
-                    .secondary(pn.span, format!("`{}` at node `{}`", p.name, pn.name))
-                    .secondary(gn.span, format!("`{}` at node `{}`", g.name, gn.name))
-                    .help(help.to_string()),
-            );
+        let pl = Placed {
+            mesh: m,
+            p,
+            g,
+            pn,
+            gn,
+            tol,
         };
-        let contact = match kind {
-            "spur" | "helical" | "internal" => {
-                if norm(cross(ap, ag)) > 1e-6 {
-                    fail(
-                        self,
-                        codes::MESH_GEOMETRY,
-                        format!(
-                            "the axes of `{}` and `{}` are not parallel, as a {kind} mesh needs",
-                            p.name, g.name
-                        ),
-                        "give both shafts the same axis direction",
-                    );
-                    return None;
-                }
-                let d = perp(sub(og, op), ap);
-                let dist = norm(d);
-                let internal_gear = g.kind == "internal";
-                let internal_pinion = p.kind == "internal";
-                let expected = if internal_gear {
-                    rg - rp
-                } else if internal_pinion {
-                    rp - rg
-                } else {
-                    rp + rg
-                };
-                if let Some(cd) = m
+        let contact = match kind.axis_layout() {
+            AxisLayout::Parallel => self.parallel_contact(&pl, kind)?,
+            AxisLayout::FaceGear => self.face_contact(&pl)?,
+            AxisLayout::Intersecting => self.bevel_contact(&pl)?,
+        };
+        self.ratio_sign(&pl, kind, contact, ratio_mag)
+    }
+
+    /// Spur, helical and internal pairs: parallel axes at the pitch-radius center distance
+    /// (and the stated one), along the stated distribution angle.
+    fn parallel_contact(&mut self, pl: &Placed<'_>, kind: PairKind) -> Option<V3> {
+        let (m, p, g, pn, gn, tol) = (pl.mesh, pl.p, pl.g, &pl.pn, &pl.gn, pl.tol);
+        let (op, ap, og, ag) = pl.frames();
+        let (rp, rg) = (p.pitch_radius, g.pitch_radius);
+        if norm(cross(ap, ag)) > 1e-6 {
+            pl.fail(
+                self,
+                codes::MESH_GEOMETRY,
+                format!(
+                    "the axes of `{}` and `{}` are not parallel, as a {kind} mesh needs",
+                    p.name, g.name
+                ),
+                "give both shafts the same axis direction",
+            );
+            return None;
+        }
+        let d = perp(sub(og, op), ap);
+        let dist = norm(d);
+        let internal_gear = g.kind.is_internal();
+        let internal_pinion = p.kind.is_internal();
+        let expected = if internal_gear {
+            rg - rp
+        } else if internal_pinion {
+            rp - rg
+        } else {
+            rp + rg
+        };
+        if let Some(cd) = m
+            .get("center_distance")
+            .filter(|c| !c.defaulted)
+            .and_then(|c| c.si())
+        {
+            if (cd - dist).abs() > tol {
+                let span = m
                     .get("center_distance")
-                    .filter(|c| !c.defaulted)
-                    .and_then(|c| c.si())
-                {
-                    if (cd - dist).abs() > tol {
-                        let span = m
-                            .get("center_distance")
-                            .map(|c| c.span)
-                            .unwrap_or(m.name_span);
-                        self.push(
-                            Diagnostic::error(codes::CENTER_DISTANCE, format!("`center_distance` of `{}` is {}, but the gears are placed {} apart", m.name, quantity(cd, Dim::LENGTH), quantity(dist, Dim::LENGTH)))
-                                .primary(span, "stated center distance")
-                                .secondary(pn.span, "pinion placed here")
-                                .secondary(gn.span, "gear placed here")
-                                .help("move a gear or correct `center_distance`"),
-                        );
-                        return None;
-                    }
-                }
-                let shifted = self.profile_shifted(&p.name) || self.profile_shifted(&g.name);
-                let allowed = if shifted {
-                    0.05 * expected.abs() + tol
-                } else {
-                    tol
-                };
-                if (dist - expected).abs() > allowed {
-                    let how = if internal_gear || internal_pinion {
-                        "difference"
-                    } else {
-                        "sum"
-                    };
-                    fail(
-                        self,
+                    .map(|c| c.span)
+                    .unwrap_or(m.name_span);
+                self.push(
+                    Diagnostic::error(
                         codes::CENTER_DISTANCE,
                         format!(
-                            "`{}` and `{}` are placed {} apart, but the {how} of their pitch radii is {} ({} and {})",
-                            p.name, g.name, quantity(dist, Dim::LENGTH), quantity(expected, Dim::LENGTH), quantity(rp, Dim::LENGTH), quantity(rg, Dim::LENGTH)
+                            "`center_distance` of `{}` is {}, but the gears are placed {} apart",
+                            m.name,
+                            quantity(cd, Dim::LENGTH),
+                            quantity(dist, Dim::LENGTH)
                         ),
-                        "place the gears at the pitch-radius center distance, or give `pitch_radius` values that match",
-                    );
-                    return None;
-                }
-                let dhat = unit(d)?;
-                // A distribution angle on a parallel-axis mesh is the direction of the
-                // line of centres about the gear's axis (either way along it: a star
-                // gear's angle is the same whether it is the pinion or the gear).
-                if let Some(a) = m.si("angle") {
-                    let measured = angle_about(d, ag);
-                    let diff = (measured - a).rem_euclid(std::f64::consts::PI);
-                    let diff = diff.min(std::f64::consts::PI - diff);
-                    if diff > 0.5_f64.to_radians() {
-                        let span = m.get("angle").map(|c| c.span).unwrap_or(m.name_span);
-                        self.push(
-                            Diagnostic::error(codes::DISTRIBUTION_ANGLE, format!("distribution angle of `{}` is {}, but its line of centres lies at {} (or {})", m.name, quantity(a, Dim::ANGLE), quantity(measured, Dim::ANGLE), quantity((measured + std::f64::consts::PI) % (2.0 * std::f64::consts::PI), Dim::ANGLE)))
-                                .primary(span, "stated distribution angle")
-                                .secondary(pn.span, format!("`{}` placed here", p.name))
-                                .secondary(gn.span, format!("`{}` placed here", g.name))
-                                .help("make `angle` agree with the gear positions (measured counter-clockwise from x about the gear axis), or remove it"),
-                        );
-                        return None;
-                    }
-                }
-                // External: c on the pinion toward the gear; internal: away from the ring center.
-                if internal_gear {
-                    add(op, scale(dhat, -rp))
-                } else if internal_pinion {
-                    add(og, scale(dhat, rg))
-                } else {
-                    add(op, scale(dhat, rp))
-                }
+                    )
+                    .primary(span, "stated center distance")
+                    .secondary(pn.span, "pinion placed here")
+                    .secondary(gn.span, "gear placed here")
+                    .help("move a gear or correct `center_distance`"),
+                );
+                return None;
             }
-            "face" => {
-                // The pinion axis must meet the face gear axis.
-                if let Err((msg, help)) = axes_meet(ap, ag, op, og, tol) {
-                    let msg = msg.unwrap_or_else(|| {
-                        format!(
-                            "the pinion axis of `{}` is parallel to the face gear axis",
-                            m.name
-                        )
-                    });
-                    let help = help.unwrap_or("a face-gear pinion's axis must pass through the face gear's axis: point the pinion shaft radially");
-                    fail(
-                        self,
-                        codes::AXES_DO_NOT_INTERSECT,
-                        msg.replace("{p}", &p.name).replace("{g}", &g.name),
-                        help,
-                    );
-                    return None;
-                }
-                let radial = perp(sub(op, og), ag);
-                let radius = norm(radial);
-                let measured = angle_about(radial, ag);
-                if let Some(a) = m.si("angle") {
-                    let diff = (measured - a).rem_euclid(2.0 * std::f64::consts::PI);
-                    let diff = diff.min(2.0 * std::f64::consts::PI - diff);
-                    if radius > tol && diff > 0.5_f64.to_radians() {
-                        let span = m.get("angle").map(|c| c.span).unwrap_or(m.name_span);
-                        self.push(
-                            Diagnostic::error(codes::DISTRIBUTION_ANGLE, format!("distribution angle of `{}` is {}, but pinion `{}` is placed at {}", m.name, quantity(a, Dim::ANGLE), p.name, quantity(measured, Dim::ANGLE)))
-                                .primary(span, "stated distribution angle")
-                                .secondary(pn.span, format!("pinion node placed at {} about the face gear axis", quantity(measured, Dim::ANGLE)))
-                                .help("make `angle` agree with the pinion shaft's position (measured from x, counter-clockwise about the face gear axis)"),
-                        );
-                        return None;
-                    }
-                }
-                let toward = dot(sub(og, op), ag);
-                if let Some(side) = m.word("side") {
-                    let above = toward > 0.0;
-                    if (side == "upper") != above {
-                        let span = m.get("side").map(|c| c.span).unwrap_or(m.name_span);
-                        self.push(
-                            Diagnostic::error(codes::MESH_GEOMETRY, format!("`side = {side}` but face gear `{}` lies {} pinion `{}` along its axis", g.name, if above { "above" } else { "below" }, p.name))
-                                .primary(span, "stated side")
-                                .secondary(gn.span, "face gear placed here")
-                                .help(format!("write `side = {}`", if above { "upper" } else { "lower" })),
-                        );
-                        return None;
-                    }
-                }
-                let rel = (radius - rg).abs() / rg;
-                if rel > 0.02 {
-                    fail(
-                        self,
-                        codes::MESH_GEOMETRY,
-                        format!("pinion `{}` sits {} from the face gear axis, but the face gear's pitch radius is {}", p.name, quantity(radius, Dim::LENGTH), quantity(rg, Dim::LENGTH)),
-                        "place the pinion at the face gear's pitch radius (m z / 2, or `pitch_radius`)",
-                    );
-                    return None;
-                }
-                add(op, scale(ag, rp * toward.signum()))
-            }
-            _ => {
-                // bevel, spiral_bevel: axes meet at the cone apex.
-                if let Err((msg, help)) = axes_meet(ap, ag, op, og, tol) {
-                    let msg = msg.unwrap_or_else(|| {
-                        format!(
-                            "the axes of bevel gears `{}` and `{}` are parallel",
-                            p.name, g.name
-                        )
-                    });
-                    let help = help.unwrap_or("bevel gear axes must intersect at the cone apex (hypoid offsets are not supported)");
-                    fail(
-                        self,
-                        codes::AXES_DO_NOT_INTERSECT,
-                        msg.replace("{p}", &p.name).replace("{g}", &g.name),
-                        help,
-                    );
-                    return None;
-                }
-                let shaft_angle = dot(ap, ag).clamp(-1.0, 1.0).acos();
-                if let Some(sa) = m.si("shaft_angle") {
-                    if (shaft_angle - sa).abs() > 0.5_f64.to_radians()
-                        && (std::f64::consts::PI - shaft_angle - sa).abs() > 0.5_f64.to_radians()
-                    {
-                        fail(
-                            self,
-                            codes::MESH_GEOMETRY,
-                            format!(
-                                "the axes of `{}` and `{}` meet at {}, but `shaft_angle` is {}",
-                                p.name,
-                                g.name,
-                                quantity(shaft_angle, Dim::ANGLE),
-                                quantity(sa, Dim::ANGLE)
-                            ),
-                            "make the shaft axes agree with `shaft_angle`",
-                        );
-                        return None;
-                    }
-                }
-                let toward = unit(perp(sub(og, op), ap))?;
-                add(op, scale(toward, rp))
-            }
+        }
+        let shifted = self.profile_shifted(&p.name) || self.profile_shifted(&g.name);
+        let allowed = if shifted {
+            0.05 * expected.abs() + tol
+        } else {
+            tol
         };
-        // Speed ratio from matching pitch-point velocities.
+        if (dist - expected).abs() > allowed {
+            let how = if internal_gear || internal_pinion {
+                "difference"
+            } else {
+                "sum"
+            };
+            pl.fail(
+                self,
+                codes::CENTER_DISTANCE,
+                format!(
+                    "`{}` and `{}` are placed {} apart, but the {how} of their pitch radii is {} ({} and {})",
+                    p.name, g.name, quantity(dist, Dim::LENGTH), quantity(expected, Dim::LENGTH), quantity(rp, Dim::LENGTH), quantity(rg, Dim::LENGTH)
+                ),
+                "place the gears at the pitch-radius center distance, or give `pitch_radius` values that match",
+            );
+            return None;
+        }
+        let dhat = unit(d)?;
+        // A distribution angle on a parallel-axis mesh is the direction of the
+        // line of centres about the gear's axis (either way along it: a star
+        // gear's angle is the same whether it is the pinion or the gear).
+        if let Some(a) = m.si("angle") {
+            let measured = angle_about(d, ag);
+            let diff = (measured - a).rem_euclid(std::f64::consts::PI);
+            let diff = diff.min(std::f64::consts::PI - diff);
+            if diff > 0.5_f64.to_radians() {
+                let span = m.get("angle").map(|c| c.span).unwrap_or(m.name_span);
+                self.push(
+                    Diagnostic::error(codes::DISTRIBUTION_ANGLE, format!("distribution angle of `{}` is {}, but its line of centres lies at {} (or {})", m.name, quantity(a, Dim::ANGLE), quantity(measured, Dim::ANGLE), quantity((measured + std::f64::consts::PI) % (2.0 * std::f64::consts::PI), Dim::ANGLE)))
+                        .primary(span, "stated distribution angle")
+                        .secondary(pn.span, format!("`{}` placed here", p.name))
+                        .secondary(gn.span, format!("`{}` placed here", g.name))
+                        .help("make `angle` agree with the gear positions (measured counter-clockwise from x about the gear axis), or remove it"),
+                );
+                return None;
+            }
+        }
+        // External: c on the pinion toward the gear; internal: away from the ring center.
+        Some(if internal_gear {
+            add(op, scale(dhat, -rp))
+        } else if internal_pinion {
+            add(og, scale(dhat, rg))
+        } else {
+            add(op, scale(dhat, rp))
+        })
+    }
+
+    /// Face pairs: the pinion's axis meets the face gear's axis, at the face gear's pitch
+    /// radius, on the stated side and at the stated distribution angle.
+    fn face_contact(&mut self, pl: &Placed<'_>) -> Option<V3> {
+        let (m, p, g, pn, gn, tol) = (pl.mesh, pl.p, pl.g, &pl.pn, &pl.gn, pl.tol);
+        let (op, ap, og, ag) = pl.frames();
+        let (rp, rg) = (p.pitch_radius, g.pitch_radius);
+        // The pinion axis must meet the face gear axis.
+        if let Err((msg, help)) = axes_meet(ap, ag, op, og, tol) {
+            let msg = msg.unwrap_or_else(|| {
+                format!(
+                    "the pinion axis of `{}` is parallel to the face gear axis",
+                    m.name
+                )
+            });
+            let help = help.unwrap_or("a face-gear pinion's axis must pass through the face gear's axis: point the pinion shaft radially");
+            pl.fail(
+                self,
+                codes::AXES_DO_NOT_INTERSECT,
+                msg.replace("{p}", &p.name).replace("{g}", &g.name),
+                help,
+            );
+            return None;
+        }
+        let radial = perp(sub(op, og), ag);
+        let radius = norm(radial);
+        let measured = angle_about(radial, ag);
+        if let Some(a) = m.si("angle") {
+            let diff = (measured - a).rem_euclid(2.0 * std::f64::consts::PI);
+            let diff = diff.min(2.0 * std::f64::consts::PI - diff);
+            if radius > tol && diff > 0.5_f64.to_radians() {
+                let span = m.get("angle").map(|c| c.span).unwrap_or(m.name_span);
+                self.push(
+                    Diagnostic::error(codes::DISTRIBUTION_ANGLE, format!("distribution angle of `{}` is {}, but pinion `{}` is placed at {}", m.name, quantity(a, Dim::ANGLE), p.name, quantity(measured, Dim::ANGLE)))
+                        .primary(span, "stated distribution angle")
+                        .secondary(pn.span, format!("pinion node placed at {} about the face gear axis", quantity(measured, Dim::ANGLE)))
+                        .help("make `angle` agree with the pinion shaft's position (measured from x, counter-clockwise about the face gear axis)"),
+                );
+                return None;
+            }
+        }
+        let toward = dot(sub(og, op), ag);
+        if let Some(side) = m.word("side") {
+            let above = toward > 0.0;
+            if (side == "upper") != above {
+                let span = m.get("side").map(|c| c.span).unwrap_or(m.name_span);
+                self.push(
+                    Diagnostic::error(
+                        codes::MESH_GEOMETRY,
+                        format!(
+                            "`side = {side}` but face gear `{}` lies {} pinion `{}` along its axis",
+                            g.name,
+                            if above { "above" } else { "below" },
+                            p.name
+                        ),
+                    )
+                    .primary(span, "stated side")
+                    .secondary(gn.span, "face gear placed here")
+                    .help(format!(
+                        "write `side = {}`",
+                        if above { "upper" } else { "lower" }
+                    )),
+                );
+                return None;
+            }
+        }
+        let rel = (radius - rg).abs() / rg;
+        if rel > 0.02 {
+            pl.fail(
+                self,
+                codes::MESH_GEOMETRY,
+                format!("pinion `{}` sits {} from the face gear axis, but the face gear's pitch radius is {}", p.name, quantity(radius, Dim::LENGTH), quantity(rg, Dim::LENGTH)),
+                "place the pinion at the face gear's pitch radius (m z / 2, or `pitch_radius`)",
+            );
+            return None;
+        }
+        Some(add(op, scale(ag, rp * toward.signum())))
+    }
+
+    /// Bevel and spiral bevel pairs: the axes meet at the cone apex, at the stated shaft
+    /// angle.
+    fn bevel_contact(&mut self, pl: &Placed<'_>) -> Option<V3> {
+        let (m, p, g, tol) = (pl.mesh, pl.p, pl.g, pl.tol);
+        let (op, ap, og, ag) = pl.frames();
+        let rp = p.pitch_radius;
+        if let Err((msg, help)) = axes_meet(ap, ag, op, og, tol) {
+            let msg = msg.unwrap_or_else(|| {
+                format!(
+                    "the axes of bevel gears `{}` and `{}` are parallel",
+                    p.name, g.name
+                )
+            });
+            let help = help.unwrap_or("bevel gear axes must intersect at the cone apex (hypoid offsets are not supported)");
+            pl.fail(
+                self,
+                codes::AXES_DO_NOT_INTERSECT,
+                msg.replace("{p}", &p.name).replace("{g}", &g.name),
+                help,
+            );
+            return None;
+        }
+        let shaft_angle = dot(ap, ag).clamp(-1.0, 1.0).acos();
+        if let Some(sa) = m.si("shaft_angle") {
+            if (shaft_angle - sa).abs() > 0.5_f64.to_radians()
+                && (std::f64::consts::PI - shaft_angle - sa).abs() > 0.5_f64.to_radians()
+            {
+                pl.fail(
+                    self,
+                    codes::MESH_GEOMETRY,
+                    format!(
+                        "the axes of `{}` and `{}` meet at {}, but `shaft_angle` is {}",
+                        p.name,
+                        g.name,
+                        quantity(shaft_angle, Dim::ANGLE),
+                        quantity(sa, Dim::ANGLE)
+                    ),
+                    "make the shaft axes agree with `shaft_angle`",
+                );
+                return None;
+            }
+        }
+        let toward = unit(perp(sub(og, op), ap))?;
+        Some(add(op, scale(toward, rp)))
+    }
+
+    /// Speed ratio sign from matching pitch-point velocities at `contact`; the geometry
+    /// must agree with the tooth counts.
+    fn ratio_sign(
+        &mut self,
+        pl: &Placed<'_>,
+        kind: PairKind,
+        contact: V3,
+        ratio_mag: f64,
+    ) -> Option<(f64, Option<[f64; 3]>)> {
+        let (m, p, g) = (pl.mesh, pl.p, pl.g);
+        let (op, ap, og, ag) = pl.frames();
         let vp = cross(ap, sub(contact, op));
         let vg = cross(ag, sub(contact, og));
         let t = unit(vg)?;
@@ -719,8 +873,8 @@ impl Checker {
         let sign = (dot(vp, t) / denom).signum();
         // Geometry must agree with the tooth counts.
         let geometric = norm(vp) / r_eff;
-        if kind != "face" && (geometric - ratio_mag).abs() > 0.02 * ratio_mag {
-            fail(
+        if kind != PairKind::Face && (geometric - ratio_mag).abs() > 0.02 * ratio_mag {
+            pl.fail(
                 self,
                 codes::MESH_GEOMETRY,
                 format!(
@@ -741,14 +895,16 @@ impl Checker {
     /// A force arm given in the file should be the base radius: pitch radius times the
     /// cosine of the transverse pressure angle. A disagreement is usually a pitch radius
     /// written where the lever arm belongs (or the reverse), so it is a warning.
-    fn force_arm_rule(&mut self, m: &ModelItem, g: &GearGeometry, kind: &str) {
+    fn force_arm_rule(&mut self, m: &ModelItem, g: &GearGeometry, kind: PairKind) {
         let Some(fa) = g.force_arm else { return };
         // Bevel force arms are taken at the mean cone distance, not the pitch radius.
-        if kind.contains("bevel") {
+        if kind.is_bevel() {
             return;
         }
-        let alpha = m.si("pressure_angle").unwrap_or(20f64.to_radians());
-        let beta = if matches!(kind, "helical" | "internal") {
+        let alpha = m
+            .si("pressure_angle")
+            .unwrap_or(defaults::PRESSURE_ANGLE_DEG.to_radians());
+        let beta = if kind.has_transverse_helix() {
             m.si("helix_angle").unwrap_or(0.0)
         } else {
             0.0
@@ -780,11 +936,46 @@ impl Checker {
             .is_some_and(|x| x != 0.0)
     }
 
+    /// Speed ratios of every rotating group through the mesh graph, checked around every
+    /// closed loop, and the node speeds from the reference speed.
     fn kinematics(&mut self, meshes: &[MeshIn]) {
-        // Rotating groups: nodes of one shaft turn together, and so do nodes joined by a
-        // coupling or spline.
         let nodes: Vec<String> = self.model.nodes.keys().cloned().collect();
-        let mut uf = UnionFind::new(&nodes);
+        let mut uf = self.rotating_groups(&nodes);
+        let adj = self.mesh_edges(meshes, &mut uf);
+        // Reference group and speed.
+        let reference = self.model.model_item().and_then(|mi| {
+            let body = mi.word("reference")?.to_string();
+            let node = self.model.items.get(&body)?.word("at")?.to_string();
+            Some((uf.find(&node), mi.si("speed")))
+        });
+        let Some((ratio, parent)) =
+            self.group_ratios(meshes, &adj, reference.as_ref().map(|(g, _)| g), &uf)
+        else {
+            return;
+        };
+        // Node ratios and speeds relative to the reference (or to each component's root).
+        let speed = reference
+            .as_ref()
+            .and_then(|(g, s)| s.map(|s| (g.clone(), s)));
+        for n in &nodes {
+            let g = uf.find(n);
+            let r = ratio.get(&g).copied().unwrap_or(1.0);
+            self.model.node_ratios.insert(n.clone(), r);
+            if let Some((rg, s)) = &speed {
+                if self.connected(&parent, &g, rg) {
+                    self.model.node_speeds.insert(n.clone(), r * s);
+                }
+            }
+        }
+        if speed.is_some() {
+            self.underived_speeds();
+        }
+    }
+
+    /// Rotating groups: nodes of one shaft turn together, and so do nodes joined by a
+    /// coupling or spline.
+    fn rotating_groups(&self, nodes: &[String]) -> UnionFind {
+        let mut uf = UnionFind::new(nodes);
         let shafts: Vec<Vec<String>> = self
             .model
             .items_of("shaft")
@@ -808,8 +999,13 @@ impl Checker {
         for (a, b) in couplings {
             uf.union(&a, &b);
         }
-        // Edges between groups through meshes: speed(gear) = ratio * speed(pinion).
-        let mut adj: BTreeMap<String, Vec<(String, f64, usize)>> = BTreeMap::new();
+        uf
+    }
+
+    /// Edges between groups through meshes: speed(gear) = ratio * speed(pinion). A mesh
+    /// within one group is an error.
+    fn mesh_edges(&mut self, meshes: &[MeshIn], uf: &mut UnionFind) -> MeshEdges {
+        let mut adj: MeshEdges = BTreeMap::new();
         for (i, m) in meshes.iter().enumerate() {
             let Some(geom) = self.model.meshes.get(&m.name) else {
                 continue;
@@ -839,16 +1035,22 @@ impl Checker {
                 .push((b.clone(), geom.ratio, i));
             adj.entry(b).or_default().push((a, 1.0 / geom.ratio, i));
         }
-        // Reference group and speed.
-        let reference = self.model.model_item().and_then(|mi| {
-            let body = mi.word("reference")?.to_string();
-            let node = self.model.items.get(&body)?.word("at")?.to_string();
-            Some((uf.find(&node), mi.si("speed")))
-        });
+        adj
+    }
+
+    /// The ratio of every group to the root of its component (the reference group first),
+    /// breadth first; `None` after reporting a loop whose ratios disagree.
+    fn group_ratios(
+        &mut self,
+        meshes: &[MeshIn],
+        adj: &MeshEdges,
+        reference: Option<&String>,
+        uf: &UnionFind,
+    ) -> Option<(BTreeMap<String, f64>, Parents)> {
         let mut ratio: BTreeMap<String, f64> = BTreeMap::new();
-        let mut parent: BTreeMap<String, (String, usize)> = BTreeMap::new();
+        let mut parent: Parents = BTreeMap::new();
         let mut roots: Vec<String> = Vec::new();
-        if let Some((g, _)) = &reference {
+        if let Some(g) = reference {
             roots.push(g.clone());
         }
         roots.extend(adj.keys().cloned());
@@ -872,31 +1074,22 @@ impl Checker {
                             if (have - want).abs() > 1e-9 * have.abs().max(want.abs())
                                 && parent.get(&h).map(|p| p.1) != Some(mi)
                             {
-                                self.loop_error(meshes, &parent, &g, &h, mi, have, want, &uf);
-                                return;
+                                let closure = LoopClosure {
+                                    from: &g,
+                                    to: &h,
+                                    closing: mi,
+                                    have,
+                                    want,
+                                };
+                                self.loop_error(meshes, &parent, uf, closure);
+                                return None;
                             }
                         }
                     }
                 }
             }
         }
-        // Node ratios and speeds relative to the reference (or to each component's root).
-        let speed = reference
-            .as_ref()
-            .and_then(|(g, s)| s.map(|s| (g.clone(), s)));
-        for n in &nodes {
-            let g = uf.find(n);
-            let r = ratio.get(&g).copied().unwrap_or(1.0);
-            self.model.node_ratios.insert(n.clone(), r);
-            if let Some((rg, s)) = &speed {
-                if self.connected(&parent, &g, rg) {
-                    self.model.node_speeds.insert(n.clone(), r * s);
-                }
-            }
-        }
-        if speed.is_some() {
-            self.underived_speeds();
-        }
+        Some((ratio, parent))
     }
 
     /// Bodies that no shaft, coupling or mesh joins to the reference body.
@@ -968,18 +1161,20 @@ impl Checker {
         false
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn loop_error(
         &mut self,
         meshes: &[MeshIn],
-        parent: &BTreeMap<String, (String, usize)>,
-        from: &str,
-        to: &str,
-        closing: usize,
-        have: f64,
-        want: f64,
+        parent: &Parents,
         uf: &UnionFind,
+        closure: LoopClosure<'_>,
     ) {
+        let LoopClosure {
+            from,
+            to,
+            closing,
+            have,
+            want,
+        } = closure;
         let path = |mut g: String| {
             let mut v = Vec::new();
             while let Some((p, mi)) = parent.get(&g) {
@@ -1051,54 +1246,6 @@ fn axes_meet(
         ));
     }
     Ok(())
-}
-
-fn pair_kind(p: &str, g: &str) -> Result<String, &'static str> {
-    let bevel = |k: &str| k == "bevel" || k == "spiral_bevel";
-    Ok(match (p, g) {
-        ("internal", "internal") => return Err("both have internal teeth"),
-        ("face", "face") => {
-            return Err("a face gear meshes with a cylindrical pinion, not another face gear")
-        }
-        ("spur", "spur") => "spur".into(),
-        ("helical", "helical") => "helical".into(),
-        ("spur" | "helical", "internal") | ("internal", "spur" | "helical") => "internal".into(),
-        ("spur" | "helical", "face") | ("face", "spur" | "helical") => "face".into(),
-        (a, b) if bevel(a) && bevel(b) => {
-            if a != b {
-                return Err("a straight bevel gear cannot mesh with a spiral bevel gear");
-            }
-            a.into()
-        }
-        ("spur", "helical") | ("helical", "spur") => {
-            return Err("straight spur teeth do not mesh with helical teeth")
-        }
-        (a, b) if bevel(a) || bevel(b) => return Err("a bevel gear meshes only with a bevel gear"),
-        _ => return Err("these kinds do not mesh"),
-    })
-}
-
-fn pairing_help(p: &str, g: &str) -> String {
-    match (p, g) {
-        ("internal", "internal") => {
-            "a ring gear meshes with an external spur or helical pinion".into()
-        }
-        ("face", "face") => "mesh each face gear with a spur or helical pinion".into(),
-        ("spur", "helical") | ("helical", "spur") => {
-            "make both gears `kind = helical` (with a `helix_angle` on the mesh), or both spur"
-                .into()
-        }
-        _ => "check the `kind` of both gears".into(),
-    }
-}
-
-/// Sign of the speed ratio when the gears are not placed in space.
-fn default_sign(kind: &str, m: &ModelItem) -> f64 {
-    match kind {
-        "internal" => 1.0,
-        "face" if m.word("side") == Some("lower") => 1.0,
-        _ => -1.0,
-    }
 }
 
 struct UnionFind {

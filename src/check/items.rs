@@ -3,6 +3,7 @@
 
 use super::Checker;
 use crate::diagnostics::{codes, Diagnostic};
+use crate::gear_kind::GearKind;
 use crate::model::{Checked, Derivation, ModelItem, Node, Num, Value};
 use crate::render::{number, quantity};
 use crate::units::Dim;
@@ -421,7 +422,8 @@ impl Checker {
     /// The helix angle of the first helical mesh of a helical or internal gear (`None` for
     /// other kinds, or when no mesh of the gear gives a positive helix angle).
     fn mesh_helix_angle(&self, gear: &ModelItem) -> Option<f64> {
-        if !matches!(gear.word("kind"), Some("helical" | "internal")) {
+        let kind = gear.word("kind").and_then(GearKind::parse);
+        if !kind.is_some_and(GearKind::may_be_helical) {
             return None;
         }
         self.model

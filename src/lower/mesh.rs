@@ -32,7 +32,9 @@ use super::stiffness::{iso6336, PairGeometry};
 use super::{Body, ElementKind, Lowerer};
 use crate::diagnostics::{codes, Diagnostic};
 use crate::elements::GearMesh;
+use crate::gear_kind::{Member, PairKind, PitchDirections};
 use crate::model::{ModelItem, Value};
+use crate::schema::defaults;
 use crate::syntax::ast::Span;
 
 /// A lowered mesh.
@@ -41,8 +43,7 @@ pub struct MeshElement {
     pub name: String,
     pub pinion: String,
     pub gear: String,
-    /// spur, helical, internal, face, bevel, spiral_bevel
-    pub kind: String,
+    pub kind: PairKind,
     pub span: Span,
     /// Pinion node, gear node.
     pub nodes: [usize; 2],
@@ -201,12 +202,14 @@ impl Lowerer<'_> {
         let ng = *self.index.get(&gg.node)?;
         let pitem = model.items.get(&pg.name)?;
         let gitem = model.items.get(&gg.name)?;
-        let alpha = it.si("pressure_angle").unwrap_or(20f64.to_radians());
-        let lead_angle = match geom.kind.as_str() {
-            "spiral_bevel" => it.si("spiral_angle").unwrap_or(0.0),
-            "bevel" => 0.0,
-            _ => it.si("helix_angle").unwrap_or(0.0),
-        };
+        let alpha = it
+            .si("pressure_angle")
+            .unwrap_or(defaults::PRESSURE_ANGLE_DEG.to_radians());
+        let lead_angle = geom
+            .kind
+            .lead_angle_property()
+            .and_then(|p| it.si(p))
+            .unwrap_or(0.0);
         let ratio_p = self.nodes[np].speed_ratio;
         let ref_sign = model
             .model_item()
@@ -240,9 +243,8 @@ impl Lowerer<'_> {
                     );
                     return None;
                 };
-                let cylindrical = |k: &str| k != "face" && k != "bevel" && k != "spiral_bevel";
-                let (rho, lead_dir, hand_item) = match geom.kind.as_str() {
-                    "bevel" | "spiral_bevel" => {
+                let (rho, lead_dir, hand_item) = match geom.kind.pitch_directions(pg.kind) {
+                    PitchDirections::Cone => {
                         let apex = closest_point(op, ap, og, ag)?;
                         let u = unit(c - apex)?;
                         let mut nu = unit(v.cross(&u))?;
@@ -252,11 +254,14 @@ impl Lowerer<'_> {
                         let l = if u.dot(&ap) < 0.0 { -u } else { u };
                         (nu, l, pitem)
                     }
-                    "face" if !cylindrical(&pg.kind) => (-unit(perp(c - og, ag))?, ag, gitem),
-                    _ => {
-                        let sigma = if pg.kind == "internal" { -1.0 } else { 1.0 };
-                        (unit(perp(c - op, ap))? * sigma, ap, pitem)
-                    }
+                    PitchDirections::Cylinder {
+                        member: Member::Gear,
+                        sign,
+                    } => (unit(perp(c - og, ag))? * sign, ag, gitem),
+                    PitchDirections::Cylinder {
+                        member: Member::Pinion,
+                        sign,
+                    } => (unit(perp(c - op, ap))? * sign, ap, pitem),
                 };
                 let hand = if hand_item.word("hand") == Some("left") {
                     -1.0
@@ -311,12 +316,18 @@ impl Lowerer<'_> {
             }
         };
         let (mut k_mean, mut how, eps) =
-            self.mean_stiffness(it, geom.kind.as_str(), pg, gg, pitem, gitem)?;
+            self.mean_stiffness(it, geom.kind, pg, gg, pitem, gitem)?;
         let helical = match it.get("stiffness").map(|c| &c.value) {
             Some(Value::Call { name, args }) if name == "helical_analytic" => {
                 let unit = args.get("unit_stiffness").and_then(|c| c.si());
-                let alpha_k = args.get("alpha_k").and_then(|c| c.si()).unwrap_or(0.8);
-                let samples = args.get("samples").and_then(|c| c.si()).unwrap_or(256.0);
+                let alpha_k = args
+                    .get("alpha_k")
+                    .and_then(|c| c.si())
+                    .unwrap_or(defaults::ALPHA_K);
+                let samples = args
+                    .get("samples")
+                    .and_then(|c| c.si())
+                    .unwrap_or(f64::from(defaults::HELICAL_SAMPLES));
                 if !(8.0..=65536.0).contains(&samples) {
                     self.mesh_error(
                         it,
@@ -329,10 +340,10 @@ impl Lowerer<'_> {
                     return None;
                 }
                 let samples = samples as usize;
-                let g = self.pair_geometry(it, geom.kind.as_str(), pg, gg, pitem, gitem);
+                let g = self.pair_geometry(it, geom.kind, pg, gg, pitem, gitem);
                 let n = n_out.map(v3);
                 let (parts, text) =
-                    helical_parts(&g, pg.kind == "internal", n, ap, unit, alpha_k, samples);
+                    helical_parts(&g, pg.kind.is_internal(), n, ap, unit, alpha_k, samples);
                 k_mean = parts.k_l_mean();
                 how = text;
                 if !(k_mean.is_finite() && k_mean > 0.0) {
@@ -354,7 +365,7 @@ impl Lowerer<'_> {
         // from the pair geometry when the stiffness model did not need it.
         let eps = eps.or_else(|| {
             let e = self
-                .pair_geometry(it, geom.kind.as_str(), pg, gg, pitem, gitem)
+                .pair_geometry(it, geom.kind, pg, gg, pitem, gitem)
                 .contact()
                 .eps_alpha;
             (e.is_finite() && e > 0.0).then_some(e)
@@ -410,7 +421,7 @@ impl Lowerer<'_> {
             name: it.name.clone(),
             pinion: pg.name.clone(),
             gear: gg.name.clone(),
-            kind: geom.kind.clone(),
+            kind: geom.kind,
             span: it.name_span,
             nodes: [np, ng],
             line_of_action: n_out,
@@ -437,7 +448,7 @@ impl Lowerer<'_> {
     fn pair_geometry(
         &self,
         it: &ModelItem,
-        kind: &str,
+        kind: PairKind,
         pg: &crate::model::GearGeometry,
         gg: &crate::model::GearGeometry,
         pitem: &ModelItem,
@@ -445,8 +456,10 @@ impl Lowerer<'_> {
     ) -> PairGeometry {
         let fw = |i: &ModelItem| i.si("face_width").unwrap_or(0.0);
         let (mut z1, mut z2) = (pg.teeth as f64, gg.teeth as f64);
-        if kind == "bevel" || kind == "spiral_bevel" {
-            let sigma = it.si("shaft_angle").unwrap_or(std::f64::consts::FRAC_PI_2);
+        if kind.is_bevel() {
+            let sigma = it
+                .si("shaft_angle")
+                .unwrap_or(defaults::SHAFT_ANGLE_DEG.to_radians());
             let d1 = pitem
                 .si("pitch_angle")
                 .unwrap_or_else(|| (sigma.sin() / (z2 / z1 + sigma.cos())).atan());
@@ -454,7 +467,7 @@ impl Lowerer<'_> {
             z1 /= d1.cos();
             z2 /= d2.cos();
         }
-        let pinion_internal = pg.kind == "internal";
+        let pinion_internal = pg.kind.is_internal();
         let (a, b) = if pinion_internal {
             (gitem, pitem)
         } else {
@@ -463,11 +476,11 @@ impl Lowerer<'_> {
         if pinion_internal {
             std::mem::swap(&mut z1, &mut z2);
         }
-        let helix = if kind == "helical"
-            || (kind == "internal" && it.si("helix_angle").unwrap_or(0.0) > 0.0)
+        let helix = if kind == PairKind::Helical
+            || (kind == PairKind::Internal && it.si("helix_angle").unwrap_or(0.0) > 0.0)
         {
             it.si("helix_angle").unwrap_or(0.0)
-        } else if kind == "spiral_bevel" {
+        } else if kind == PairKind::SpiralBevel {
             it.si("spiral_angle").unwrap_or(0.0)
         } else {
             0.0
@@ -476,35 +489,37 @@ impl Lowerer<'_> {
             module: pg.module,
             teeth: [z1, z2],
             shift: [
-                a.si("profile_shift").unwrap_or(0.0),
-                b.si("profile_shift").unwrap_or(0.0),
+                a.si("profile_shift").unwrap_or(defaults::PROFILE_SHIFT),
+                b.si("profile_shift").unwrap_or(defaults::PROFILE_SHIFT),
             ],
             addendum: [
-                a.si("addendum").unwrap_or(1.0),
-                b.si("addendum").unwrap_or(1.0),
+                a.si("addendum").unwrap_or(defaults::ADDENDUM),
+                b.si("addendum").unwrap_or(defaults::ADDENDUM),
             ],
-            dedendum: a.si("dedendum").unwrap_or(1.25),
-            pressure_angle: it.si("pressure_angle").unwrap_or(20f64.to_radians()),
+            dedendum: a.si("dedendum").unwrap_or(defaults::DEDENDUM),
+            pressure_angle: it
+                .si("pressure_angle")
+                .unwrap_or(defaults::PRESSURE_ANGLE_DEG.to_radians()),
             helix_angle: helix,
             face_width: fw(pitem).min(fw(gitem)),
             center_distance: it
                 .get("center_distance")
                 .filter(|c| !c.defaulted)
                 .and_then(|c| c.si()),
-            internal: kind == "internal",
+            internal: kind == PairKind::Internal,
         }
     }
 
     fn mean_stiffness(
         &mut self,
         it: &ModelItem,
-        kind: &str,
+        kind: PairKind,
         pg: &crate::model::GearGeometry,
         gg: &crate::model::GearGeometry,
         pitem: &ModelItem,
         gitem: &ModelItem,
     ) -> Option<(f64, String, Option<f64>)> {
-        let approx = if kind == "face" {
+        let approx = if kind == PairKind::Face {
             " (face gear approximated by the spur pair of the same tooth counts)"
         } else {
             ""
@@ -543,8 +558,8 @@ impl Lowerer<'_> {
                     let g = self.pair_geometry(it, kind, pg, gg, pitem, gitem);
                     let s = iso6336(
                         &g,
-                        arg(args, "c_m").unwrap_or(0.8),
-                        arg(args, "c_r").unwrap_or(1.0),
+                        arg(args, "c_m").unwrap_or(defaults::ISO_C_M),
+                        arg(args, "c_r").unwrap_or(defaults::ISO_C_R),
                         None,
                     );
                     (s.k_mean, format!("ISO 6336-1 method B: c' {} N/(mm um), eps_alpha {}, c_gamma_alpha {} N/(mm um) x b {} mm{approx}", crate::render::number(s.c_single), crate::render::number(s.eps_alpha), crate::render::number(s.c_gamma_alpha), crate::render::number(g.face_width * 1e3)), Some(s.eps_alpha))
@@ -555,7 +570,9 @@ impl Lowerer<'_> {
                     let g = self.pair_geometry(it, kind, pg, gg, pitem, gitem);
                     let c = g.contact();
                     let unit = arg(args, "unit_stiffness").unwrap_or_else(|| {
-                        iso6336(&g, 0.8, 1.0, None).c_single * 1e9 * c.beta_b.cos()
+                        let c_single =
+                            iso6336(&g, defaults::ISO_C_M, defaults::ISO_C_R, None).c_single;
+                        c_single * 1e9 * c.beta_b.cos()
                     });
                     (unit * c.l_mean, String::new(), Some(c.eps_alpha))
                 }
@@ -622,7 +639,7 @@ fn helical_parts(
     let (unit, from) = match unit {
         Some(u) => (u, "given".to_string()),
         None => {
-            let cs = iso6336(g, 0.8, 1.0, None).c_single;
+            let cs = iso6336(g, defaults::ISO_C_M, defaults::ISO_C_R, None).c_single;
             (
                 cs * 1e9 * c.beta_b.cos(),
                 format!("ISO 6336-1 c' {} N/(mm um) x cos(beta_b)", number(cs)),

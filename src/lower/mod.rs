@@ -482,7 +482,7 @@ impl<'a> Lowerer<'a> {
         };
         let per = match it.get("elements_per_segment").map(|c| &c.value) {
             Some(Value::Int(n)) if *n >= 1 => *n as usize,
-            _ => 1,
+            _ => crate::schema::defaults::ELEMENTS_PER_SEGMENT,
         };
         let Some((material, beta)) = self.material(it) else {
             return;

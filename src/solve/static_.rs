@@ -296,7 +296,7 @@ fn load_shares(sys: &System, forces: &mut [MeshForce]) {
         let m = &g.meshes[i];
         let gr = g.nodes[m.nodes[1]].speed_ratio;
         (
-            m.kind.clone(),
+            m.kind,
             m.teeth,
             format!("{:.9e}", m.pinion_speed_ratio.abs()),
             format!("{:.9e}", gr.abs()),
