@@ -416,26 +416,7 @@ impl Checker {
                 return None;
             }
         };
-        let module_mismatch = (p.module - g.module).abs() > 1e-9 * p.module.max(g.module);
-        if module_mismatch {
-            let ps = self.prop_span(&pn, "module").unwrap_or(pdecl);
-            let gs = self.prop_span(&gn, "module").unwrap_or(gdecl);
-            self.push(
-                Diagnostic::error(
-                    codes::MODULE_MISMATCH,
-                    format!(
-                        "gears of mesh `{}` have different modules: {} and {}",
-                        m.name,
-                        quantity(p.module, Dim::LENGTH),
-                        quantity(g.module, Dim::LENGTH)
-                    ),
-                )
-                .primary(m.name_span, "in this mesh")
-                .secondary(ps, format!("module of `{pn}`"))
-                .secondary(gs, format!("module of `{gn}`"))
-                .help("meshing gears need the same (normal) module"),
-            );
-        }
+        let module_mismatch = self.module_rule(m, &p, &g, [pdecl, gdecl]);
         self.kind_angle_rules(m, &p, &g, kind, pdecl);
         self.backlash_rule(m);
         let mesh_in = MeshIn {
@@ -470,6 +451,39 @@ impl Checker {
             },
         );
         Some(mesh_in)
+    }
+
+    /// Meshing gears have the same (normal) module; whether they differ. `decls`: the
+    /// spans of both gears' declarations.
+    fn module_rule(
+        &mut self,
+        m: &ModelItem,
+        p: &GearGeometry,
+        g: &GearGeometry,
+        decls: [Span; 2],
+    ) -> bool {
+        let [pdecl, gdecl] = decls;
+        let mismatch = (p.module - g.module).abs() > 1e-9 * p.module.max(g.module);
+        if mismatch {
+            let ps = self.prop_span(&p.name, "module").unwrap_or(pdecl);
+            let gs = self.prop_span(&g.name, "module").unwrap_or(gdecl);
+            self.push(
+                Diagnostic::error(
+                    codes::MODULE_MISMATCH,
+                    format!(
+                        "gears of mesh `{}` have different modules: {} and {}",
+                        m.name,
+                        quantity(p.module, Dim::LENGTH),
+                        quantity(g.module, Dim::LENGTH)
+                    ),
+                )
+                .primary(m.name_span, "in this mesh")
+                .secondary(ps, format!("module of `{}`", p.name))
+                .secondary(gs, format!("module of `{}`", g.name))
+                .help("meshing gears need the same (normal) module"),
+            );
+        }
+        mismatch
     }
 
     /// Angles and properties that belong to one kind of mesh: the helix angle of helical
@@ -620,7 +634,7 @@ impl Checker {
     /// Spur, helical and internal pairs: parallel axes at the pitch-radius center distance
     /// (and the stated one), along the stated distribution angle.
     fn parallel_contact(&mut self, pl: &Placed<'_>, kind: PairKind) -> Option<V3> {
-        let (m, p, g, pn, gn, tol) = (pl.mesh, pl.p, pl.g, &pl.pn, &pl.gn, pl.tol);
+        let (m, p, g, pn, gn) = (pl.mesh, pl.p, pl.g, &pl.pn, &pl.gn);
         let (op, ap, og, ag) = pl.frames();
         let (rp, rg) = (p.pitch_radius, g.pitch_radius);
         if norm(cross(ap, ag)) > 1e-6 {
@@ -636,7 +650,45 @@ impl Checker {
             return None;
         }
         let d = perp(sub(og, op), ap);
-        let dist = norm(d);
+        self.center_distance_rules(pl, norm(d))?;
+        let internal_gear = g.kind.is_internal();
+        let internal_pinion = p.kind.is_internal();
+        let dhat = unit(d)?;
+        // A distribution angle on a parallel-axis mesh is the direction of the
+        // line of centres about the gear's axis (either way along it: a star
+        // gear's angle is the same whether it is the pinion or the gear).
+        if let Some(a) = m.si("angle") {
+            let measured = angle_about(d, ag);
+            let diff = (measured - a).rem_euclid(std::f64::consts::PI);
+            let diff = diff.min(std::f64::consts::PI - diff);
+            if diff > 0.5_f64.to_radians() {
+                let span = m.get("angle").map(|c| c.span).unwrap_or(m.name_span);
+                self.push(
+                    Diagnostic::error(codes::DISTRIBUTION_ANGLE, format!("distribution angle of `{}` is {}, but its line of centres lies at {} (or {})", m.name, quantity(a, Dim::ANGLE), quantity(measured, Dim::ANGLE), quantity((measured + std::f64::consts::PI) % (2.0 * std::f64::consts::PI), Dim::ANGLE)))
+                        .primary(span, "stated distribution angle")
+                        .secondary(pn.span, format!("`{}` placed here", p.name))
+                        .secondary(gn.span, format!("`{}` placed here", g.name))
+                        .help("make `angle` agree with the gear positions (measured counter-clockwise from x about the gear axis), or remove it"),
+                );
+                return None;
+            }
+        }
+        // External: c on the pinion toward the gear; internal: away from the ring center.
+        Some(if internal_gear {
+            add(op, scale(dhat, -rp))
+        } else if internal_pinion {
+            add(og, scale(dhat, rg))
+        } else {
+            add(op, scale(dhat, rp))
+        })
+    }
+
+    /// Parallel axes `dist` apart: the stated center distance, and the sum (external) or
+    /// difference (internal) of the pitch radii, within a tolerance that profile shifts
+    /// widen.
+    fn center_distance_rules(&mut self, pl: &Placed<'_>, dist: f64) -> Option<()> {
+        let (m, p, g, pn, gn, tol) = (pl.mesh, pl.p, pl.g, &pl.pn, &pl.gn, pl.tol);
+        let (rp, rg) = (p.pitch_radius, g.pitch_radius);
         let internal_gear = g.kind.is_internal();
         let internal_pinion = p.kind.is_internal();
         let expected = if internal_gear {
@@ -697,34 +749,7 @@ impl Checker {
             );
             return None;
         }
-        let dhat = unit(d)?;
-        // A distribution angle on a parallel-axis mesh is the direction of the
-        // line of centres about the gear's axis (either way along it: a star
-        // gear's angle is the same whether it is the pinion or the gear).
-        if let Some(a) = m.si("angle") {
-            let measured = angle_about(d, ag);
-            let diff = (measured - a).rem_euclid(std::f64::consts::PI);
-            let diff = diff.min(std::f64::consts::PI - diff);
-            if diff > 0.5_f64.to_radians() {
-                let span = m.get("angle").map(|c| c.span).unwrap_or(m.name_span);
-                self.push(
-                    Diagnostic::error(codes::DISTRIBUTION_ANGLE, format!("distribution angle of `{}` is {}, but its line of centres lies at {} (or {})", m.name, quantity(a, Dim::ANGLE), quantity(measured, Dim::ANGLE), quantity((measured + std::f64::consts::PI) % (2.0 * std::f64::consts::PI), Dim::ANGLE)))
-                        .primary(span, "stated distribution angle")
-                        .secondary(pn.span, format!("`{}` placed here", p.name))
-                        .secondary(gn.span, format!("`{}` placed here", g.name))
-                        .help("make `angle` agree with the gear positions (measured counter-clockwise from x about the gear axis), or remove it"),
-                );
-                return None;
-            }
-        }
-        // External: c on the pinion toward the gear; internal: away from the ring center.
-        Some(if internal_gear {
-            add(op, scale(dhat, -rp))
-        } else if internal_pinion {
-            add(og, scale(dhat, rg))
-        } else {
-            add(op, scale(dhat, rp))
-        })
+        Some(())
     }
 
     /// Face pairs: the pinion's axis meets the face gear's axis, at the face gear's pitch

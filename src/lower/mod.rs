@@ -221,6 +221,25 @@ pub(crate) struct Lowerer<'a> {
     pub(crate) index: BTreeMap<String, usize>,
 }
 
+/// A shaft as its elements are built from it: stations, split, material, sections, frame.
+struct ShaftLayout {
+    /// Station names and their positions along the axis.
+    stations: Vec<(String, f64)>,
+    /// Elements per segment.
+    per: usize,
+    material: Material,
+    /// Stiffness-proportional damping coefficient of the material.
+    beta: f64,
+    /// Section of each segment (`None` where it cannot be built).
+    sections: Vec<Option<ShaftSection>>,
+    /// Global position of the axis coordinate 0.
+    origin: [f64; 3],
+    axis: [f64; 3],
+    frame: Matrix3<f64>,
+    /// Signed speed of the shaft over the reference speed.
+    ratio: f64,
+}
+
 fn v3(a: [f64; 3]) -> Vector3<f64> {
     Vector3::new(a[0], a[1], a[2])
 }
@@ -276,13 +295,54 @@ impl<'a> Lowerer<'a> {
     fn run(&mut self) -> ElementGraph {
         let model = self.model;
         let mut elements = Vec::new();
-        // Nodes, in source order, with shaft elements.
+        self.nodes_and_shafts(&mut elements);
+        let bodies = self.bodies(&mut elements);
+        // Bearings, couplings.
+        for it in model.order.iter().filter_map(|n| model.items.get(n)) {
+            match it.kind.as_str() {
+                "bearing" => self.bearing(it, &mut elements),
+                "coupling" | "spline" => self.coupling(it, &bodies, &mut elements),
+                _ => {}
+            }
+        }
+        let meshes = self.meshes(&bodies, &mut elements);
+        let (torques, unbalances) = self.loads();
+        let kept = model.dofs();
+        if !kept.contains(&5) {
+            self.torques_without_spin(&torques);
+        }
+        let labels = (0..self.nodes.len())
+            .flat_map(|n| kept.iter().map(move |&d| (n, d)))
+            .collect();
+        let mi = model.model_item();
+        ElementGraph {
+            title: mi.and_then(|m| match m.get("title").map(|c| &c.value) {
+                Some(Value::Str(s)) => Some(s.clone()),
+                _ => None,
+            }),
+            nodes: std::mem::take(&mut self.nodes),
+            dofs: DofMap { kept, labels },
+            elements,
+            meshes,
+            bodies,
+            torques,
+            unbalances,
+            reference_speed: mi.and_then(|m| m.si("speed")),
+            reference: mi.and_then(|m| m.word("reference")).map(str::to_string),
+            warnings: std::mem::take(&mut self.warnings),
+        }
+    }
+
+    /// Nodes, in source order, with shaft elements; then the nodes no item declares in
+    /// order (in name order).
+    fn nodes_and_shafts(&mut self, elements: &mut Vec<Element>) {
+        let model = self.model;
         for name in &model.order {
             let Some(it) = model.items.get(name) else {
                 continue;
             };
             match it.kind.as_str() {
-                "shaft" => self.shaft(it, &mut elements),
+                "shaft" => self.shaft(it, elements),
                 "node" if !self.index.contains_key(&it.name) => {
                     self.make_node(&it.name, &it.name);
                 }
@@ -295,7 +355,12 @@ impl<'a> Lowerer<'a> {
                 self.make_node(name, &owner);
             }
         }
-        // Bodies.
+    }
+
+    /// Gears and disks as rigid rotors at their nodes; a lumped node takes the name of the
+    /// body it carries.
+    fn bodies(&mut self, elements: &mut Vec<Element>) -> Vec<Body> {
+        let model = self.model;
         let mut bodies = Vec::new();
         for it in model.order.iter().filter_map(|n| model.items.get(n)) {
             if it.kind != "gear" && it.kind != "disk" {
@@ -345,26 +410,22 @@ impl<'a> Lowerer<'a> {
                 teeth,
             });
         }
-        // Lumped nodes take the name of the body they carry.
         for b in &bodies {
             let n = &mut self.nodes[b.node];
             if n.owner == n.name && n.component == n.name {
                 n.component = b.name.clone();
             }
         }
-        // Bearings, couplings.
-        for it in model.order.iter().filter_map(|n| model.items.get(n)) {
-            match it.kind.as_str() {
-                "bearing" => self.bearing(it, &mut elements),
-                "coupling" | "spline" => self.coupling(it, &bodies, &mut elements),
-                _ => {}
-            }
-        }
-        // Meshes.
+        bodies
+    }
+
+    /// Meshes in source order, each with its stiffness (and damping) element.
+    fn meshes(&mut self, bodies: &[Body], elements: &mut Vec<Element>) -> Vec<MeshElement> {
+        let model = self.model;
         let mut meshes = Vec::new();
         for it in model.order.iter().filter_map(|n| model.items.get(n)) {
             if it.kind == "mesh" {
-                if let Some(m) = self.mesh(it, &bodies) {
+                if let Some(m) = self.mesh(it, bodies) {
                     elements.push(Element {
                         kind: ElementKind::Mesh,
                         name: it.name.clone(),
@@ -380,7 +441,12 @@ impl<'a> Lowerer<'a> {
                 }
             }
         }
-        // Loads.
+        meshes
+    }
+
+    /// Torques and unbalances on the nodes of their bodies.
+    fn loads(&mut self) -> (Vec<TorqueLoad>, Vec<UnbalanceLoad>) {
+        let model = self.model;
         let mut torques = Vec::new();
         let mut unbalances = Vec::new();
         for it in model.order.iter().filter_map(|n| model.items.get(n)) {
@@ -406,43 +472,25 @@ impl<'a> Lowerer<'a> {
                 _ => {}
             }
         }
-        let kept = model.dofs();
-        if !kept.contains(&5) {
-            for t in &torques {
-                if t.mean != 0.0 || t.amplitude != 0.0 {
-                    self.errors.push(
-                        Diagnostic::error(
-                            codes::UNSUPPORTED,
-                            format!(
-                                "torque `{}` acts on `rz`, which the model's `dofs` leave out",
-                                t.name
-                            ),
-                        )
-                        .primary(t.span, "this torque")
-                        .help("keep `rz` in `dofs`"),
-                    );
-                }
+        (torques, unbalances)
+    }
+
+    /// A torque acts on `rz`: in a model that leaves `rz` out it is an error.
+    fn torques_without_spin(&mut self, torques: &[TorqueLoad]) {
+        for t in torques {
+            if t.mean != 0.0 || t.amplitude != 0.0 {
+                self.errors.push(
+                    Diagnostic::error(
+                        codes::UNSUPPORTED,
+                        format!(
+                            "torque `{}` acts on `rz`, which the model's `dofs` leave out",
+                            t.name
+                        ),
+                    )
+                    .primary(t.span, "this torque")
+                    .help("keep `rz` in `dofs`"),
+                );
             }
-        }
-        let labels = (0..self.nodes.len())
-            .flat_map(|n| kept.iter().map(move |&d| (n, d)))
-            .collect();
-        let mi = model.model_item();
-        ElementGraph {
-            title: mi.and_then(|m| match m.get("title").map(|c| &c.value) {
-                Some(Value::Str(s)) => Some(s.clone()),
-                _ => None,
-            }),
-            nodes: std::mem::take(&mut self.nodes),
-            dofs: DofMap { kept, labels },
-            elements,
-            meshes,
-            bodies,
-            torques,
-            unbalances,
-            reference_speed: mi.and_then(|m| m.si("speed")),
-            reference: mi.and_then(|m| m.word("reference")).map(str::to_string),
-            warnings: std::mem::take(&mut self.warnings),
         }
     }
 
@@ -473,20 +521,43 @@ impl<'a> Lowerer<'a> {
     }
 
     fn shaft(&mut self, it: &ModelItem, elements: &mut Vec<Element>) {
+        let Some(sh) = self.shaft_layout(it) else {
+            return;
+        };
+        let mut prev: Option<usize> = None;
+        let mut count = 0;
+        for (si, (name, _)) in sh.stations.iter().enumerate() {
+            if si == 0 {
+                self.make_node(name, &it.name);
+                prev = self.index.get(name).copied();
+                continue;
+            }
+            // The segment ending at this station, with its interior nodes.
+            let Some(start) = prev else {
+                return;
+            };
+            match self.shaft_segment(it, &sh, si, start, &mut count, elements) {
+                Some(end) => prev = Some(end),
+                None => return,
+            }
+        }
+    }
+
+    /// What a shaft's elements are built from; `None` (with an error where the values are
+    /// wrong) when a part is missing.
+    fn shaft_layout(&mut self, it: &ModelItem) -> Option<ShaftLayout> {
         let stations: Vec<(String, f64)> = match it.get("stations").map(|c| &c.value) {
             Some(Value::Named(v)) => v
                 .iter()
                 .filter_map(|(n, c)| Some((n.clone(), c.si()?)))
                 .collect(),
-            _ => return,
+            _ => return None,
         };
         let per = match it.get("elements_per_segment").map(|c| &c.value) {
             Some(Value::Int(n)) if *n >= 1 => *n as usize,
             _ => crate::schema::defaults::ELEMENTS_PER_SEGMENT,
         };
-        let Some((material, beta)) = self.material(it) else {
-            return;
-        };
+        let (material, beta) = self.material(it)?;
         let sections: Vec<Option<ShaftSection>> = match (it.get("section"), it.get("sections")) {
             (Some(s), _) => vec![section(s); stations.len().saturating_sub(1)],
             (
@@ -496,11 +567,9 @@ impl<'a> Lowerer<'a> {
                     ..
                 }),
             ) => l.iter().map(section).collect(),
-            _ => return,
+            _ => return None,
         };
-        let Some(first) = stations.first() else {
-            return;
-        };
+        let first = stations.first()?;
         let origin = self.model.nodes.get(&first.0).map(|n| {
             let p = n.position;
             [
@@ -508,90 +577,105 @@ impl<'a> Lowerer<'a> {
                 p[1] - n.axis[1] * first.1,
                 p[2] - n.axis[2] * first.1,
             ]
-        });
-        let (Some(origin), Some(axis)) = (origin, self.model.nodes.get(&first.0).map(|n| n.axis))
-        else {
-            return;
-        };
+        })?;
+        let axis = self.model.nodes.get(&first.0).map(|n| n.axis)?;
         let frame = self.frame(axis);
         let ratio = self.ratio(&first.0);
-        let mut prev: Option<usize> = None;
-        let mut count = 0;
-        for (si, (name, s)) in stations.iter().enumerate() {
-            // Interior nodes of the segment ending at this station.
-            if si > 0 {
-                let (pname, ps) = &stations[si - 1];
-                let Some(Some(sec)) = sections.get(si - 1).copied() else {
-                    self.errors.push(
-                        Diagnostic::error(
-                            codes::ELEMENT,
-                            format!(
-                                "shaft `{}` has no usable section for segment {}",
-                                it.name, si
-                            ),
-                        )
-                        .primary(it.name_span, "in this shaft"),
-                    );
-                    return;
-                };
-                let len = (s - ps) / per as f64;
-                let el = match ShaftElement::new(len, sec, material) {
-                    Ok(e) => e,
-                    Err(e) => {
-                        self.err_item(it, e);
-                        return;
-                    }
-                };
-                let (m, k, g) = (
-                    dm(&to_global12(&el.mass(), &frame)),
-                    dm(&to_global12(&el.stiffness(), &frame)),
-                    dm(&(to_global12(&el.gyroscopic(), &frame) * ratio)),
-                );
-                let c = (beta > 0.0).then(|| dm(&to_global12(&el.damping(beta), &frame)));
-                for k_el in 0..per {
-                    let end = if k_el + 1 == per {
-                        self.make_node(name, &it.name);
-                        self.index[name]
-                    } else {
-                        let z = ps + len * (k_el + 1) as f64;
-                        let n = GraphNode {
-                            name: format!("{pname}.{}", k_el + 1),
-                            owner: it.name.clone(),
-                            component: it.name.clone(),
-                            position: [
-                                origin[0] + axis[0] * z,
-                                origin[1] + axis[1] * z,
-                                origin[2] + axis[2] * z,
-                            ],
-                            axis,
-                            frame,
-                            speed_ratio: ratio,
-                            span: it.name_span,
-                            interior: true,
-                        };
-                        self.add_node(n);
-                        self.nodes.len() - 1
-                    };
-                    let start = prev.expect("a previous node");
-                    elements.push(Element {
-                        kind: ElementKind::Shaft,
-                        name: format!("{}[{count}]", it.name),
-                        source: it.name.clone(),
-                        span: it.name_span,
-                        nodes: vec![start, end],
-                        m: Some(m.clone()),
-                        k: Some(k.clone()),
-                        c: c.clone(),
-                        g: (ratio != 0.0).then(|| g.clone()),
-                    });
-                    count += 1;
-                    prev = Some(end);
-                }
-            } else {
-                self.make_node(name, &it.name);
-                prev = self.index.get(name).copied();
+        Some(ShaftLayout {
+            stations,
+            per,
+            material,
+            beta,
+            sections,
+            origin,
+            axis,
+            frame,
+            ratio,
+        })
+    }
+
+    /// The elements of segment `si` (from station `si - 1`, node `start`), split into
+    /// `per` elements with interior nodes between them; the node it ends at, or `None`
+    /// after an error.
+    fn shaft_segment(
+        &mut self,
+        it: &ModelItem,
+        sh: &ShaftLayout,
+        si: usize,
+        start: usize,
+        count: &mut usize,
+        elements: &mut Vec<Element>,
+    ) -> Option<usize> {
+        let (name, s) = &sh.stations[si];
+        let (pname, ps) = &sh.stations[si - 1];
+        let (per, frame, ratio, origin, axis) = (sh.per, sh.frame, sh.ratio, sh.origin, sh.axis);
+        let Some(Some(sec)) = sh.sections.get(si - 1).copied() else {
+            self.errors.push(
+                Diagnostic::error(
+                    codes::ELEMENT,
+                    format!(
+                        "shaft `{}` has no usable section for segment {}",
+                        it.name, si
+                    ),
+                )
+                .primary(it.name_span, "in this shaft"),
+            );
+            return None;
+        };
+        let len = (s - ps) / per as f64;
+        let el = match ShaftElement::new(len, sec, sh.material) {
+            Ok(e) => e,
+            Err(e) => {
+                self.err_item(it, e);
+                return None;
             }
+        };
+        let (m, k, g) = (
+            dm(&to_global12(&el.mass(), &frame)),
+            dm(&to_global12(&el.stiffness(), &frame)),
+            dm(&(to_global12(&el.gyroscopic(), &frame) * ratio)),
+        );
+        let c = (sh.beta > 0.0).then(|| dm(&to_global12(&el.damping(sh.beta), &frame)));
+        let mut prev = start;
+        for k_el in 0..per {
+            let end = if k_el + 1 == per {
+                self.make_node(name, &it.name);
+                *self.index.get(name)?
+            } else {
+                let z = ps + len * (k_el + 1) as f64;
+                let n = GraphNode {
+                    name: format!("{pname}.{}", k_el + 1),
+                    owner: it.name.clone(),
+                    component: it.name.clone(),
+                    position: [
+                        origin[0] + axis[0] * z,
+                        origin[1] + axis[1] * z,
+                        origin[2] + axis[2] * z,
+                    ],
+                    axis,
+                    frame,
+                    speed_ratio: ratio,
+                    span: it.name_span,
+                    interior: true,
+                };
+                self.add_node(n);
+                self.nodes.len() - 1
+            };
+            elements.push(Element {
+                kind: ElementKind::Shaft,
+                name: format!("{}[{count}]", it.name),
+                source: it.name.clone(),
+                span: it.name_span,
+                nodes: vec![prev, end],
+                m: Some(m.clone()),
+                k: Some(k.clone()),
+                c: c.clone(),
+                g: (ratio != 0.0).then(|| g.clone()),
+            });
+            *count += 1;
+            prev = end;
         }
+        Some(prev)
     }
 
     fn bearing(&mut self, it: &ModelItem, elements: &mut Vec<Element>) {
