@@ -29,11 +29,11 @@ use nalgebra::{DMatrix, Vector3};
 
 use super::helical::HelicalMesh;
 use super::stiffness::{iso6336, PairGeometry};
-use super::{Body, ElementKind, Lowerer};
+use super::{Body, Lowerer};
 use crate::diagnostics::{codes, Diagnostic};
 use crate::elements::GearMesh;
 use crate::gear_kind::{Member, PairKind, PitchDirections};
-use crate::model::{ModelItem, Value};
+use crate::model::{GearGeometry, MeshGeometry, ModelItem, Value};
 use crate::schema::defaults;
 use crate::syntax::ast::Span;
 
@@ -184,6 +184,47 @@ fn closest_point(
     Some(p + a * t)
 }
 
+/// What the steps of lowering one mesh share: the mesh item, the checker's geometry of it,
+/// both gears (geometry and item) and their nodes, and the angles and pinion spin sign of
+/// the line of action.
+#[derive(Clone, Copy)]
+struct MeshPair<'m> {
+    it: &'m ModelItem,
+    geom: &'m MeshGeometry,
+    pg: &'m GearGeometry,
+    gg: &'m GearGeometry,
+    pitem: &'m ModelItem,
+    gitem: &'m ModelItem,
+    /// Pinion node, gear node.
+    np: usize,
+    ng: usize,
+    /// Normal pressure angle.
+    alpha: f64,
+    /// Helix or spiral angle; 0 for straight teeth.
+    lead_angle: f64,
+    /// The pinion's spin sign at the reference speed.
+    s: f64,
+}
+
+/// A mesh's coupling vector `H`, its line of action (when placed) and its moment arms.
+type MeshCoupling = ([f64; 12], Option<[f64; 3]>, [f64; 2]);
+
+/// Half backlash (m) of a mesh: half the total, or the half given; 0 without backlash.
+fn half_backlash(it: &ModelItem) -> f64 {
+    match it.get("backlash").map(|c| &c.value) {
+        Some(Value::Num(n)) => n.si / 2.0,
+        Some(Value::Call { args, .. }) => match (
+            args.get("half").and_then(|c| c.si()),
+            args.get("total").and_then(|c| c.si()),
+        ) {
+            (Some(h), _) => h,
+            (None, Some(t)) => t / 2.0,
+            _ => 0.0,
+        },
+        _ => 0.0,
+    }
+}
+
 impl Lowerer<'_> {
     fn mesh_error(&mut self, it: &ModelItem, msg: String, help: &str) {
         self.errors.push(
@@ -211,156 +252,31 @@ impl Lowerer<'_> {
             .and_then(|p| it.si(p))
             .unwrap_or(0.0);
         let ratio_p = self.nodes[np].speed_ratio;
-        let ref_sign = model
-            .model_item()
-            .and_then(|m| m.si("speed"))
-            .map(f64::signum)
-            .unwrap_or(1.0);
-        let s = {
-            let v = ratio_p * ref_sign;
-            if v == 0.0 {
-                1.0
-            } else {
-                v.signum()
-            }
+        let s = self.pinion_spin_sign(ratio_p);
+        let pair = MeshPair {
+            it,
+            geom,
+            pg,
+            gg,
+            pitem,
+            gitem,
+            np,
+            ng,
+            alpha,
+            lead_angle,
+            s,
         };
-        let (op, og) = (v3(self.nodes[np].position), v3(self.nodes[ng].position));
-        let (ap, ag) = (
-            self.nodes[np].frame.column(2).into_owned(),
-            self.nodes[ng].frame.column(2).into_owned(),
-        );
         let (h, n_out, arms) = match geom.contact_point {
-            Some(c) => {
-                let c = v3(c);
-                let Some(v) = unit(ap.cross(&(c - op)) * s) else {
-                    self.mesh_error(
-                        it,
-                        format!(
-                            "mesh `{}`: the contact point lies on the pinion axis",
-                            it.name
-                        ),
-                        "check the placement of the gears",
-                    );
-                    return None;
-                };
-                let (rho, lead_dir, hand_item) = match geom.kind.pitch_directions(pg.kind) {
-                    PitchDirections::Cone => {
-                        let apex = closest_point(op, ap, og, ag)?;
-                        let u = unit(c - apex)?;
-                        let mut nu = unit(v.cross(&u))?;
-                        if nu.dot(&perp(c - op, ap)) < 0.0 {
-                            nu = -nu;
-                        }
-                        let l = if u.dot(&ap) < 0.0 { -u } else { u };
-                        (nu, l, pitem)
-                    }
-                    PitchDirections::Cylinder {
-                        member: Member::Gear,
-                        sign,
-                    } => (unit(perp(c - og, ag))? * sign, ag, gitem),
-                    PitchDirections::Cylinder {
-                        member: Member::Pinion,
-                        sign,
-                    } => (unit(perp(c - op, ap))? * sign, ap, pitem),
-                };
-                let hand = if hand_item.word("hand") == Some("left") {
-                    -1.0
-                } else {
-                    1.0
-                };
-                let n = v * (alpha.cos() * lead_angle.cos()) + rho * alpha.sin()
-                    - lead_dir * (hand * s * lead_angle.sin() * alpha.cos());
-                let gm = match GearMesh::new(n, c, op, og) {
-                    Ok(g) => g,
-                    Err(e) => {
-                        self.mesh_error(
-                            it,
-                            format!("mesh `{}` cannot be built: {e}", it.name),
-                            "check the placement of the gears",
-                        );
-                        return None;
-                    }
-                };
-                let h = gm.coupling_vector();
-                let arms = gm
-                    .torsional_coupling(&ap, &ag)
-                    .map(|t| [t[0], t[1]])
-                    .unwrap_or([0.0; 2]);
-                let n = gm.line_of_action();
-                (std::array::from_fn(|i| h[i]), Some([n.x, n.y, n.z]), arms)
-            }
-            None => {
-                // Lever arm of the normal force about each axis: the base radius r_b
-                // (the gear's `force_arm`, or r_p cos alpha_t) times cos beta_b. With the
-                // derived r_b this is r_p cos alpha_n cos beta (cos a_n cos b = cos a_t cos b_b).
-                let alpha_t = (alpha.tan() / lead_angle.cos()).atan();
-                let cos_beta_b = (1.0 - (lead_angle.sin() * alpha.cos()).powi(2)).sqrt();
-                let base = |g: &crate::model::GearGeometry| {
-                    g.force_arm.unwrap_or(g.pitch_radius * alpha_t.cos())
-                };
-                let t1 = s * base(pg) * cos_beta_b;
-                let t2 = -geom.ratio.signum() * s * base(gg) * cos_beta_b;
-                let mut h = [0.0; 12];
-                for i in 0..3 {
-                    h[3 + i] = t1 * ap[i];
-                    h[9 + i] = t2 * ag[i];
-                }
-                if model.dofs().iter().any(|&d| d < 5) {
-                    self.warnings.push(
-                        Diagnostic::warning(codes::MESH_UNPLACED, format!("mesh `{}` joins gears without positions: it couples only their rotations", it.name))
-                            .primary(it.name_span, "no line of action in space")
-                            .help("give the gear nodes positions (or shafts) to couple their translations and tilts"),
-                    );
-                }
-                (h, None, [t1, t2])
-            }
+            Some(c) => self.placed_coupling(&pair, v3(c))?,
+            None => self.lumped_coupling(&pair),
         };
         let (mut k_mean, mut how, eps) =
             self.mean_stiffness(it, geom.kind, pg, gg, pitem, gitem)?;
-        let helical = match it.get("stiffness").map(|c| &c.value) {
-            Some(Value::Call { name, args }) if name == "helical_analytic" => {
-                let unit = args.get("unit_stiffness").and_then(|c| c.si());
-                let alpha_k = args
-                    .get("alpha_k")
-                    .and_then(|c| c.si())
-                    .unwrap_or(defaults::ALPHA_K);
-                let samples = args
-                    .get("samples")
-                    .and_then(|c| c.si())
-                    .unwrap_or(f64::from(defaults::HELICAL_SAMPLES));
-                if !(8.0..=65536.0).contains(&samples) {
-                    self.mesh_error(
-                        it,
-                        format!(
-                            "mesh `{}`: {samples} samples per mesh cycle for the analytic helical stiffness",
-                            it.name
-                        ),
-                        "give `samples` between 8 and 65536 (256 resolves the contact-line kinks well)",
-                    );
-                    return None;
-                }
-                let samples = samples as usize;
-                let g = self.pair_geometry(it, geom.kind, pg, gg, pitem, gitem);
-                let n = n_out.map(v3);
-                let (parts, text) =
-                    helical_parts(&g, pg.kind.is_internal(), n, ap, unit, alpha_k, samples);
-                k_mean = parts.k_l_mean();
-                how = text;
-                if !(k_mean.is_finite() && k_mean > 0.0) {
-                    self.mesh_error(
-                        it,
-                        format!(
-                            "mesh `{}`: the analytic helical stiffness has a mean of {k_mean} N/m",
-                            it.name
-                        ),
-                        "check the gear geometry: the pair needs a positive contact ratio",
-                    );
-                    return None;
-                }
-                Some(parts)
-            }
-            _ => None,
-        };
+        let helical = self.analytic_helical(&pair, n_out)?.map(|(parts, text)| {
+            k_mean = parts.k_l_mean();
+            how = text;
+            parts
+        });
         // The contact ratio also sets the pitch-point switch of friction (time response):
         // from the pair geometry when the stiffness model did not need it.
         let eps = eps.or_else(|| {
@@ -370,8 +286,250 @@ impl Lowerer<'_> {
                 .eps_alpha;
             (e.is_finite() && e > 0.0).then_some(e)
         });
-        // Damping: a coefficient, or c = 2 zeta sqrt(k m_e) with m_e = 1 / (t1^2/J1 + t2^2/J2).
-        let damping = match it.get("damping").map(|c| &c.value) {
+        let damping = self.mesh_damping(&pair, bodies, arms, k_mean)?;
+        let phase = match it.get("phase").map(|c| &c.value) {
+            Some(Value::Num(n)) => Some(n.si),
+            _ => None,
+        };
+        Some(MeshElement {
+            name: it.name.clone(),
+            pinion: pg.name.clone(),
+            gear: gg.name.clone(),
+            kind: geom.kind,
+            span: it.name_span,
+            nodes: [np, ng],
+            line_of_action: n_out,
+            contact: geom.contact_point,
+            h,
+            arms,
+            radii: [pg.pitch_radius, gg.pitch_radius],
+            k_mean,
+            stiffness_how: how,
+            damping,
+            half_backlash: half_backlash(it),
+            teeth: [pg.teeth, gg.teeth],
+            ratio: geom.ratio,
+            pinion_speed_ratio: ratio_p,
+            phase,
+            contact_ratio: eps,
+            helical,
+        })
+    }
+
+    /// The pinion's sense of rotation (`s` of the module docs): the sign of its speed at
+    /// the reference speed, positive when the model has no speed or the pinion stands.
+    fn pinion_spin_sign(&self, ratio_p: f64) -> f64 {
+        let ref_sign = self
+            .model
+            .model_item()
+            .and_then(|m| m.si("speed"))
+            .map(f64::signum)
+            .unwrap_or(1.0);
+        let v = ratio_p * ref_sign;
+        if v == 0.0 {
+            1.0
+        } else {
+            v.signum()
+        }
+    }
+
+    /// `H`, the line of action and the arms of a mesh whose checker placed its pitch point
+    /// at `c` (module docs, "Line of action").
+    fn placed_coupling(&mut self, pair: &MeshPair<'_>, c: Vector3<f64>) -> Option<MeshCoupling> {
+        let MeshPair {
+            it,
+            geom,
+            pg,
+            pitem,
+            gitem,
+            np,
+            ng,
+            alpha,
+            lead_angle,
+            s,
+            ..
+        } = *pair;
+        let (op, og) = (v3(self.nodes[np].position), v3(self.nodes[ng].position));
+        let (ap, ag) = (
+            self.nodes[np].frame.column(2).into_owned(),
+            self.nodes[ng].frame.column(2).into_owned(),
+        );
+        let Some(v) = unit(ap.cross(&(c - op)) * s) else {
+            self.mesh_error(
+                it,
+                format!(
+                    "mesh `{}`: the contact point lies on the pinion axis",
+                    it.name
+                ),
+                "check the placement of the gears",
+            );
+            return None;
+        };
+        let (rho, lead_dir, hand_item) = match geom.kind.pitch_directions(pg.kind) {
+            PitchDirections::Cone => {
+                let apex = closest_point(op, ap, og, ag)?;
+                let u = unit(c - apex)?;
+                let mut nu = unit(v.cross(&u))?;
+                if nu.dot(&perp(c - op, ap)) < 0.0 {
+                    nu = -nu;
+                }
+                let l = if u.dot(&ap) < 0.0 { -u } else { u };
+                (nu, l, pitem)
+            }
+            PitchDirections::Cylinder {
+                member: Member::Gear,
+                sign,
+            } => (unit(perp(c - og, ag))? * sign, ag, gitem),
+            PitchDirections::Cylinder {
+                member: Member::Pinion,
+                sign,
+            } => (unit(perp(c - op, ap))? * sign, ap, pitem),
+        };
+        let hand = if hand_item.word("hand") == Some("left") {
+            -1.0
+        } else {
+            1.0
+        };
+        let n = v * (alpha.cos() * lead_angle.cos()) + rho * alpha.sin()
+            - lead_dir * (hand * s * lead_angle.sin() * alpha.cos());
+        let gm = match GearMesh::new(n, c, op, og) {
+            Ok(g) => g,
+            Err(e) => {
+                self.mesh_error(
+                    it,
+                    format!("mesh `{}` cannot be built: {e}", it.name),
+                    "check the placement of the gears",
+                );
+                return None;
+            }
+        };
+        let h = gm.coupling_vector();
+        let arms = gm
+            .torsional_coupling(&ap, &ag)
+            .map(|t| [t[0], t[1]])
+            .unwrap_or([0.0; 2]);
+        let n = gm.line_of_action();
+        Some((std::array::from_fn(|i| h[i]), Some([n.x, n.y, n.z]), arms))
+    }
+
+    /// The torsional coupling of a mesh whose gears have no positions (module docs).
+    fn lumped_coupling(&mut self, pair: &MeshPair<'_>) -> MeshCoupling {
+        let MeshPair {
+            it,
+            geom,
+            pg,
+            gg,
+            np,
+            ng,
+            alpha,
+            lead_angle,
+            s,
+            ..
+        } = *pair;
+        let (ap, ag) = (
+            self.nodes[np].frame.column(2).into_owned(),
+            self.nodes[ng].frame.column(2).into_owned(),
+        );
+        // Lever arm of the normal force about each axis: the base radius r_b
+        // (the gear's `force_arm`, or r_p cos alpha_t) times cos beta_b. With the
+        // derived r_b this is r_p cos alpha_n cos beta (cos a_n cos b = cos a_t cos b_b).
+        let alpha_t = (alpha.tan() / lead_angle.cos()).atan();
+        let cos_beta_b = (1.0 - (lead_angle.sin() * alpha.cos()).powi(2)).sqrt();
+        let base =
+            |g: &crate::model::GearGeometry| g.force_arm.unwrap_or(g.pitch_radius * alpha_t.cos());
+        let t1 = s * base(pg) * cos_beta_b;
+        let t2 = -geom.ratio.signum() * s * base(gg) * cos_beta_b;
+        let mut h = [0.0; 12];
+        for i in 0..3 {
+            h[3 + i] = t1 * ap[i];
+            h[9 + i] = t2 * ag[i];
+        }
+        if self.model.dofs().iter().any(|&d| d < 5) {
+            self.warnings.push(
+                Diagnostic::warning(codes::MESH_UNPLACED, format!("mesh `{}` joins gears without positions: it couples only their rotations", it.name))
+                    .primary(it.name_span, "no line of action in space")
+                    .help("give the gear nodes positions (or shafts) to couple their translations and tilts"),
+            );
+        }
+        (h, None, [t1, t2])
+    }
+
+    /// Paper 003's parts of a `helical_analytic` mesh and their description; `Some(None)`
+    /// for other stiffness models, `None` after an error.
+    fn analytic_helical(
+        &mut self,
+        pair: &MeshPair<'_>,
+        n_out: Option<[f64; 3]>,
+    ) -> Option<Option<(HelicalParts, String)>> {
+        let MeshPair {
+            it,
+            geom,
+            pg,
+            gg,
+            pitem,
+            gitem,
+            np,
+            ..
+        } = *pair;
+        let Some(Value::Call { name, args }) = it.get("stiffness").map(|c| &c.value) else {
+            return Some(None);
+        };
+        if name != "helical_analytic" {
+            return Some(None);
+        }
+        let unit = args.get("unit_stiffness").and_then(|c| c.si());
+        let alpha_k = args
+            .get("alpha_k")
+            .and_then(|c| c.si())
+            .unwrap_or(defaults::ALPHA_K);
+        let samples = args
+            .get("samples")
+            .and_then(|c| c.si())
+            .unwrap_or(f64::from(defaults::HELICAL_SAMPLES));
+        if !(8.0..=65536.0).contains(&samples) {
+            self.mesh_error(
+                it,
+                format!(
+                    "mesh `{}`: {samples} samples per mesh cycle for the analytic helical stiffness",
+                    it.name
+                ),
+                "give `samples` between 8 and 65536 (256 resolves the contact-line kinks well)",
+            );
+            return None;
+        }
+        let samples = samples as usize;
+        let g = self.pair_geometry(it, geom.kind, pg, gg, pitem, gitem);
+        let n = n_out.map(v3);
+        let ap = self.nodes[np].frame.column(2).into_owned();
+        let (parts, text) = helical_parts(&g, pg.kind.is_internal(), n, ap, unit, alpha_k, samples);
+        let k_mean = parts.k_l_mean();
+        if !(k_mean.is_finite() && k_mean > 0.0) {
+            self.mesh_error(
+                it,
+                format!(
+                    "mesh `{}`: the analytic helical stiffness has a mean of {k_mean} N/m",
+                    it.name
+                ),
+                "check the gear geometry: the pair needs a positive contact ratio",
+            );
+            return None;
+        }
+        Some(Some((parts, text)))
+    }
+
+    /// Damping: a coefficient, or c = 2 zeta sqrt(k m_e) with m_e = 1 / (t1^2/J1 + t2^2/J2);
+    /// `None` after an error.
+    fn mesh_damping(
+        &mut self,
+        pair: &MeshPair<'_>,
+        bodies: &[Body],
+        arms: [f64; 2],
+        k_mean: f64,
+    ) -> Option<f64> {
+        let MeshPair {
+            it, pg, gg, np, ng, ..
+        } = *pair;
+        Some(match it.get("damping").map(|c| &c.value) {
             Some(Value::Num(n)) => n.si,
             Some(Value::Call { name, args }) if name == "ratio" => {
                 let zeta = args.get("zeta").and_then(|c| c.si()).unwrap_or(0.0);
@@ -399,46 +557,6 @@ impl Lowerer<'_> {
                 2.0 * zeta * (k_mean / inv).sqrt()
             }
             _ => 0.0,
-        };
-        let half_backlash = match it.get("backlash").map(|c| &c.value) {
-            Some(Value::Num(n)) => n.si / 2.0,
-            Some(Value::Call { args, .. }) => match (
-                args.get("half").and_then(|c| c.si()),
-                args.get("total").and_then(|c| c.si()),
-            ) {
-                (Some(h), _) => h,
-                (None, Some(t)) => t / 2.0,
-                _ => 0.0,
-            },
-            _ => 0.0,
-        };
-        let phase = match it.get("phase").map(|c| &c.value) {
-            Some(Value::Num(n)) => Some(n.si),
-            _ => None,
-        };
-        let _ = ElementKind::Mesh;
-        Some(MeshElement {
-            name: it.name.clone(),
-            pinion: pg.name.clone(),
-            gear: gg.name.clone(),
-            kind: geom.kind,
-            span: it.name_span,
-            nodes: [np, ng],
-            line_of_action: n_out,
-            contact: geom.contact_point,
-            h,
-            arms,
-            radii: [pg.pitch_radius, gg.pitch_radius],
-            k_mean,
-            stiffness_how: how,
-            damping,
-            half_backlash,
-            teeth: [pg.teeth, gg.teeth],
-            ratio: geom.ratio,
-            pinion_speed_ratio: ratio_p,
-            phase,
-            contact_ratio: eps,
-            helical,
         })
     }
 
