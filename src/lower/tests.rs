@@ -399,7 +399,7 @@ fn shipped_spiral_bevel_models_have_consistent_torsional_arms() {
         let built = crate::pipeline::build_path(&path, &Default::default(), None).unwrap();
         let g = &built.system.unwrap().graph;
         let me = &g.meshes[0];
-        assert_eq!(me.kind, "spiral_bevel");
+        assert_eq!(me.kind, crate::gear_kind::PairKind::SpiralBevel);
         assert!(me.line_of_action.is_none());
         assert!(
             (me.ratio + 23.0 / 65.0).abs() < 1e-12,
@@ -464,5 +464,58 @@ mesh m{i} {{ pinion = sun  gear = p{i}  stiffness = 3e8 N/m }}
     assert_eq!(
         system("node s { }"),
         system("node s { position = [0 mm, 0 mm, 0 mm] }")
+    );
+}
+
+#[test]
+fn fallback_defaults_are_the_numbers_the_checker_fills_in() {
+    // Lowering falls back on `schema::defaults` where a property is missing; the checker
+    // fills the schema's default text in. Both come from one literal each, so a mesh that
+    // gives none of them must hold exactly the fallback numbers.
+    use crate::schema::defaults;
+    let model = crate::compile(
+        "
+        node n1 { position = [0 mm, 0 mm, 0 mm] }
+        node n2 { position = [90 mm, 0 mm, 0 mm] }
+        gear g1 { at = n1 teeth = 20 module = 3 mm face_width = 30 mm mass = 1 kg polar_inertia = 1e-3 kg*m^2 }
+        gear g2 { at = n2 teeth = 40 module = 3 mm face_width = 30 mm mass = 2 kg polar_inertia = 4e-3 kg*m^2 }
+        mesh m { pinion = g1 gear = g2 stiffness = iso6336() }
+        shaft s { material = steel section = solid(d = 20 mm) stations = [a = 0 mm, b = 100 mm] }
+        material steel { E = 206 GPa nu = 0.3 rho = 7850 kg/m^3 }
+        ",
+    )
+    .map_err(|d| d.iter().map(|d| d.message.clone()).collect::<Vec<_>>())
+    .expect("checks");
+    let close = |got: Option<f64>, want: f64| {
+        let got = got.expect("the checker filled the default in");
+        assert!((got - want).abs() <= 1e-15 * want.abs(), "{got} vs {want}");
+    };
+    let mesh = &model.items["m"];
+    close(
+        mesh.si("pressure_angle"),
+        defaults::PRESSURE_ANGLE_DEG.to_radians(),
+    );
+    close(
+        mesh.si("shaft_angle"),
+        defaults::SHAFT_ANGLE_DEG.to_radians(),
+    );
+    let Some(crate::model::Value::Call { args, .. }) = mesh.get("stiffness").map(|c| &c.value)
+    else {
+        panic!("iso6336() is a call");
+    };
+    close(args.get("c_m").and_then(|c| c.si()), defaults::ISO_C_M);
+    close(args.get("c_r").and_then(|c| c.si()), defaults::ISO_C_R);
+    let gear = &model.items["g1"];
+    close(gear.si("addendum"), defaults::ADDENDUM);
+    close(gear.si("dedendum"), defaults::DEDENDUM);
+    close(gear.si("profile_shift"), defaults::PROFILE_SHIFT);
+    let shaft = &model.items["s"];
+    close(
+        shaft.si("elements_per_segment"),
+        defaults::ELEMENTS_PER_SEGMENT as f64,
+    );
+    assert_eq!(
+        model.gears["g1"].kind,
+        crate::gear_kind::GearKind::default()
     );
 }
