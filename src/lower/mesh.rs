@@ -29,10 +29,12 @@ use nalgebra::{DMatrix, Vector3};
 
 use super::helical::HelicalMesh;
 use super::stiffness::{iso6336, PairGeometry};
-use super::{Body, ElementKind, Lowerer};
+use super::{Body, Lowerer};
 use crate::diagnostics::{codes, Diagnostic};
 use crate::elements::GearMesh;
-use crate::model::{ModelItem, Value};
+use crate::gear_kind::{Member, PairKind, PitchDirections};
+use crate::model::{GearGeometry, MeshGeometry, ModelItem, Value};
+use crate::schema::defaults;
 use crate::syntax::ast::Span;
 
 /// A lowered mesh.
@@ -41,8 +43,7 @@ pub struct MeshElement {
     pub name: String,
     pub pinion: String,
     pub gear: String,
-    /// spur, helical, internal, face, bevel, spiral_bevel
-    pub kind: String,
+    pub kind: PairKind,
     pub span: Span,
     /// Pinion node, gear node.
     pub nodes: [usize; 2],
@@ -183,6 +184,47 @@ fn closest_point(
     Some(p + a * t)
 }
 
+/// What the steps of lowering one mesh share: the mesh item, the checker's geometry of it,
+/// both gears (geometry and item) and their nodes, and the angles and pinion spin sign of
+/// the line of action.
+#[derive(Clone, Copy)]
+struct MeshPair<'m> {
+    it: &'m ModelItem,
+    geom: &'m MeshGeometry,
+    pg: &'m GearGeometry,
+    gg: &'m GearGeometry,
+    pitem: &'m ModelItem,
+    gitem: &'m ModelItem,
+    /// Pinion node, gear node.
+    np: usize,
+    ng: usize,
+    /// Normal pressure angle.
+    alpha: f64,
+    /// Helix or spiral angle; 0 for straight teeth.
+    lead_angle: f64,
+    /// The pinion's spin sign at the reference speed.
+    s: f64,
+}
+
+/// A mesh's coupling vector `H`, its line of action (when placed) and its moment arms.
+type MeshCoupling = ([f64; 12], Option<[f64; 3]>, [f64; 2]);
+
+/// Half backlash (m) of a mesh: half the total, or the half given; 0 without backlash.
+fn half_backlash(it: &ModelItem) -> f64 {
+    match it.get("backlash").map(|c| &c.value) {
+        Some(Value::Num(n)) => n.si / 2.0,
+        Some(Value::Call { args, .. }) => match (
+            args.get("half").and_then(|c| c.si()),
+            args.get("total").and_then(|c| c.si()),
+        ) {
+            (Some(h), _) => h,
+            (None, Some(t)) => t / 2.0,
+            _ => 0.0,
+        },
+        _ => 0.0,
+    }
+}
+
 impl Lowerer<'_> {
     fn mesh_error(&mut self, it: &ModelItem, msg: String, help: &str) {
         self.errors.push(
@@ -201,166 +243,293 @@ impl Lowerer<'_> {
         let ng = *self.index.get(&gg.node)?;
         let pitem = model.items.get(&pg.name)?;
         let gitem = model.items.get(&gg.name)?;
-        let alpha = it.si("pressure_angle").unwrap_or(20f64.to_radians());
-        let lead_angle = match geom.kind.as_str() {
-            "spiral_bevel" => it.si("spiral_angle").unwrap_or(0.0),
-            "bevel" => 0.0,
-            _ => it.si("helix_angle").unwrap_or(0.0),
-        };
+        let alpha = it
+            .si("pressure_angle")
+            .unwrap_or(defaults::PRESSURE_ANGLE_DEG.to_radians());
+        let lead_angle = geom
+            .kind
+            .lead_angle_property()
+            .and_then(|p| it.si(p))
+            .unwrap_or(0.0);
         let ratio_p = self.nodes[np].speed_ratio;
-        let ref_sign = model
+        let s = self.pinion_spin_sign(ratio_p);
+        let pair = MeshPair {
+            it,
+            geom,
+            pg,
+            gg,
+            pitem,
+            gitem,
+            np,
+            ng,
+            alpha,
+            lead_angle,
+            s,
+        };
+        let (h, n_out, arms) = match geom.contact_point {
+            Some(c) => self.placed_coupling(&pair, v3(c))?,
+            None => self.lumped_coupling(&pair),
+        };
+        let (mut k_mean, mut how, eps) =
+            self.mean_stiffness(it, geom.kind, pg, gg, pitem, gitem)?;
+        let helical = self.analytic_helical(&pair, n_out)?.map(|(parts, text)| {
+            k_mean = parts.k_l_mean();
+            how = text;
+            parts
+        });
+        // The contact ratio also sets the pitch-point switch of friction (time response):
+        // from the pair geometry when the stiffness model did not need it.
+        let eps = eps.or_else(|| {
+            let e = self
+                .pair_geometry(it, geom.kind, pg, gg, pitem, gitem)
+                .contact()
+                .eps_alpha;
+            (e.is_finite() && e > 0.0).then_some(e)
+        });
+        let damping = self.mesh_damping(&pair, bodies, arms, k_mean)?;
+        let phase = match it.get("phase").map(|c| &c.value) {
+            Some(Value::Num(n)) => Some(n.si),
+            _ => None,
+        };
+        Some(MeshElement {
+            name: it.name.clone(),
+            pinion: pg.name.clone(),
+            gear: gg.name.clone(),
+            kind: geom.kind,
+            span: it.name_span,
+            nodes: [np, ng],
+            line_of_action: n_out,
+            contact: geom.contact_point,
+            h,
+            arms,
+            radii: [pg.pitch_radius, gg.pitch_radius],
+            k_mean,
+            stiffness_how: how,
+            damping,
+            half_backlash: half_backlash(it),
+            teeth: [pg.teeth, gg.teeth],
+            ratio: geom.ratio,
+            pinion_speed_ratio: ratio_p,
+            phase,
+            contact_ratio: eps,
+            helical,
+        })
+    }
+
+    /// The pinion's sense of rotation (`s` of the module docs): the sign of its speed at
+    /// the reference speed, positive when the model has no speed or the pinion stands.
+    fn pinion_spin_sign(&self, ratio_p: f64) -> f64 {
+        let ref_sign = self
+            .model
             .model_item()
             .and_then(|m| m.si("speed"))
             .map(f64::signum)
             .unwrap_or(1.0);
-        let s = {
-            let v = ratio_p * ref_sign;
-            if v == 0.0 {
-                1.0
-            } else {
-                v.signum()
-            }
-        };
+        let v = ratio_p * ref_sign;
+        if v == 0.0 {
+            1.0
+        } else {
+            v.signum()
+        }
+    }
+
+    /// `H`, the line of action and the arms of a mesh whose checker placed its pitch point
+    /// at `c` (module docs, "Line of action").
+    fn placed_coupling(&mut self, pair: &MeshPair<'_>, c: Vector3<f64>) -> Option<MeshCoupling> {
+        let MeshPair {
+            it,
+            geom,
+            pg,
+            pitem,
+            gitem,
+            np,
+            ng,
+            alpha,
+            lead_angle,
+            s,
+            ..
+        } = *pair;
         let (op, og) = (v3(self.nodes[np].position), v3(self.nodes[ng].position));
         let (ap, ag) = (
             self.nodes[np].frame.column(2).into_owned(),
             self.nodes[ng].frame.column(2).into_owned(),
         );
-        let (h, n_out, arms) = match geom.contact_point {
-            Some(c) => {
-                let c = v3(c);
-                let Some(v) = unit(ap.cross(&(c - op)) * s) else {
-                    self.mesh_error(
-                        it,
-                        format!(
-                            "mesh `{}`: the contact point lies on the pinion axis",
-                            it.name
-                        ),
-                        "check the placement of the gears",
-                    );
-                    return None;
-                };
-                let cylindrical = |k: &str| k != "face" && k != "bevel" && k != "spiral_bevel";
-                let (rho, lead_dir, hand_item) = match geom.kind.as_str() {
-                    "bevel" | "spiral_bevel" => {
-                        let apex = closest_point(op, ap, og, ag)?;
-                        let u = unit(c - apex)?;
-                        let mut nu = unit(v.cross(&u))?;
-                        if nu.dot(&perp(c - op, ap)) < 0.0 {
-                            nu = -nu;
-                        }
-                        let l = if u.dot(&ap) < 0.0 { -u } else { u };
-                        (nu, l, pitem)
-                    }
-                    "face" if !cylindrical(&pg.kind) => (-unit(perp(c - og, ag))?, ag, gitem),
-                    _ => {
-                        let sigma = if pg.kind == "internal" { -1.0 } else { 1.0 };
-                        (unit(perp(c - op, ap))? * sigma, ap, pitem)
-                    }
-                };
-                let hand = if hand_item.word("hand") == Some("left") {
-                    -1.0
-                } else {
-                    1.0
-                };
-                let n = v * (alpha.cos() * lead_angle.cos()) + rho * alpha.sin()
-                    - lead_dir * (hand * s * lead_angle.sin() * alpha.cos());
-                let gm = match GearMesh::new(n, c, op, og) {
-                    Ok(g) => g,
-                    Err(e) => {
-                        self.mesh_error(
-                            it,
-                            format!("mesh `{}` cannot be built: {e}", it.name),
-                            "check the placement of the gears",
-                        );
-                        return None;
-                    }
-                };
-                let h = gm.coupling_vector();
-                let arms = gm
-                    .torsional_coupling(&ap, &ag)
-                    .map(|t| [t[0], t[1]])
-                    .unwrap_or([0.0; 2]);
-                let n = gm.line_of_action();
-                (std::array::from_fn(|i| h[i]), Some([n.x, n.y, n.z]), arms)
+        let Some(v) = unit(ap.cross(&(c - op)) * s) else {
+            self.mesh_error(
+                it,
+                format!(
+                    "mesh `{}`: the contact point lies on the pinion axis",
+                    it.name
+                ),
+                "check the placement of the gears",
+            );
+            return None;
+        };
+        let (rho, lead_dir, hand_item) = match geom.kind.pitch_directions(pg.kind) {
+            PitchDirections::Cone => {
+                let apex = closest_point(op, ap, og, ag)?;
+                let u = unit(c - apex)?;
+                let mut nu = unit(v.cross(&u))?;
+                if nu.dot(&perp(c - op, ap)) < 0.0 {
+                    nu = -nu;
+                }
+                let l = if u.dot(&ap) < 0.0 { -u } else { u };
+                (nu, l, pitem)
             }
-            None => {
-                // Lever arm of the normal force about each axis: the base radius r_b
-                // (the gear's `force_arm`, or r_p cos alpha_t) times cos beta_b. With the
-                // derived r_b this is r_p cos alpha_n cos beta (cos a_n cos b = cos a_t cos b_b).
-                let alpha_t = (alpha.tan() / lead_angle.cos()).atan();
-                let cos_beta_b = (1.0 - (lead_angle.sin() * alpha.cos()).powi(2)).sqrt();
-                let base = |g: &crate::model::GearGeometry| {
-                    g.force_arm.unwrap_or(g.pitch_radius * alpha_t.cos())
-                };
-                let t1 = s * base(pg) * cos_beta_b;
-                let t2 = -geom.ratio.signum() * s * base(gg) * cos_beta_b;
-                let mut h = [0.0; 12];
-                for i in 0..3 {
-                    h[3 + i] = t1 * ap[i];
-                    h[9 + i] = t2 * ag[i];
-                }
-                if model.dofs().iter().any(|&d| d < 5) {
-                    self.warnings.push(
-                        Diagnostic::warning(codes::MESH_UNPLACED, format!("mesh `{}` joins gears without positions: it couples only their rotations", it.name))
-                            .primary(it.name_span, "no line of action in space")
-                            .help("give the gear nodes positions (or shafts) to couple their translations and tilts"),
-                    );
-                }
-                (h, None, [t1, t2])
+            PitchDirections::Cylinder {
+                member: Member::Gear,
+                sign,
+            } => (unit(perp(c - og, ag))? * sign, ag, gitem),
+            PitchDirections::Cylinder {
+                member: Member::Pinion,
+                sign,
+            } => (unit(perp(c - op, ap))? * sign, ap, pitem),
+        };
+        let hand = if hand_item.word("hand") == Some("left") {
+            -1.0
+        } else {
+            1.0
+        };
+        let n = v * (alpha.cos() * lead_angle.cos()) + rho * alpha.sin()
+            - lead_dir * (hand * s * lead_angle.sin() * alpha.cos());
+        let gm = match GearMesh::new(n, c, op, og) {
+            Ok(g) => g,
+            Err(e) => {
+                self.mesh_error(
+                    it,
+                    format!("mesh `{}` cannot be built: {e}", it.name),
+                    "check the placement of the gears",
+                );
+                return None;
             }
         };
-        let (mut k_mean, mut how, eps) =
-            self.mean_stiffness(it, geom.kind.as_str(), pg, gg, pitem, gitem)?;
-        let helical = match it.get("stiffness").map(|c| &c.value) {
-            Some(Value::Call { name, args }) if name == "helical_analytic" => {
-                let unit = args.get("unit_stiffness").and_then(|c| c.si());
-                let alpha_k = args.get("alpha_k").and_then(|c| c.si()).unwrap_or(0.8);
-                let samples = args.get("samples").and_then(|c| c.si()).unwrap_or(256.0);
-                if !(8.0..=65536.0).contains(&samples) {
-                    self.mesh_error(
-                        it,
-                        format!(
-                            "mesh `{}`: {samples} samples per mesh cycle for the analytic helical stiffness",
-                            it.name
-                        ),
-                        "give `samples` between 8 and 65536 (256 resolves the contact-line kinks well)",
-                    );
-                    return None;
-                }
-                let samples = samples as usize;
-                let g = self.pair_geometry(it, geom.kind.as_str(), pg, gg, pitem, gitem);
-                let n = n_out.map(v3);
-                let (parts, text) =
-                    helical_parts(&g, pg.kind == "internal", n, ap, unit, alpha_k, samples);
-                k_mean = parts.k_l_mean();
-                how = text;
-                if !(k_mean.is_finite() && k_mean > 0.0) {
-                    self.mesh_error(
-                        it,
-                        format!(
-                            "mesh `{}`: the analytic helical stiffness has a mean of {k_mean} N/m",
-                            it.name
-                        ),
-                        "check the gear geometry: the pair needs a positive contact ratio",
-                    );
-                    return None;
-                }
-                Some(parts)
-            }
-            _ => None,
+        let h = gm.coupling_vector();
+        let arms = gm
+            .torsional_coupling(&ap, &ag)
+            .map(|t| [t[0], t[1]])
+            .unwrap_or([0.0; 2]);
+        let n = gm.line_of_action();
+        Some((std::array::from_fn(|i| h[i]), Some([n.x, n.y, n.z]), arms))
+    }
+
+    /// The torsional coupling of a mesh whose gears have no positions (module docs).
+    fn lumped_coupling(&mut self, pair: &MeshPair<'_>) -> MeshCoupling {
+        let MeshPair {
+            it,
+            geom,
+            pg,
+            gg,
+            np,
+            ng,
+            alpha,
+            lead_angle,
+            s,
+            ..
+        } = *pair;
+        let (ap, ag) = (
+            self.nodes[np].frame.column(2).into_owned(),
+            self.nodes[ng].frame.column(2).into_owned(),
+        );
+        // Lever arm of the normal force about each axis: the base radius r_b
+        // (the gear's `force_arm`, or r_p cos alpha_t) times cos beta_b. With the
+        // derived r_b this is r_p cos alpha_n cos beta (cos a_n cos b = cos a_t cos b_b).
+        let alpha_t = (alpha.tan() / lead_angle.cos()).atan();
+        let cos_beta_b = (1.0 - (lead_angle.sin() * alpha.cos()).powi(2)).sqrt();
+        let base =
+            |g: &crate::model::GearGeometry| g.force_arm.unwrap_or(g.pitch_radius * alpha_t.cos());
+        let t1 = s * base(pg) * cos_beta_b;
+        let t2 = -geom.ratio.signum() * s * base(gg) * cos_beta_b;
+        let mut h = [0.0; 12];
+        for i in 0..3 {
+            h[3 + i] = t1 * ap[i];
+            h[9 + i] = t2 * ag[i];
+        }
+        if self.model.dofs().iter().any(|&d| d < 5) {
+            self.warnings.push(
+                Diagnostic::warning(codes::MESH_UNPLACED, format!("mesh `{}` joins gears without positions: it couples only their rotations", it.name))
+                    .primary(it.name_span, "no line of action in space")
+                    .help("give the gear nodes positions (or shafts) to couple their translations and tilts"),
+            );
+        }
+        (h, None, [t1, t2])
+    }
+
+    /// Paper 003's parts of a `helical_analytic` mesh and their description; `Some(None)`
+    /// for other stiffness models, `None` after an error.
+    fn analytic_helical(
+        &mut self,
+        pair: &MeshPair<'_>,
+        n_out: Option<[f64; 3]>,
+    ) -> Option<Option<(HelicalParts, String)>> {
+        let MeshPair {
+            it,
+            geom,
+            pg,
+            gg,
+            pitem,
+            gitem,
+            np,
+            ..
+        } = *pair;
+        let Some(Value::Call { name, args }) = it.get("stiffness").map(|c| &c.value) else {
+            return Some(None);
         };
-        // The contact ratio also sets the pitch-point switch of friction (time response):
-        // from the pair geometry when the stiffness model did not need it.
-        let eps = eps.or_else(|| {
-            let e = self
-                .pair_geometry(it, geom.kind.as_str(), pg, gg, pitem, gitem)
-                .contact()
-                .eps_alpha;
-            (e.is_finite() && e > 0.0).then_some(e)
-        });
-        // Damping: a coefficient, or c = 2 zeta sqrt(k m_e) with m_e = 1 / (t1^2/J1 + t2^2/J2).
-        let damping = match it.get("damping").map(|c| &c.value) {
+        if name != "helical_analytic" {
+            return Some(None);
+        }
+        let unit = args.get("unit_stiffness").and_then(|c| c.si());
+        let alpha_k = args
+            .get("alpha_k")
+            .and_then(|c| c.si())
+            .unwrap_or(defaults::ALPHA_K);
+        let samples = args
+            .get("samples")
+            .and_then(|c| c.si())
+            .unwrap_or(f64::from(defaults::HELICAL_SAMPLES));
+        if !(8.0..=65536.0).contains(&samples) {
+            self.mesh_error(
+                it,
+                format!(
+                    "mesh `{}`: {samples} samples per mesh cycle for the analytic helical stiffness",
+                    it.name
+                ),
+                "give `samples` between 8 and 65536 (256 resolves the contact-line kinks well)",
+            );
+            return None;
+        }
+        let samples = samples as usize;
+        let g = self.pair_geometry(it, geom.kind, pg, gg, pitem, gitem);
+        let n = n_out.map(v3);
+        let ap = self.nodes[np].frame.column(2).into_owned();
+        let (parts, text) = helical_parts(&g, pg.kind.is_internal(), n, ap, unit, alpha_k, samples);
+        let k_mean = parts.k_l_mean();
+        if !(k_mean.is_finite() && k_mean > 0.0) {
+            self.mesh_error(
+                it,
+                format!(
+                    "mesh `{}`: the analytic helical stiffness has a mean of {k_mean} N/m",
+                    it.name
+                ),
+                "check the gear geometry: the pair needs a positive contact ratio",
+            );
+            return None;
+        }
+        Some(Some((parts, text)))
+    }
+
+    /// Damping: a coefficient, or c = 2 zeta sqrt(k m_e) with m_e = 1 / (t1^2/J1 + t2^2/J2);
+    /// `None` after an error.
+    fn mesh_damping(
+        &mut self,
+        pair: &MeshPair<'_>,
+        bodies: &[Body],
+        arms: [f64; 2],
+        k_mean: f64,
+    ) -> Option<f64> {
+        let MeshPair {
+            it, pg, gg, np, ng, ..
+        } = *pair;
+        Some(match it.get("damping").map(|c| &c.value) {
             Some(Value::Num(n)) => n.si,
             Some(Value::Call { name, args }) if name == "ratio" => {
                 let zeta = args.get("zeta").and_then(|c| c.si()).unwrap_or(0.0);
@@ -388,46 +557,6 @@ impl Lowerer<'_> {
                 2.0 * zeta * (k_mean / inv).sqrt()
             }
             _ => 0.0,
-        };
-        let half_backlash = match it.get("backlash").map(|c| &c.value) {
-            Some(Value::Num(n)) => n.si / 2.0,
-            Some(Value::Call { args, .. }) => match (
-                args.get("half").and_then(|c| c.si()),
-                args.get("total").and_then(|c| c.si()),
-            ) {
-                (Some(h), _) => h,
-                (None, Some(t)) => t / 2.0,
-                _ => 0.0,
-            },
-            _ => 0.0,
-        };
-        let phase = match it.get("phase").map(|c| &c.value) {
-            Some(Value::Num(n)) => Some(n.si),
-            _ => None,
-        };
-        let _ = ElementKind::Mesh;
-        Some(MeshElement {
-            name: it.name.clone(),
-            pinion: pg.name.clone(),
-            gear: gg.name.clone(),
-            kind: geom.kind.clone(),
-            span: it.name_span,
-            nodes: [np, ng],
-            line_of_action: n_out,
-            contact: geom.contact_point,
-            h,
-            arms,
-            radii: [pg.pitch_radius, gg.pitch_radius],
-            k_mean,
-            stiffness_how: how,
-            damping,
-            half_backlash,
-            teeth: [pg.teeth, gg.teeth],
-            ratio: geom.ratio,
-            pinion_speed_ratio: ratio_p,
-            phase,
-            contact_ratio: eps,
-            helical,
         })
     }
 
@@ -437,7 +566,7 @@ impl Lowerer<'_> {
     fn pair_geometry(
         &self,
         it: &ModelItem,
-        kind: &str,
+        kind: PairKind,
         pg: &crate::model::GearGeometry,
         gg: &crate::model::GearGeometry,
         pitem: &ModelItem,
@@ -445,8 +574,10 @@ impl Lowerer<'_> {
     ) -> PairGeometry {
         let fw = |i: &ModelItem| i.si("face_width").unwrap_or(0.0);
         let (mut z1, mut z2) = (pg.teeth as f64, gg.teeth as f64);
-        if kind == "bevel" || kind == "spiral_bevel" {
-            let sigma = it.si("shaft_angle").unwrap_or(std::f64::consts::FRAC_PI_2);
+        if kind.is_bevel() {
+            let sigma = it
+                .si("shaft_angle")
+                .unwrap_or(defaults::SHAFT_ANGLE_DEG.to_radians());
             let d1 = pitem
                 .si("pitch_angle")
                 .unwrap_or_else(|| (sigma.sin() / (z2 / z1 + sigma.cos())).atan());
@@ -454,7 +585,7 @@ impl Lowerer<'_> {
             z1 /= d1.cos();
             z2 /= d2.cos();
         }
-        let pinion_internal = pg.kind == "internal";
+        let pinion_internal = pg.kind.is_internal();
         let (a, b) = if pinion_internal {
             (gitem, pitem)
         } else {
@@ -463,11 +594,11 @@ impl Lowerer<'_> {
         if pinion_internal {
             std::mem::swap(&mut z1, &mut z2);
         }
-        let helix = if kind == "helical"
-            || (kind == "internal" && it.si("helix_angle").unwrap_or(0.0) > 0.0)
+        let helix = if kind == PairKind::Helical
+            || (kind == PairKind::Internal && it.si("helix_angle").unwrap_or(0.0) > 0.0)
         {
             it.si("helix_angle").unwrap_or(0.0)
-        } else if kind == "spiral_bevel" {
+        } else if kind == PairKind::SpiralBevel {
             it.si("spiral_angle").unwrap_or(0.0)
         } else {
             0.0
@@ -476,35 +607,37 @@ impl Lowerer<'_> {
             module: pg.module,
             teeth: [z1, z2],
             shift: [
-                a.si("profile_shift").unwrap_or(0.0),
-                b.si("profile_shift").unwrap_or(0.0),
+                a.si("profile_shift").unwrap_or(defaults::PROFILE_SHIFT),
+                b.si("profile_shift").unwrap_or(defaults::PROFILE_SHIFT),
             ],
             addendum: [
-                a.si("addendum").unwrap_or(1.0),
-                b.si("addendum").unwrap_or(1.0),
+                a.si("addendum").unwrap_or(defaults::ADDENDUM),
+                b.si("addendum").unwrap_or(defaults::ADDENDUM),
             ],
-            dedendum: a.si("dedendum").unwrap_or(1.25),
-            pressure_angle: it.si("pressure_angle").unwrap_or(20f64.to_radians()),
+            dedendum: a.si("dedendum").unwrap_or(defaults::DEDENDUM),
+            pressure_angle: it
+                .si("pressure_angle")
+                .unwrap_or(defaults::PRESSURE_ANGLE_DEG.to_radians()),
             helix_angle: helix,
             face_width: fw(pitem).min(fw(gitem)),
             center_distance: it
                 .get("center_distance")
                 .filter(|c| !c.defaulted)
                 .and_then(|c| c.si()),
-            internal: kind == "internal",
+            internal: kind == PairKind::Internal,
         }
     }
 
     fn mean_stiffness(
         &mut self,
         it: &ModelItem,
-        kind: &str,
+        kind: PairKind,
         pg: &crate::model::GearGeometry,
         gg: &crate::model::GearGeometry,
         pitem: &ModelItem,
         gitem: &ModelItem,
     ) -> Option<(f64, String, Option<f64>)> {
-        let approx = if kind == "face" {
+        let approx = if kind == PairKind::Face {
             " (face gear approximated by the spur pair of the same tooth counts)"
         } else {
             ""
@@ -543,8 +676,8 @@ impl Lowerer<'_> {
                     let g = self.pair_geometry(it, kind, pg, gg, pitem, gitem);
                     let s = iso6336(
                         &g,
-                        arg(args, "c_m").unwrap_or(0.8),
-                        arg(args, "c_r").unwrap_or(1.0),
+                        arg(args, "c_m").unwrap_or(defaults::ISO_C_M),
+                        arg(args, "c_r").unwrap_or(defaults::ISO_C_R),
                         None,
                     );
                     (s.k_mean, format!("ISO 6336-1 method B: c' {} N/(mm um), eps_alpha {}, c_gamma_alpha {} N/(mm um) x b {} mm{approx}", crate::render::number(s.c_single), crate::render::number(s.eps_alpha), crate::render::number(s.c_gamma_alpha), crate::render::number(g.face_width * 1e3)), Some(s.eps_alpha))
@@ -555,7 +688,9 @@ impl Lowerer<'_> {
                     let g = self.pair_geometry(it, kind, pg, gg, pitem, gitem);
                     let c = g.contact();
                     let unit = arg(args, "unit_stiffness").unwrap_or_else(|| {
-                        iso6336(&g, 0.8, 1.0, None).c_single * 1e9 * c.beta_b.cos()
+                        let c_single =
+                            iso6336(&g, defaults::ISO_C_M, defaults::ISO_C_R, None).c_single;
+                        c_single * 1e9 * c.beta_b.cos()
                     });
                     (unit * c.l_mean, String::new(), Some(c.eps_alpha))
                 }
@@ -622,7 +757,7 @@ fn helical_parts(
     let (unit, from) = match unit {
         Some(u) => (u, "given".to_string()),
         None => {
-            let cs = iso6336(g, 0.8, 1.0, None).c_single;
+            let cs = iso6336(g, defaults::ISO_C_M, defaults::ISO_C_R, None).c_single;
             (
                 cs * 1e9 * c.beta_b.cos(),
                 format!("ISO 6336-1 c' {} N/(mm um) x cos(beta_b)", number(cs)),
