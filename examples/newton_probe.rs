@@ -10,7 +10,7 @@ fn main() {
     let (model, sys) = (b.model.expect("model"), b.system.expect("system"));
     for rpm in [500.0, 4000.0, 5500.0, 9500.0, 14000.0] {
         let w = rpm * std::f64::consts::TAU / 60.0;
-        let dm = gear::simulate::dynamic_model(&sys, &model, w).expect("dm");
+        let dm = gear::simulate::dynamic_model(&sys, w).expect("dm");
         let wm = dm.meshes[0].mesh_frequency;
         let h = std::f64::consts::TAU / wm / 100.0;
         let mut nm = Newmark::new(&dm.system, h, NewmarkParams::default()).expect("nm");

@@ -45,7 +45,7 @@ fn main() {
     for k in ks {
         let rpm = 100.0 + (15000.0 - 100.0) * k as f64 / (n - 1) as f64;
         let t0 = std::time::Instant::now();
-        let dm = simulate::dynamic_model(&sys, &model, rpm * std::f64::consts::TAU / 60.0)
+        let dm = simulate::dynamic_model(&sys, rpm * std::f64::consts::TAU / 60.0)
             .expect("dynamic model");
         let t1 = std::time::Instant::now();
         let start = state

@@ -935,20 +935,7 @@ fn simulate(
         Ok(s) => s,
         Err(c) => return c,
     };
-    // The model is needed for the mesh laws; it was checked already.
-    let model = match gear::check_path(
-        std::path::Path::new(path),
-        &gear::Options {
-            overrides: parse_overrides(set).unwrap_or_default(),
-        },
-    ) {
-        Ok((_, o)) => match o.model {
-            Some(m) => m,
-            None => return ExitCode::from(1),
-        },
-        Err(_) => return ExitCode::from(2),
-    };
-    let dm = match gear::simulate::dynamic_model(&sys, &model, sys.speed) {
+    let dm = match gear::simulate::dynamic_model(&sys, sys.speed) {
         Ok(d) => d,
         Err(d) => {
             if let Ok(text) = std::fs::read_to_string(path) {
@@ -957,7 +944,7 @@ fn simulate(
             return ExitCode::from(1);
         }
     };
-    let scales = match dimensionless.then(|| gear::simulate::dimensionless_scales(&dm, &model)) {
+    let scales = match dimensionless.then(|| gear::simulate::dimensionless_scales(&dm)) {
         Some(Err(d)) => {
             if let Ok(text) = std::fs::read_to_string(path) {
                 emit(path, &text, &[d], DiagFormat::Text);

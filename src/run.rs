@@ -155,7 +155,7 @@ pub fn run_analyses(
                     tolerance: b.si("tolerance").unwrap_or(1e-6),
                 };
                 let w = speed.unwrap_or(sys.speed);
-                crate::simulate::dynamic_model(sys, model, w)
+                crate::simulate::dynamic_model(sys, w)
                     .map_err(|d| d.first().map(|d| d.message.clone()).unwrap_or_default())
                     .and_then(|dm| {
                         // `transient_cycles = auto`: as `gear simulate --discard auto`, the

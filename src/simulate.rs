@@ -1,21 +1,16 @@
-//! Time response of a compiled model: the assembled system (`assemble::System`) turned
-//! into the nonlinear second-order system of `dynamics` — mesh laws from each mesh's
-//! stiffness, transmission error, damping and backlash; torques and unbalances as
+//! Time response of a compiled model: the assembled system (`assemble::System`) and its
+//! element graph turned into the nonlinear second-order system of `dynamics` — the mesh
+//! laws the lowering built (`lower::law`: stiffness, transmission error, phase, damping,
+//! backlash, friction) on the assembled coupling vectors; torques and unbalances as
 //! loads — integrated from the static equilibrium, with per-mesh statistics of the
-//! dynamic transmission error (DTE) over the last cycles.
+//! dynamic transmission error (DTE) over the last cycles. Nothing here reads the model.
 //!
 //! The mesh cycle that sets the time step is the mesh frequency of the first mesh
 //! (every mesh has its own frequency in its law). The DTE of a mesh is its deflection
 //! along the line of action, `delta = H . q - e(t)`, the argument of the force law.
 //!
-//! Mesh phase `auto`: a mesh whose pinion sits at distribution angle `gamma` around a
-//! central gear of `z` teeth starts its mesh cycle at `frac(z gamma / 2 pi)` of a
-//! cycle after the mesh at angle 0 — the tooth-passing offset of equally spaced or
-//! unequally spaced pinions (the planetary phasing rule of Parker and Lin). A mesh
-//! without a distribution angle has phase 0.
-//!
-//! Bearing and spline clearances and mesh friction: module `nonlinear` (its docs say
-//! what is modelled). Start state with clearances: the static solve is linear per
+//! Bearing and spline clearances: the graph's `clearances` (`lower::clearance` says what
+//! is modelled); mesh friction: `lower::law`. Start state with clearances: the static solve is linear per
 //! contact state, so each clearance enters it as one more piecewise-linear contact
 //! (like a mesh with backlash: no force inside the dead zone, `k (d -+ b)` outside), and
 //! the run starts from that equilibrium — the clearances taken up by the mean loads.
@@ -34,17 +29,16 @@
 use crate::assemble::{System, SystemMesh};
 use crate::diagnostics::{codes, Diagnostic};
 use crate::dynamics::{
-    Clearance, Coupling, DampingMode, DormandPrince, Mesh, MeshLaw, MeshScales, Newmark,
-    NewmarkParams, PeriodicTable, Rk4, Rk45Options, Rk4Options, Sampling, SecondOrderSystem, State,
-    Stiffness, TransmissionError,
+    Clearance, Coupling, DormandPrince, Mesh, MeshScales, Newmark, NewmarkParams, Rk4,
+    Rk45Options, Rk4Options, Sampling, SecondOrderSystem, State,
 };
-use crate::model::{Checked, Model, Value};
+use crate::lower::{ClearanceElement, ElementGraph, MeshDynamics, MeshElement};
 pub use crate::solve::SolverError;
+use crate::solve::static_::StaticResult;
+use crate::syntax::ast::Span;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::f64::consts::PI;
-
-mod nonlinear;
 
 /// What the dynamic system knows of each mesh, for the report.
 #[derive(Debug, Clone, Serialize)]
@@ -55,9 +49,12 @@ pub struct MeshInfo {
     pub half_backlash_m: f64,
     /// Static (mean-load) normal force, when the static solve gave one.
     pub static_force_n: Option<f64>,
+    /// Span of the mesh item's name (for diagnostics).
+    #[serde(skip)]
+    pub span: Span,
 }
 
-/// A bearing or spline clearance of the dynamic system (module `nonlinear`), for the
+/// A bearing or spline clearance of the dynamic system (`lower::clearance`), for the
 /// report. Its coordinate is `w . q` along the bearing axis, or the relative twist of a
 /// spline (times its radius when the clearance is a length).
 #[derive(Debug, Clone, Serialize)]
@@ -90,58 +87,45 @@ fn faer_to_na(m: &faer::Mat<f64>) -> DMatrix<f64> {
     DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
 }
 
-fn arg(args: &std::collections::BTreeMap<String, Checked>, k: &str) -> Option<f64> {
-    args.get(k).and_then(Checked::si)
-}
-
-fn list(args: &std::collections::BTreeMap<String, Checked>, k: &str) -> Vec<f64> {
-    match args.get(k).map(|c| &c.value) {
-        Some(Value::List(l)) => l.iter().filter_map(Checked::si).collect(),
-        _ => Vec::new(),
-    }
-}
-
-fn table(
-    model: &Model,
-    args: &std::collections::BTreeMap<String, Checked>,
-) -> Option<PeriodicTable> {
-    let file = match args.get("file").map(|c| &c.value) {
-        Some(Value::Str(f)) => f,
-        _ => return None,
-    };
-    let t = model.tables.get(file)?;
-    let pts: Vec<(f64, f64)> = t.x.iter().copied().zip(t.y.iter().copied()).collect();
-    PeriodicTable::new(&pts).ok()
-}
-
-/// One of the sampled parts of a `helical_analytic` mesh as a periodic table, times `scale`.
-fn helical_table(
-    me: &crate::lower::MeshElement,
-    part: impl Fn(&crate::lower::HelicalParts) -> &Vec<f64>,
-    scale: f64,
-) -> Option<Stiffness> {
-    let hp = me.helical.as_ref()?;
-    let v: Vec<f64> = part(hp).iter().map(|x| x * scale).collect();
-    PeriodicTable::uniform(&v).ok().map(Stiffness::Table)
-}
-
-/// Build the nonlinear system of `sys` at `speed` (rad/s, reference body).
-pub fn dynamic_model(
-    sys: &System,
-    model: &Model,
-    speed: f64,
-) -> Result<DynamicModel, Vec<Diagnostic>> {
+/// Build the nonlinear system of `sys` at `speed` (rad/s, reference body): the linear part
+/// without the meshes and clearances, the static start, the mesh laws of the element graph,
+/// the loads and the clearances.
+pub fn dynamic_model(sys: &System, speed: f64) -> Result<DynamicModel, Vec<Diagnostic>> {
     let sys = sys.at_speed(speed);
-    let n = sys.n();
+    let (m, c, k) = linear_part(&sys);
+    check_finite(&sys, &m, &c, &k)?;
+    let mut out = SecondOrderSystem::new(m, c, k).map_err(|e| {
+        vec![Diagnostic::error(
+            codes::ELEMENT,
+            format!("the dynamic system cannot be built: {e}"),
+        )]
+    })?;
+    let g = &sys.graph;
+    let stat = static_start(&sys);
+    let static_state = stat.as_ref().map(|r| start_state(g, r));
     let mut errors = Vec::new();
+    let meshes = add_meshes(&mut out, &sys, speed, stat.as_ref(), &mut errors);
+    add_loads(&mut out, g, &sys.f, speed);
+    let clearances = add_clearances(&mut out, &g.clearances, &mut errors);
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    Ok(DynamicModel {
+        system: out,
+        meshes,
+        clearances,
+        speed,
+        static_state,
+    })
+}
+
+/// `M`, `C + G(speed)` and `K` without the meshes' mean stiffness and damping and the
+/// clearances' linear stiffness: in the time response the mesh laws and clearances supply
+/// them (the clearances' damping stays, `lower::clearance`).
+fn linear_part(sys: &System) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let n = sys.n();
     let mut k = faer_to_na(&sys.k);
     let mut c = faer_to_na(&sys.c) + faer_to_na(&sys.g());
-    let specs = nonlinear::clearances(&sys, model, &mut errors);
-    // The assembled K and C carry each mesh's mean stiffness and damping; in the time
-    // response the mesh law supplies them. An entry that only the meshes filled is set
-    // to exactly zero (not left as round-off: the assembler built it through the node
-    // frames, in another order, so up to ~1e-13 of it remains), so that the pattern of the linear part is
-    // that of the shafts and bearings (the band ordering of Newmark depends on it).
     let mut removed_k = DMatrix::<f64>::zeros(n, n);
     let mut removed_c = DMatrix::<f64>::zeros(n, n);
     for me in &sys.meshes {
@@ -158,23 +142,35 @@ pub fn dynamic_model(
             }
         }
     }
-    // Clearances: their linear stiffness leaves K (their damping stays, module `nonlinear`).
-    for sp in &specs {
+    for cl in &sys.graph.clearances {
         for i in 0..n {
-            if sp.w[i] == 0.0 {
+            if cl.row[i] == 0.0 {
                 continue;
             }
             for j in 0..n {
-                let dk = sp.k * sp.w[i] * sp.w[j];
+                let dk = cl.stiffness * cl.row[i] * cl.row[j];
                 k[(i, j)] -= dk;
                 removed_k[(i, j)] += dk.abs();
             }
         }
     }
-    // Round-off left where only meshes contributed: the assembler built them through the
-    // node frames, in another order. Anything below 1e-12 of the geometric mean of the
-    // two diagonal entries (or of the mesh part removed there) is that residue, not a
-    // coupling, and is set to exactly zero.
+    clear_residue(&mut k, &mut c, &removed_k, &removed_c);
+    (faer_to_na(&sys.m), c, k)
+}
+
+/// An entry that only the meshes (or clearances) filled is set to exactly zero, not left as
+/// round-off: the assembler built it through the node frames, in another order, so up to
+/// ~1e-13 of it remains. The pattern of the linear part is then that of the shafts and
+/// bearings (the band ordering of Newmark depends on it). Anything below 1e-10 of the part
+/// removed there, or off the diagonal below 1e-12 of the geometric mean of the two diagonal
+/// entries (or of the part removed there), is that residue, not a coupling.
+fn clear_residue(
+    k: &mut DMatrix<f64>,
+    c: &mut DMatrix<f64>,
+    removed_k: &DMatrix<f64>,
+    removed_c: &DMatrix<f64>,
+) {
+    let n = k.nrows();
     let (dk, dc): (Vec<f64>, Vec<f64>) = (0..n).map(|i| (k[(i, i)].abs(), c[(i, i)].abs())).unzip();
     let cmax = c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     for j in 0..n {
@@ -198,16 +194,24 @@ pub fn dynamic_model(
             }
         }
     }
-    let m = faer_to_na(&sys.m);
-    // A property that overflows (a density of 1e303 kg/m^3) leaves an entry that is not
-    // finite: name the node whose items carry it, rather than the matrix alone.
+}
+
+/// A property that overflows (a density of 1e303 kg/m^3) leaves an entry that is not
+/// finite: name the node whose items carry it, rather than the matrix alone.
+fn check_finite(
+    sys: &System,
+    m: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Result<(), Vec<Diagnostic>> {
+    let n = sys.n();
     for (what, mat) in [
-        ("mass matrix", &m),
-        ("velocity matrix (damping and gyroscopic terms)", &c),
-        ("stiffness matrix", &k),
+        ("mass matrix", m),
+        ("velocity matrix (damping and gyroscopic terms)", c),
+        ("stiffness matrix", k),
     ] {
         if let Some(i) = (0..n).find(|&i| (0..n).any(|j| !mat[(i, j)].is_finite())) {
-            let node = &node_of_dof(&sys, i);
+            let node = &node_of_dof(sys, i);
             let mut d = Diagnostic::error(
                 codes::NOT_FINITE_MATRIX,
                 format!(
@@ -223,250 +227,75 @@ pub fn dynamic_model(
             return Err(vec![d]);
         }
     }
-    let mut out = match SecondOrderSystem::new(m, c, k) {
-        Ok(s) => s,
-        Err(e) => {
-            return Err(vec![Diagnostic::error(
-                codes::ELEMENT,
-                format!("the dynamic system cannot be built: {e}"),
-            )])
-        }
-    };
-    let g = &sys.graph;
-    // Static equilibrium (mean forces per mesh, and the start state). With clearances the
-    // static solve sees each as one more piecewise-linear contact (dead zone, no force
-    // inside it), so the start state has the clearances taken up by the mean loads.
-    let stat = if specs.is_empty() {
-        crate::solve::static_::static_solve(&sys).ok()
-    } else {
-        let mut s2 = sys.clone();
-        s2.meshes.extend(specs.iter().map(|sp| SystemMesh {
-            name: sp.name.clone(),
-            h: sp.w.clone(),
-            k: sp.k,
+    Ok(())
+}
+
+/// Static equilibrium under the mean loads (mean forces per mesh, and the start state).
+/// With clearances the static solve sees each as one more piecewise-linear contact (dead
+/// zone, no force inside it), so the start state has the clearances taken up by the mean
+/// loads.
+fn static_start(sys: &System) -> Option<StaticResult> {
+    let clearances = &sys.graph.clearances;
+    if clearances.is_empty() {
+        return crate::solve::static_::static_solve(sys).ok();
+    }
+    let mut with_clearances = sys.clone();
+    with_clearances
+        .meshes
+        .extend(clearances.iter().map(|cl| SystemMesh {
+            name: cl.name.clone(),
+            h: cl.row.clone(),
+            k: cl.stiffness,
             c: 0.0,
-            half_backlash: sp.half,
+            half_backlash: cl.half_clearance,
             tilt: None,
         }));
-        crate::solve::static_::static_solve(&s2).ok()
-    };
-    let static_state = stat.as_ref().map(|r| {
-        let mut q = vec![0.0; n];
-        for (i, (node, dof)) in g.dofs.labels.iter().enumerate() {
-            let d = &r.nodes[*node];
-            q[i] = if *dof < 3 {
-                d.translation_m[*dof]
-            } else {
-                d.rotation_rad[*dof - 3]
-            };
-        }
-        q
-    });
+    crate::solve::static_::static_solve(&with_clearances).ok()
+}
+
+/// The static deflection as a state vector on the system DOFs.
+fn start_state(g: &ElementGraph, r: &StaticResult) -> Vec<f64> {
+    let mut q = vec![0.0; g.dofs.len()];
+    for (i, (node, dof)) in g.dofs.labels.iter().enumerate() {
+        let d = &r.nodes[*node];
+        q[i] = if *dof < 3 {
+            d.translation_m[*dof]
+        } else {
+            d.rotation_rad[*dof - 3]
+        };
+    }
+    q
+}
+
+/// Every mesh of the element graph with its law (built by `lower::law`) on the assembled
+/// coupling vectors, at `speed`; a mesh whose law the time response cannot use is an error.
+fn add_meshes(
+    out: &mut SecondOrderSystem,
+    sys: &System,
+    speed: f64,
+    stat: Option<&StaticResult>,
+    errors: &mut Vec<Diagnostic>,
+) -> Vec<MeshInfo> {
+    let g = &sys.graph;
     let mut infos = Vec::new();
     for (me, sm) in g.meshes.iter().zip(&sys.meshes) {
-        let Some(item) = model.items.get(&me.name) else {
-            continue;
+        let dynamics = match &me.law {
+            Ok(d) => d,
+            Err(d) => {
+                errors.push(d.clone());
+                continue;
+            }
         };
-        let span = me.span;
         let pinion_speed = g.nodes[me.nodes[0]].speed_ratio * speed;
         let wm = pinion_speed.abs() * me.teeth[0] as f64;
-        let stiffness = match item.get("stiffness").map(|c| &c.value) {
-            Some(Value::Num(x)) => Stiffness::Constant(x.si),
-            Some(Value::Call { name, args }) => match name.as_str() {
-                "constant" => Stiffness::Constant(arg(args, "k").unwrap_or(me.k_mean)),
-                "harmonic" => {
-                    let mut a = list(args, "amplitudes");
-                    if let Some(a1) = arg(args, "amplitude") {
-                        a.insert(0, a1);
-                    }
-                    Stiffness::Harmonic {
-                        mean: arg(args, "mean").unwrap_or(me.k_mean),
-                        amplitudes: a,
-                        phases: list(args, "phases"),
-                    }
-                }
-                "fourier" => Stiffness::Fourier {
-                    k0: arg(args, "mean").unwrap_or(me.k_mean),
-                    a: list(args, "a"),
-                    b: list(args, "b"),
-                },
-                "rectangular" => {
-                    let (max, min) = (
-                        arg(args, "max").unwrap_or(me.k_mean),
-                        arg(args, "min").unwrap_or(me.k_mean),
-                    );
-                    // The contact ratio the lowering used for the mean (given or from
-                    // geometry), clamped to [1, 2] as the mean was. It is not rebuilt from
-                    // the mean: with `max = min` that is 0 / 0, and the wave is constant
-                    // whatever its contact ratio.
-                    let eps = arg(args, "contact_ratio")
-                        .or(me.contact_ratio)
-                        .map(|e| 1.0 + (e - 1.0).clamp(0.0, 1.0))
-                        .filter(|e| e.is_finite())
-                        .unwrap_or(1.0);
-                    Stiffness::Rectangular {
-                        max,
-                        min,
-                        contact_ratio: eps,
-                    }
-                }
-                "iso6336" => Stiffness::Iso6336 {
-                    mean: me.k_mean,
-                    fluctuation: arg(args, "fluctuation").unwrap_or(0.0),
-                },
-                "table" => match table(model, args) {
-                    Some(t) => Stiffness::Table(t),
-                    None => {
-                        errors.push(
-                            Diagnostic::error(
-                                codes::UNSUPPORTED,
-                                format!("mesh `{}`: its stiffness table was not loaded", me.name),
-                            )
-                            .primary(span, "in this mesh"),
-                        );
-                        continue;
-                    }
-                },
-                // Paper 003's analytic helical model: k_l(u) sampled over one cycle by the
-                // lowering (its moment and tilt parts are added below, with the backlash).
-                "helical_analytic" => match helical_table(me, |hp| &hp.k_l, 1.0) {
-                    Some(t) => t,
-                    None => {
-                        errors.push(
-                            Diagnostic::error(
-                                codes::ELEMENT,
-                                format!(
-                                    "mesh `{}`: its analytic helical stiffness has no samples",
-                                    me.name
-                                ),
-                            )
-                            .primary(span, "in this mesh"),
-                        );
-                        continue;
-                    }
-                },
-                _ => Stiffness::Constant(me.k_mean),
-            },
-            _ => Stiffness::Constant(me.k_mean),
-        };
-        let error = match item.get("error").map(|c| &c.value) {
-            Some(Value::Call { name, args }) => match name.as_str() {
-                "harmonic" => {
-                    let mut a = vec![arg(args, "amplitude").unwrap_or(0.0)];
-                    a.extend(list(args, "amplitudes"));
-                    let psi = arg(args, "phase").unwrap_or(0.0);
-                    // The phase is a shift of the whole error curve: n psi for harmonic n.
-                    let phases = (1..=a.len()).map(|n| n as f64 * psi).collect();
-                    TransmissionError::Harmonic {
-                        amplitudes: a,
-                        phases,
-                    }
-                }
-                "fourier" => TransmissionError::Fourier {
-                    e0: arg(args, "mean").unwrap_or(0.0),
-                    a: list(args, "a"),
-                    b: list(args, "b"),
-                },
-                "parabolic" => TransmissionError::Parabolic {
-                    amplitude: arg(args, "amplitude").unwrap_or(0.0),
-                },
-                "table" => match table(model, args) {
-                    Some(t) => TransmissionError::Table(t),
-                    None => TransmissionError::None,
-                },
-                _ => TransmissionError::None,
-            },
-            _ => TransmissionError::None,
-        };
-        let phase = match item.get("phase").map(|c| &c.value) {
-            Some(Value::Num(p)) => p.si,
-            _ => auto_phase(model, item),
-        };
-        let mut law = MeshLaw::new(wm, stiffness)
-            .with_phase(phase)
-            .with_error(error)
-            .with_damping(me.damping);
-        let (inside, back_k, back_phase) = match item.get("backlash").map(|c| &c.value) {
-            Some(Value::Call { args, .. }) => (
-                arg(args, "inside_ratio").unwrap_or(0.0),
-                arg(args, "back_stiffness"),
-                arg(args, "back_phase").unwrap_or(0.0),
-            ),
-            _ => (0.0, None, 0.0),
-        };
-        if me.half_backlash > 0.0 || item.get("backlash").is_some() {
-            law = law.with_backlash(me.half_backlash, inside);
-            // Damping in the gap is the model's choice (`gap_damping`): papers 001, 002
-            // and 004 write c delta' at all times, paper 000 multiplies it by lambda_0.
-            if item.word("gap_damping") == Some("off") {
-                law.damping_mode = DampingMode::InContact;
-            }
-        }
-        // Paper 003's moment and tilt parts: k_x = k_a / rho and k_g = k_t / rho^2 on the
-        // tilt coupling; the back side is the phase-shifted copy, scaled with the line part
-        // when `back_stiffness` gives its mean.
-        let tilt = match (&me.helical, &sm.tilt) {
-            (Some(hp), Some(st)) => {
-                let scale = back_k.map_or(1.0, |b| b / me.k_mean);
-                let r = hp.rho;
-                match (
-                    helical_table(me, |hp| &hp.k_a, 1.0 / r),
-                    helical_table(me, |hp| &hp.k_t, 1.0 / (r * r)),
-                ) {
-                    (Some(cross), Some(tilt)) => Some((
-                        crate::dynamics::TiltStiffness {
-                            cross,
-                            tilt,
-                            back_scale: scale,
-                        },
-                        st,
-                    )),
-                    _ => None,
-                }
-            }
-            _ => None,
-        };
-        let back_stiffness = match (&me.helical, back_k) {
-            (Some(_), Some(b)) => helical_table(me, |hp| &hp.k_l, b / me.k_mean),
-            (_, b) => b.map(Stiffness::Constant),
-        };
-        if back_k.is_some() || back_phase != 0.0 {
-            law = law.with_back_side(back_stiffness, back_phase);
-        }
-        let mut tilt_coupling = None;
-        if let Some((t, st)) = tilt {
-            law = law.with_tilt(t);
-            tilt_coupling = Some(Coupling::dense(&st.g));
-        }
-        let entries: Vec<(usize, f64)> =
-            sm.h.iter()
-                .enumerate()
-                .filter(|(_, v)| **v != 0.0)
-                .map(|(i, v)| (i, *v))
-                .collect();
-        let mut mesh = Mesh::new(me.name.clone(), Coupling::sparse(&entries), law);
-        if let Some(g) = tilt_coupling {
-            mesh = mesh.with_tilt(g);
-        }
-        let mu = item.si("friction").unwrap_or(0.0);
-        if mu > 0.0 {
-            match nonlinear::friction(&sys, model, me, mu, speed) {
-                Ok(f) => mesh = mesh.with_friction(f),
-                Err(d) => {
-                    errors.push(d);
-                    continue;
-                }
-            }
-        }
-        if let Err(e) = out.add_mesh(mesh) {
+        if let Err(e) = out.add_mesh(mesh_at_speed(me, sm, dynamics, wm, speed)) {
             errors.push(
                 Diagnostic::error(codes::ELEMENT, format!("mesh `{}`: {e}", me.name))
-                    .primary(span, "in this mesh"),
+                    .primary(me.span, "in this mesh"),
             );
             continue;
         }
         let static_force_n = stat
-            .as_ref()
             .and_then(|r| r.meshes.iter().find(|f| f.name == me.name))
             .map(|f| f.normal_force_n);
         infos.push(MeshInfo {
@@ -474,11 +303,44 @@ pub fn dynamic_model(
             mesh_frequency: wm,
             half_backlash_m: me.half_backlash,
             static_force_n,
+            span: me.span,
         });
     }
-    // Loads: the assembled mean load, harmonic torques, unbalances.
-    let mean: Vec<(usize, f64)> = sys
-        .f
+    infos
+}
+
+/// The dynamic mesh of `me`: its law at mesh frequency `wm`, on the assembled `H` (and tilt
+/// coupling `G`), with its friction oriented for `speed`.
+fn mesh_at_speed(
+    me: &MeshElement,
+    sm: &SystemMesh,
+    dynamics: &MeshDynamics,
+    wm: f64,
+    speed: f64,
+) -> Mesh {
+    let mut law = dynamics.law.clone();
+    law.mesh_frequency = wm;
+    let tilt_coupling = sm
+        .tilt
+        .as_ref()
+        .filter(|_| law.tilt.is_some())
+        .map(|st| Coupling::dense(&st.g));
+    if tilt_coupling.is_none() {
+        law.tilt = None;
+    }
+    let mut mesh = Mesh::new(me.name.clone(), Coupling::dense(&sm.h), law);
+    if let Some(g) = tilt_coupling {
+        mesh = mesh.with_tilt(g);
+    }
+    if let Some(f) = &dynamics.friction {
+        mesh = mesh.with_friction(f.at_speed(speed));
+    }
+    mesh
+}
+
+/// Loads: the assembled mean load `f`, harmonic torques, unbalances.
+fn add_loads(out: &mut SecondOrderSystem, g: &ElementGraph, f: &[f64], speed: f64) {
+    let mean: Vec<(usize, f64)> = f
         .iter()
         .enumerate()
         .filter(|(_, v)| **v != 0.0)
@@ -508,69 +370,41 @@ pub fn dynamic_model(
             out.load.add_unbalance(x, y, u.amount, w.abs(), u.phase);
         }
     }
-    let mut clearances = Vec::new();
-    for sp in &specs {
-        let entries: Vec<(usize, f64)> =
-            sp.w.iter()
-                .enumerate()
-                .filter(|(_, v)| **v != 0.0)
-                .map(|(i, v)| (i, *v))
-                .collect();
-        let cl = Clearance::new(
-            sp.name.clone(),
-            Coupling::sparse(&entries),
-            sp.k,
+}
+
+/// The clearances of the element graph as dynamic clearances (no damping of their own: the
+/// element's damping stays in `C`).
+fn add_clearances(
+    out: &mut SecondOrderSystem,
+    clearances: &[ClearanceElement],
+    errors: &mut Vec<Diagnostic>,
+) -> Vec<ClearanceInfo> {
+    let mut infos = Vec::new();
+    for cl in clearances {
+        let dynamic = Clearance::new(
+            cl.name.clone(),
+            Coupling::dense(&cl.row),
+            cl.stiffness,
             0.0,
-            sp.half,
-            sp.inside_ratio,
+            cl.half_clearance,
+            cl.inside_ratio,
         );
-        if let Err(e) = out.add_clearance(cl) {
-            let span = model
-                .items
-                .get(&sp.item)
-                .map(|i| i.name_span)
-                .unwrap_or_default();
+        if let Err(e) = out.add_clearance(dynamic) {
             errors.push(
-                Diagnostic::error(codes::ELEMENT, format!("clearance `{}`: {e}", sp.name))
-                    .primary(span, "in this item"),
+                Diagnostic::error(codes::ELEMENT, format!("clearance `{}`: {e}", cl.name))
+                    .primary(cl.span, "in this item"),
             );
             continue;
         }
-        clearances.push(ClearanceInfo {
-            name: sp.name.clone(),
-            item: sp.item.clone(),
-            unit: sp.unit,
-            half_clearance: sp.half,
-            stiffness: sp.k,
+        infos.push(ClearanceInfo {
+            name: cl.name.clone(),
+            item: cl.item.clone(),
+            unit: cl.unit,
+            half_clearance: cl.half_clearance,
+            stiffness: cl.stiffness,
         });
     }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
-    Ok(DynamicModel {
-        system: out,
-        meshes: infos,
-        clearances,
-        speed,
-        static_state,
-    })
-}
-
-/// `phase = auto` (module docs): the tooth-passing offset of the pinion's distribution
-/// angle on the central gear.
-fn auto_phase(model: &Model, mesh: &crate::model::ModelItem) -> f64 {
-    let Some(gamma) = mesh.si("angle") else {
-        return 0.0;
-    };
-    let Some(z) = mesh
-        .word("gear")
-        .and_then(|g| model.gears.get(g))
-        .map(|g| g.teeth as f64)
-    else {
-        return 0.0;
-    };
-    let cycles = z * gamma / (2.0 * PI);
-    2.0 * PI * (cycles - cycles.floor())
+    infos
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -1197,16 +1031,11 @@ fn largest_mesh(dm: &DynamicModel) -> String {
 /// The scales of the dimensionless form for `dm` (`MeshScales::for_single_mesh`: the
 /// only mesh's `omega_n = sqrt(k_m / m_e)` and half backlash), or a diagnostic (`E1004`)
 /// for a model with several meshes or a mesh without backlash.
-pub fn dimensionless_scales(dm: &DynamicModel, model: &Model) -> Result<MeshScales, Diagnostic> {
-    let span = |name: &str| model.items.get(name).map(|i| i.name_span);
+pub fn dimensionless_scales(dm: &DynamicModel) -> Result<MeshScales, Diagnostic> {
     let unsupported = |msg: String| Diagnostic::error(codes::UNSUPPORTED, msg);
     match dm.meshes.as_slice() {
         [m] if m.half_backlash_m > 0.0 => MeshScales::for_single_mesh(&dm.system).map_err(|e| {
-            let d = unsupported(format!("mesh `{}`: {e}", m.name));
-            match span(&m.name) {
-                Some(sp) => d.primary(sp, "this mesh"),
-                None => d,
-            }
+            unsupported(format!("mesh `{}`: {e}", m.name)).primary(m.span, "this mesh")
         }),
         [m] => {
             let d = unsupported(format!(
@@ -1214,10 +1043,7 @@ pub fn dimensionless_scales(dm: &DynamicModel, model: &Model) -> Result<MeshScal
                 m.name
             ))
             .help("give the mesh a `backlash`, or run without --dimensionless");
-            Err(match span(&m.name) {
-                Some(sp) => d.primary(sp, "no backlash"),
-                None => d,
-            })
+            Err(d.primary(m.span, "no backlash"))
         }
         ms => {
             let mut d = unsupported(format!(
@@ -1226,9 +1052,7 @@ pub fn dimensionless_scales(dm: &DynamicModel, model: &Model) -> Result<MeshScal
             ))
             .help("run without --dimensionless: the time and length scales of one mesh do not fit the others");
             for m in ms.iter().take(4) {
-                if let Some(sp) = span(&m.name) {
-                    d = d.secondary(sp, "a mesh");
-                }
+                d = d.secondary(m.span, "a mesh");
             }
             Err(d)
         }

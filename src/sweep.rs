@@ -482,13 +482,13 @@ fn auto_discard_over(
     let mut most = 0;
     for &v in vals {
         let mut owned = None;
-        let (sys, model, speed) = source.at(v, to_speed, &mut owned)?;
+        let (sys, _, speed) = source.at(v, to_speed, &mut owned)?;
         let at = format!(
             "at {} = {}",
             spec.param.name(),
             crate::render::number(spec.output_value(v))
         );
-        let Ok(dm) = simulate::dynamic_model(sys, model, speed) else {
+        let Ok(dm) = simulate::dynamic_model(sys, speed) else {
             // The step itself reports why the dynamic system cannot be built.
             continue;
         };
@@ -896,7 +896,7 @@ fn run_direction(
     type EndState = Option<(Vec<f64>, Vec<f64>)>;
     let compute = |i: usize, v: f64, start: EndState| -> Result<(Step, EndState), SweepError> {
         let mut owned = None;
-        let (sys, model, speed) = source.at(v, to_speed, &mut owned)?;
+        let (sys, _, speed) = source.at(v, to_speed, &mut owned)?;
         let fail = |m: String| {
             SweepError::Step(format!(
                 "{} sweep, step {} ({} = {}): {m}",
@@ -906,7 +906,7 @@ fn run_direction(
                 crate::render::number(out_value(v))
             ))
         };
-        let dm = simulate::dynamic_model(sys, model, speed).map_err(|e| {
+        let dm = simulate::dynamic_model(sys, speed).map_err(|e| {
             fail(
                 e.first()
                     .map(|d| d.message.clone())

@@ -146,7 +146,7 @@ fn helical_pair_time_response_follows_the_quasi_static_deflection() {
     );
     let (sys, model) = build(&path);
     let rpm = 100.0;
-    let dm = dynamic_model(&sys, &model, rpm * 2.0 * PI / 60.0).unwrap();
+    let dm = dynamic_model(&sys, rpm * 2.0 * PI / 60.0).unwrap();
     let opts = SimulateOptions {
         integrator: Integrator::Newmark,
         cycles: 8,
@@ -269,7 +269,7 @@ fn back_side_is_the_phase_shifted_copy_scaled_by_back_stiffness() {
         )],
     );
     let (sys, model) = build(&path);
-    let dm = dynamic_model(&sys, &model, 3000.0 * 2.0 * PI / 60.0).unwrap();
+    let dm = dynamic_model(&sys, 3000.0 * 2.0 * PI / 60.0).unwrap();
     let law = &dm.system.meshes[0].law;
     let hp = sys.graph.meshes[0].helical.as_ref().unwrap();
     let scale = 5e8 / sys.graph.meshes[0].k_mean;

@@ -209,7 +209,7 @@ fn pipeline(text: &str, stage: &Stage) -> Result<String, String> {
         reached.push("modes");
     }
     stage.enter("dynamic model");
-    if let Ok(dm) = gear::simulate::dynamic_model(&sys, &model, sys.speed) {
+    if let Ok(dm) = gear::simulate::dynamic_model(&sys, sys.speed) {
         let opts = gear::simulate::SimulateOptions {
             cycles: 2,
             keep_cycles: 1,

@@ -18,7 +18,7 @@ fn build(path: &Path) -> (gear::assemble::System, gear::model::Model) {
 }
 
 fn at_rpm(sys: &gear::assemble::System, model: &gear::model::Model, rpm: f64) -> DynamicModel {
-    dynamic_model(sys, model, rpm * 2.0 * PI / 60.0)
+    dynamic_model(sys, rpm * 2.0 * PI / 60.0)
         .unwrap_or_else(|d| panic!("{:?}", d.iter().map(|x| &x.message).collect::<Vec<_>>()))
 }
 
@@ -352,7 +352,7 @@ fn cli_json_shape() {
 fn split_torque_newmark_at_100_points_per_cycle() {
     let path = root().join("models/split_torque_face_gear.gear");
     let (sys, model) = build(&path);
-    let dm = dynamic_model(&sys, &model, sys.speed).unwrap();
+    let dm = dynamic_model(&sys, sys.speed).unwrap();
     let run = |ppc| {
         simulate(
             &dm,
@@ -388,7 +388,7 @@ fn split_torque_step_time() {
     use gear::dynamics::{Newmark, NewmarkParams, State};
     let path = root().join("models/split_torque_face_gear.gear");
     let (sys, model) = build(&path);
-    let dm = dynamic_model(&sys, &model, sys.speed).unwrap();
+    let dm = dynamic_model(&sys, sys.speed).unwrap();
     let period = 2.0 * PI / dm.meshes[0].mesh_frequency;
     let h = period / 100.0;
     let mut nm = Newmark::new(&dm.system, h, NewmarkParams::default()).unwrap();
@@ -648,7 +648,7 @@ fn dimensionless_output_scales_by_backlash_and_natural_frequency() {
         ..SimulateOptions::default()
     };
     let r = simulate(&dm, None, &opts).unwrap();
-    let scales = gear::simulate::dimensionless_scales(&dm, &model).unwrap();
+    let scales = gear::simulate::dimensionless_scales(&dm).unwrap();
     let mut d = r.clone();
     d.make_dimensionless(&scales);
     let b = 0.05e-3;
@@ -693,7 +693,7 @@ fn dimensionless_scales_of_the_helical_face_gear() {
     let h = s.meshes[0].coupling.to_dense(n);
     let me = 1.0 / (0..n).map(|i| h[i] * h[i] / s.mass[(i, i)]).sum::<f64>();
     let wn = (6e8 / me).sqrt(); // K_m = 6e8 N/m, the model's mean mesh stiffness
-    let scales = gear::simulate::dimensionless_scales(&dm, &model).unwrap();
+    let scales = gear::simulate::dimensionless_scales(&dm).unwrap();
     assert!((scales.omega_n - wn).abs() < 1e-9 * wn);
     assert!((scales.half_backlash - 50e-6).abs() < 1e-15);
 }
@@ -703,13 +703,13 @@ fn dimensionless_scales_of_the_helical_face_gear() {
 fn dimensionless_form_is_refused_with_a_diagnostic() {
     let (sys, model) = build(&root().join("models/gtf_star_gearbox.gear"));
     let dm = at_rpm(&sys, &model, 9000.0);
-    let e = gear::simulate::dimensionless_scales(&dm, &model).unwrap_err();
+    let e = gear::simulate::dimensionless_scales(&dm).unwrap_err();
     assert_eq!(e.code.0, "E1004");
     assert!(e.message.contains("exactly one mesh"), "{}", e.message);
     let path = linear_pair("// no backlash");
     let (sys, model) = build(&path);
     let dm = at_rpm(&sys, &model, 3000.0);
-    let e = gear::simulate::dimensionless_scales(&dm, &model).unwrap_err();
+    let e = gear::simulate::dimensionless_scales(&dm).unwrap_err();
     assert_eq!(e.code.0, "E1004");
     assert!(e.message.contains("no backlash"), "{}", e.message);
 }
@@ -797,7 +797,7 @@ fn rk45_last_step_on_a_friction_switch_terminates() {
         .unwrap();
     assert!(!b.has_errors(), "{:?}", b.diagnostics);
     let (sys, model) = (b.system.unwrap(), b.model.unwrap());
-    let dm = dynamic_model(&sys, &model, sys.speed).unwrap();
+    let dm = dynamic_model(&sys, sys.speed).unwrap();
     let o = SimulateOptions {
         integrator: Integrator::Rk45,
         cycles: 70,

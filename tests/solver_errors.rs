@@ -22,7 +22,7 @@ fn dynamic(rel: &str, set: &[(&str, &str)], speed: Option<f64>) -> DynamicModel 
     assert!(!built.has_errors(), "{rel}: {:?}", built.diagnostics);
     let (sys, model) = (built.system.unwrap(), built.model.unwrap());
     let w = speed.unwrap_or(sys.speed);
-    gear::simulate::dynamic_model(&sys, &model, w).unwrap()
+    gear::simulate::dynamic_model(&sys, w).unwrap()
 }
 
 fn short(integrator: Integrator, cycles: usize, tolerance: f64) -> SimulateOptions {
@@ -135,7 +135,7 @@ fn overflowing_density_names_the_node() {
     let model = out.model.unwrap();
     let graph = gear::lower::lower(&model).unwrap();
     let sys = gear::assemble::assemble(&graph, None).unwrap();
-    let Err(d) = gear::simulate::dynamic_model(&sys, &model, sys.speed) else {
+    let Err(d) = gear::simulate::dynamic_model(&sys, sys.speed) else {
         panic!("the overflowing density built a dynamic system");
     };
     assert_eq!(d[0].code, codes::NOT_FINITE_MATRIX, "{:?}", d);

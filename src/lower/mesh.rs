@@ -76,6 +76,8 @@ pub struct MeshElement {
     pub contact_ratio: Option<f64>,
     /// Paper 003's time-varying parts, for `helical_analytic`.
     pub helical: Option<HelicalParts>,
+    /// The time-response law (module `law`), or why the time response cannot use it.
+    pub law: Result<super::MeshDynamics, Diagnostic>,
 }
 
 /// The `helical_analytic` mesh over one cycle (paper 003; `docs/helical_mesh.md`): the
@@ -406,7 +408,7 @@ impl Lowerer<'_> {
             _ => None,
         };
         let _ = ElementKind::Mesh;
-        Some(MeshElement {
+        let mut me = MeshElement {
             name: it.name.clone(),
             pinion: pg.name.clone(),
             gear: gg.name.clone(),
@@ -428,7 +430,10 @@ impl Lowerer<'_> {
             phase,
             contact_ratio: eps,
             helical,
-        })
+            law: Ok(Default::default()),
+        };
+        me.law = self.mesh_law(it, &me);
+        Some(me)
     }
 
     /// Geometry of the pair for the ISO and contact-ratio models. Bevel gears use their virtual

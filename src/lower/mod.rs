@@ -21,7 +21,9 @@
 //! rotor and shaft element is scaled by its own node's signed speed ratio (`Model::node_ratios`),
 //! so `G(speed) = speed * G_unit`.
 
+pub mod clearance;
 pub mod helical;
+pub mod law;
 pub mod mesh;
 pub mod stiffness;
 
@@ -37,6 +39,8 @@ use crate::elements::{
 use crate::model::{Checked, Model, ModelItem, Value};
 use crate::syntax::ast::Span;
 
+pub use clearance::ClearanceElement;
+pub use law::{MeshDynamics, MeshFriction};
 pub use mesh::{HelicalParts, MeshElement};
 
 /// Names of the six node DOFs, in order.
@@ -174,6 +178,8 @@ pub struct ElementGraph {
     pub dofs: DofMap,
     pub elements: Vec<Element>,
     pub meshes: Vec<MeshElement>,
+    /// Bearing and spline clearances (module `clearance`), in item order.
+    pub clearances: Vec<ClearanceElement>,
     pub bodies: Vec<Body>,
     pub torques: Vec<TorqueLoad>,
     pub unbalances: Vec<UnbalanceLoad>,
@@ -204,6 +210,7 @@ pub fn lower(model: &Model) -> Result<ElementGraph, Vec<Diagnostic>> {
         warnings: Vec::new(),
         nodes: Vec::new(),
         index: BTreeMap::new(),
+        clearances: Vec::new(),
     };
     let graph = l.run();
     if l.errors.is_empty() {
@@ -219,6 +226,7 @@ pub(crate) struct Lowerer<'a> {
     pub(crate) warnings: Vec<Diagnostic>,
     pub(crate) nodes: Vec<GraphNode>,
     pub(crate) index: BTreeMap<String, usize>,
+    pub(crate) clearances: Vec<ClearanceElement>,
 }
 
 fn v3(a: [f64; 3]) -> Vector3<f64> {
@@ -437,6 +445,7 @@ impl<'a> Lowerer<'a> {
             dofs: DofMap { kept, labels },
             elements,
             meshes,
+            clearances: std::mem::take(&mut self.clearances),
             bodies,
             torques,
             unbalances,
@@ -638,6 +647,7 @@ impl<'a> Lowerer<'a> {
                 )
             }
         };
+        self.bearing_clearances(it, &nodes);
         elements.push(Element {
             kind: ElementKind::Bearing,
             name: it.name.clone(),
@@ -704,6 +714,7 @@ impl<'a> Lowerer<'a> {
                 km += to_global12(&rb.stiffness_between(), &r);
             }
         }
+        self.coupling_clearance(it, a, b);
         elements.push(Element {
             kind: ElementKind::Coupling,
             name: it.name.clone(),
