@@ -7,7 +7,7 @@ fn main() {
     let path = std::path::Path::new("models/split_torque_face_gear.gear");
     let b = gear::pipeline::build_path(path, &gear::check::Options { overrides: vec![] }, None)
         .expect("io");
-    let (model, sys) = (b.model.expect("model"), b.system.expect("system"));
+    let sys = b.system.expect("system");
     for rpm in [500.0, 4000.0, 5500.0, 9500.0, 14000.0] {
         let w = rpm * std::f64::consts::TAU / 60.0;
         let dm = gear::simulate::dynamic_model(&sys, w).expect("dm");

@@ -21,10 +21,7 @@ fn main() {
     let path = std::path::Path::new("models/split_torque_face_gear.gear");
     let b = gear::pipeline::build_path(path, &gear::check::Options { overrides: vec![] }, None)
         .expect("the shipped model reads");
-    let (model, sys) = (
-        b.model.expect("the shipped model checks"),
-        b.system.expect("the shipped model assembles"),
-    );
+    let sys = b.system.expect("the shipped model assembles");
     // The model's `speed_sweep` block: 100-15000 rpm in 400 values, 500 cycles of which
     // 100 are kept, 100 points per cycle, Newmark.
     let opts = SimulateOptions {

@@ -135,6 +135,8 @@ pub mod codes {
     pub const HAND_MISMATCH: Code = Code("E0720");
     pub const HAND_UNKNOWN: Code = Code("E0721");
     pub const CYCLE_COUNTS: Code = Code("E0722");
+    /// A bearing clearance form the time response cannot model (a circular gap).
+    pub const CLEARANCE_FORM: Code = Code("E0750");
     pub const TABLE_FILE: Code = Code("E0901");
     pub const NO_GROUND_PATH: Code = Code("W0801");
     pub const POWER_BALANCE: Code = Code("W0802");
@@ -226,6 +228,10 @@ pub mod codes {
             "helix or spiral hand neither given nor determined",
         ),
         (CYCLE_COUNTS, "cycle counts of an analysis that contradict"),
+        (
+            CLEARANCE_FORM,
+            "bearing clearance of a form that is not supported",
+        ),
         (TABLE_FILE, "table file missing or malformed"),
         (
             NO_GROUND_PATH,

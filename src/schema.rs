@@ -532,7 +532,7 @@ const SPLINE: &[Prop] = &[
     ),
 ];
 
-const MESH_STIFFNESS: &[Ctor] = &[
+pub(crate) const MESH_STIFFNESS: &[Ctor] = &[
     Ctor {
         name: "constant",
         args: &[req("k", ST, Range::Positive, "Mesh stiffness.")],

@@ -29,12 +29,12 @@
 use crate::assemble::{System, SystemMesh};
 use crate::diagnostics::{codes, Diagnostic};
 use crate::dynamics::{
-    Clearance, Coupling, DormandPrince, Mesh, MeshScales, Newmark, NewmarkParams, Rk4,
-    Rk45Options, Rk4Options, Sampling, SecondOrderSystem, State,
+    Clearance, Coupling, DormandPrince, Mesh, MeshScales, Newmark, NewmarkParams, Rk4, Rk45Options,
+    Rk4Options, Sampling, SecondOrderSystem, State,
 };
 use crate::lower::{ClearanceElement, ElementGraph, MeshDynamics, MeshElement};
-pub use crate::solve::SolverError;
 use crate::solve::static_::StaticResult;
+pub use crate::solve::SolverError;
 use crate::syntax::ast::Span;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;

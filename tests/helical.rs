@@ -144,7 +144,7 @@ fn helical_pair_time_response_follows_the_quasi_static_deflection() {
             ("param U =", "param U = 1e-9 g*mm"),
         ],
     );
-    let (sys, model) = build(&path);
+    let (sys, _) = build(&path);
     let rpm = 100.0;
     let dm = dynamic_model(&sys, rpm * 2.0 * PI / 60.0).unwrap();
     let opts = SimulateOptions {
@@ -268,7 +268,7 @@ fn back_side_is_the_phase_shifted_copy_scaled_by_back_stiffness() {
             "  backlash = backlash(total = backlash_total, back_phase = 180 deg, back_stiffness = 5e8 N/m)",
         )],
     );
-    let (sys, model) = build(&path);
+    let (sys, _) = build(&path);
     let dm = dynamic_model(&sys, 3000.0 * 2.0 * PI / 60.0).unwrap();
     let law = &dm.system.meshes[0].law;
     let hp = sys.graph.meshes[0].helical.as_ref().unwrap();

@@ -11,13 +11,13 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn build(path: &Path) -> (gear::assemble::System, gear::model::Model) {
+fn build(path: &Path) -> gear::assemble::System {
     let b = gear::pipeline::build_path(path, &gear::Options::default(), None).unwrap();
     assert!(!b.has_errors(), "{:?}", b.diagnostics);
-    (b.system.unwrap(), b.model.unwrap())
+    b.system.unwrap()
 }
 
-fn at_rpm(sys: &gear::assemble::System, model: &gear::model::Model, rpm: f64) -> DynamicModel {
+fn at_rpm(sys: &gear::assemble::System, rpm: f64) -> DynamicModel {
     dynamic_model(sys, rpm * 2.0 * PI / 60.0)
         .unwrap_or_else(|d| panic!("{:?}", d.iter().map(|x| &x.message).collect::<Vec<_>>()))
 }
@@ -82,9 +82,9 @@ fn sdof(dm: &DynamicModel) -> (f64, f64, f64) {
 fn linear_pair_harmonic_error_matches_closed_form() {
     let amp = 10e-6;
     let path = linear_pair("error = harmonic(amplitude = 10 um)");
-    let (sys, model) = build(&path);
+    let sys = build(&path);
     for rpm in [1500.0, 3000.0, 4500.0] {
-        let dm = at_rpm(&sys, &model, rpm);
+        let dm = at_rpm(&sys, rpm);
         let (m, k, c) = sdof(&dm);
         let w = dm.meshes[0].mesh_frequency;
         let x = m * w * w * amp / ((k - m * w * w).powi(2) + (c * w).powi(2)).sqrt();
@@ -127,8 +127,8 @@ fn linear_pair_harmonic_error_matches_closed_form() {
 #[test]
 fn static_equilibrium_start_has_no_transient() {
     let path = linear_pair("// no error");
-    let (sys, model) = build(&path);
-    let dm = at_rpm(&sys, &model, 3000.0);
+    let sys = build(&path);
+    let dm = at_rpm(&sys, 3000.0);
     let (_, k, _) = sdof(&dm);
     let opts = SimulateOptions {
         cycles: 50,
@@ -157,9 +157,9 @@ fn static_equilibrium_start_has_no_transient() {
 /// (Kahraman-Blankenship with Fourier stiffness and backlash), through the pipeline.
 #[test]
 fn newmark_and_rk45_agree_on_the_backlash_model() {
-    let (sys, model) = build(&root().join("models/kahraman_spur.gear"));
+    let sys = build(&root().join("models/kahraman_spur.gear"));
     for rpm in [2000.0, 3600.0] {
-        let dm = at_rpm(&sys, &model, rpm);
+        let dm = at_rpm(&sys, rpm);
         let run = |integrator, ppc| {
             simulate(
                 &dm,
@@ -198,7 +198,7 @@ struct Sweep {
 /// RMS DTE against speed, 500-4000 rpm, up then down, each speed started from the
 /// previous speed's end state (continuation, as paper 004, sec. 4). RK4 as the paper.
 fn kahraman_sweep(points: usize) -> Sweep {
-    let (sys, model) = build(&root().join("models/kahraman_spur.gear"));
+    let sys = build(&root().join("models/kahraman_spur.gear"));
     let rpm: Vec<f64> = (0..points)
         .map(|i| 500.0 + 3500.0 * i as f64 / (points - 1) as f64)
         .collect();
@@ -213,7 +213,7 @@ fn kahraman_sweep(points: usize) -> Sweep {
         let mut prev: Option<(Vec<f64>, Vec<f64>)> = None;
         let mut out = Vec::new();
         for s in order {
-            let dm = at_rpm(&sys, &model, s);
+            let dm = at_rpm(&sys, s);
             let start = prev.as_ref().map(|(q, v)| (q.as_slice(), v.as_slice()));
             let r = simulate(&dm, start, &opts).unwrap();
             out.push((r.meshes[0].rms_dte_m, r.meshes[0].contact.open));
@@ -351,7 +351,7 @@ fn cli_json_shape() {
 #[test]
 fn split_torque_newmark_at_100_points_per_cycle() {
     let path = root().join("models/split_torque_face_gear.gear");
-    let (sys, model) = build(&path);
+    let sys = build(&path);
     let dm = dynamic_model(&sys, sys.speed).unwrap();
     let run = |ppc| {
         simulate(
@@ -387,7 +387,7 @@ fn split_torque_newmark_at_100_points_per_cycle() {
 fn split_torque_step_time() {
     use gear::dynamics::{Newmark, NewmarkParams, State};
     let path = root().join("models/split_torque_face_gear.gear");
-    let (sys, model) = build(&path);
+    let sys = build(&path);
     let dm = dynamic_model(&sys, sys.speed).unwrap();
     let period = 2.0 * PI / dm.meshes[0].mesh_frequency;
     let h = period / 100.0;
@@ -491,8 +491,8 @@ fn clearance_deflection(dm: &DynamicModel, name: &str, q: &[f64]) -> f64 {
 #[test]
 fn spline_clearance_static_start_and_linear_equivalence() {
     let file = "models/gtf_star_gearbox.gear";
-    let (sys, model) = build(&root().join(file));
-    let dm = at_rpm(&sys, &model, 9000.0);
+    let sys = build(&root().join(file));
+    let dm = at_rpm(&sys, 9000.0);
     assert_eq!(dm.clearances.len(), 2);
     let q0 = dm.static_state.clone().unwrap();
     let d_in = clearance_deflection(&dm, "input_spline_joint", &q0);
@@ -505,8 +505,8 @@ fn spline_clearance_static_start_and_linear_equivalence() {
             .collect::<Vec<_>>()
             .join("\n")
     });
-    let (sys_l, model_l) = build(&lin_path);
-    let dm_l = at_rpm(&sys_l, &model_l, 9000.0);
+    let sys_l = build(&lin_path);
+    let dm_l = at_rpm(&sys_l, 9000.0);
     assert!(dm_l.clearances.is_empty());
     let opts = SimulateOptions {
         integrator: Integrator::Rk4,
@@ -542,8 +542,8 @@ fn spline_clearance_static_start_and_linear_equivalence() {
 #[test]
 fn bearing_clearance_static_start_is_offset_by_the_clearance() {
     let file = "models/helical_face_gear.gear";
-    let (sys, model) = build(&root().join(file));
-    let dm = at_rpm(&sys, &model, 9000.0);
+    let sys = build(&root().join(file));
+    let dm = at_rpm(&sys, 9000.0);
     let lin_path = model_variant(file, "hfg_linear_bearings", |t| {
         t.lines()
             .filter(|l| {
@@ -553,8 +553,8 @@ fn bearing_clearance_static_start_is_offset_by_the_clearance() {
             .collect::<Vec<_>>()
             .join("\n")
     });
-    let (sys_l, model_l) = build(&lin_path);
-    let dm_l = at_rpm(&sys_l, &model_l, 9000.0);
+    let sys_l = build(&lin_path);
+    let dm_l = at_rpm(&sys_l, 9000.0);
     assert_eq!(dm.clearances.len(), 6);
     let (q, ql) = (
         dm.static_state.clone().unwrap(),
@@ -595,10 +595,10 @@ fn spur_friction_torque_switches_at_the_pitch_point() {
             "  stiffness = 3e8 N/m\n  friction = 0.1\n",
         )
     });
-    let (sys, model) = build(&path);
-    let dm = at_rpm(&sys, &model, 3000.0);
-    let (sys0, model0) = build(&root().join("examples/spur_pair.gear"));
-    let dm0 = at_rpm(&sys0, &model0, 3000.0);
+    let sys = build(&path);
+    let dm = at_rpm(&sys, 3000.0);
+    let sys0 = build(&root().join("examples/spur_pair.gear"));
+    let dm0 = at_rpm(&sys0, 3000.0);
     let q = dm.static_state.clone().unwrap();
     let v = vec![0.0; q.len()];
     let wm = dm.meshes[0].mesh_frequency;
@@ -637,8 +637,8 @@ fn spur_friction_torque_switches_at_the_pitch_point() {
 /// (`sdof`: m_e = 1 / sum h_i^2 / m_i) — independently of `MeshScales`.
 #[test]
 fn dimensionless_output_scales_by_backlash_and_natural_frequency() {
-    let (sys, model) = build(&root().join("models/kahraman_spur.gear"));
-    let dm = at_rpm(&sys, &model, 3000.0);
+    let sys = build(&root().join("models/kahraman_spur.gear"));
+    let dm = at_rpm(&sys, 3000.0);
     let (me, k, _) = sdof(&dm);
     let wn = (k / me).sqrt();
     let opts = SimulateOptions {
@@ -679,8 +679,8 @@ fn dimensionless_output_scales_by_backlash_and_natural_frequency() {
 /// rotations and the pitch radii, so the model's `Omega` and this frequency ratio differ).
 #[test]
 fn dimensionless_scales_of_the_helical_face_gear() {
-    let (sys, model) = build(&root().join("models/helical_face_gear.gear"));
-    let dm = at_rpm(&sys, &model, 9000.0);
+    let sys = build(&root().join("models/helical_face_gear.gear"));
+    let dm = at_rpm(&sys, 9000.0);
     let s = &dm.system;
     let n = s.ndof();
     for i in 0..n {
@@ -701,14 +701,14 @@ fn dimensionless_scales_of_the_helical_face_gear() {
 /// Multi-mesh models and meshes without backlash have no dimensionless form: E1004.
 #[test]
 fn dimensionless_form_is_refused_with_a_diagnostic() {
-    let (sys, model) = build(&root().join("models/gtf_star_gearbox.gear"));
-    let dm = at_rpm(&sys, &model, 9000.0);
+    let sys = build(&root().join("models/gtf_star_gearbox.gear"));
+    let dm = at_rpm(&sys, 9000.0);
     let e = gear::simulate::dimensionless_scales(&dm).unwrap_err();
     assert_eq!(e.code.0, "E1004");
     assert!(e.message.contains("exactly one mesh"), "{}", e.message);
     let path = linear_pair("// no backlash");
-    let (sys, model) = build(&path);
-    let dm = at_rpm(&sys, &model, 3000.0);
+    let sys = build(&path);
+    let dm = at_rpm(&sys, 3000.0);
     let e = gear::simulate::dimensionless_scales(&dm).unwrap_err();
     assert_eq!(e.code.0, "E1004");
     assert!(e.message.contains("no backlash"), "{}", e.message);
@@ -796,7 +796,7 @@ fn rk45_last_step_on_a_friction_switch_terminates() {
     let b = gear::pipeline::build_path(&root().join("models/helical_face_gear.gear"), &opts, None)
         .unwrap();
     assert!(!b.has_errors(), "{:?}", b.diagnostics);
-    let (sys, model) = (b.system.unwrap(), b.model.unwrap());
+    let sys = b.system.unwrap();
     let dm = dynamic_model(&sys, sys.speed).unwrap();
     let o = SimulateOptions {
         integrator: Integrator::Rk45,
@@ -838,8 +838,8 @@ fn rectangular_stiffness_with_max_equal_to_min_is_the_constant_law() {
         ..SimulateOptions::default()
     };
     let rms = |path: &Path| {
-        let (sys, model) = build(path);
-        let dm = at_rpm(&sys, &model, 3000.0);
+        let sys = build(path);
+        let dm = at_rpm(&sys, 3000.0);
         simulate(&dm, None, &opts).unwrap().meshes[0].rms_dte_m
     };
     let (a, b) = (rms(&constant), rms(&rectangular));

@@ -20,7 +20,7 @@ fn dynamic(rel: &str, set: &[(&str, &str)], speed: Option<f64>) -> DynamicModel 
     };
     let built = gear::pipeline::build_path(&root().join(rel), &opts, speed).unwrap();
     assert!(!built.has_errors(), "{rel}: {:?}", built.diagnostics);
-    let (sys, model) = (built.system.unwrap(), built.model.unwrap());
+    let sys = built.system.unwrap();
     let w = speed.unwrap_or(sys.speed);
     gear::simulate::dynamic_model(&sys, w).unwrap()
 }

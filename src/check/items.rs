@@ -29,7 +29,10 @@ impl Checker {
             match it.kind.as_str() {
                 "material" => self.material_rules(&it),
                 "disk" | "gear" => self.body_rules(&it),
-                "bearing" => self.two_nodes(&it, "at", "to"),
+                "bearing" => {
+                    self.two_nodes(&it, "at", "to");
+                    self.clearance_form_rule(&it);
+                }
                 "coupling" | "spline" => self.coupling_rules(&it),
                 "torque" => self.exclusive(&it, "frequency", "order"),
                 "analysis" => self.analysis_rules(&it),
@@ -457,6 +460,41 @@ impl Checker {
                 );
             }
         }
+    }
+
+    /// A circular radial clearance (`clearance_form = radial`, the default) is a
+    /// two-dimensional law the time response does not model (`lower::clearance`). It is
+    /// refused where it would act: a positive clearance on a bearing with radial stiffness
+    /// in a model that keeps `x` or `y`.
+    fn clearance_form_rule(&mut self, it: &ModelItem) {
+        let Some(c) = it
+            .get("clearance")
+            .filter(|c| c.si().is_some_and(|v| v > 0.0))
+        else {
+            return;
+        };
+        let form = it.get("clearance_form");
+        let radial_stiffness = ["kx", "ky"]
+            .iter()
+            .any(|k| it.si(k).is_some_and(|v| v > 0.0));
+        let lateral = self.model.dofs().iter().any(|&d| d < 2);
+        if form.and_then(Checked::word) == Some("per_axis") || !radial_stiffness || !lateral {
+            return;
+        }
+        let mut d = Diagnostic::error(
+            codes::CLEARANCE_FORM,
+            format!(
+                "bearing `{}` has a circular (radial) clearance, which the time response does not model",
+                it.name
+            ),
+        )
+        .primary(c.span, "circular gap");
+        if let Some(f) = form.filter(|f| !f.defaulted) {
+            d = d.secondary(f.span, "`radial` here");
+        }
+        self.push(d.help(
+            "write `clearance_form = per_axis` for a dead zone along x and along y (paper 001)",
+        ));
     }
 
     fn coupling_rules(&mut self, it: &ModelItem) {

@@ -69,7 +69,12 @@ pub(super) fn projection(frame: &Matrix3<f64>, kept: &[usize]) -> DMatrix<f64> {
 
 /// Rows of a local deformation map `g` (rows x 6 per node, global frame) as dense
 /// vectors on the system DOFs.
-fn to_system(all: &[GraphNode], kept: &[usize], nodes: &[usize], g: &DMatrix<f64>) -> Vec<Vec<f64>> {
+fn to_system(
+    all: &[GraphNode],
+    kept: &[usize],
+    nodes: &[usize],
+    g: &DMatrix<f64>,
+) -> Vec<Vec<f64>> {
     let nk = kept.len();
     let n = all.len() * nk;
     (0..g.nrows())
@@ -185,5 +190,128 @@ impl Lowerer<'_> {
             inside_ratio: 0.0,
             row: w,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::assemble::{assemble, System};
+
+    fn system(src: &str) -> System {
+        let model = crate::compile(src).unwrap_or_else(|d| panic!("{d:?}"));
+        let graph = crate::lower::lower(&model).unwrap_or_else(|d| panic!("{d:?}"));
+        assemble(&graph, None).unwrap_or_else(|d| panic!("{d:?}"))
+    }
+
+    /// A bearing between two shafts with different axes, offset from the second node: the
+    /// rank-one terms `k_i w_i w_i^T` of its six components add up to exactly what the
+    /// assembler put into K for it (`P^T B^T K B P`, assembled independently through
+    /// `element_dofs`), and a clearance on x, y, z takes out the first three of them.
+    #[test]
+    fn bearing_rows_rebuild_the_assembled_stiffness() {
+        let src = r#"
+node a { position = [0 mm, 0 mm, 0 mm]  axis = z }
+node b { position = [10 mm, 20 mm, 30 mm]  axis = x }
+disk da { at = a  mass = 2 kg  polar_inertia = 0.01 kg*m^2  diametral_inertia = 0.005 kg*m^2 }
+disk db { at = b  mass = 3 kg  polar_inertia = 0.02 kg*m^2  diametral_inertia = 0.01 kg*m^2 }
+bearing g { at = a  kx = 1e8 N/m  ky = 2e8 N/m  kz = 3e8 N/m  krx = 1e4 N*m/rad  kry = 2e4 N*m/rad  krz = 3e4 N*m/rad }
+bearing ab { at = a  to = b  kx = 4e8 N/m  ky = 5e8 N/m  kz = 6e8 N/m  krx = 4e4 N*m/rad  kry = 5e4 N*m/rad  krz = 6e4 N*m/rad
+  clearance = 10 um  clearance_form = per_axis  axial_clearance = 5 um  clearance_ratio = 0.1 }
+"#;
+        let sys = system(src);
+        let g = &sys.graph;
+        let e = g.elements.iter().position(|e| e.name == "ab").unwrap();
+        let el = &g.elements[e];
+        let rows = super::to_system(
+            &g.nodes,
+            &g.dofs.kept,
+            &el.nodes,
+            &super::bearing_rows(&g.nodes, &el.nodes),
+        );
+        let k = [4e8, 5e8, 6e8, 4e4, 5e4, 6e4];
+        let ed = &sys.element_dofs[e];
+        let mut max = 0.0f64;
+        let mut err = 0.0f64;
+        for (a, &ia) in ed.idx.iter().enumerate() {
+            for (b, &ib) in ed.idx.iter().enumerate() {
+                let sum: f64 = (0..6).map(|i| k[i] * rows[i][ia] * rows[i][ib]).sum();
+                max = max.max(ed.k[(a, b)].abs());
+                err = err.max((sum - ed.k[(a, b)]).abs());
+            }
+        }
+        assert!(
+            err <= 1e-12 * max,
+            "rank-one sum differs by {err:e} (max {max:e})"
+        );
+        let cl = &g.clearances;
+        let names: Vec<&str> = cl.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["ab.x", "ab.y", "ab.z"]);
+        for (i, c) in cl.iter().enumerate() {
+            assert_eq!(c.stiffness, k[i]);
+            assert_eq!(c.row, rows[i]);
+            assert_eq!(c.inside_ratio, 0.1);
+            assert_eq!((c.item.as_str(), c.unit), ("ab", "m"));
+        }
+        assert!(
+            (cl[0].half_clearance - 10e-6).abs() < 1e-18
+                && (cl[2].half_clearance - 5e-6).abs() < 1e-18
+        );
+    }
+
+    /// A spline clearance given as a length at its radius: the coordinate is the relative
+    /// twist times the radius (`r (rz_from - rz_to)`), with `k_t / r^2` and half the total
+    /// clearance; given as an angle, the twist itself with `k_t`.
+    #[test]
+    fn spline_clearance_on_the_relative_twist() {
+        let model = |clearance: &str| {
+            format!(
+                r#"
+model m {{ dofs = torsional }}
+node a {{}}
+node b {{}}
+disk da {{ at = a  mass = 2 kg  polar_inertia = 0.01 kg*m^2 }}
+disk db {{ at = b  mass = 2 kg  polar_inertia = 0.02 kg*m^2 }}
+spline s {{ from = a  to = b  torsional_stiffness = 1e5 N*m/rad  {clearance} }}
+"#
+            )
+        };
+        let sys = system(&model("clearance = 40 um  radius = 50 mm"));
+        let c = &sys.graph.clearances[0];
+        assert_eq!((c.name.as_str(), c.unit), ("s", "m"));
+        assert!((c.half_clearance - 20e-6).abs() < 1e-18);
+        assert!((c.stiffness - 1e5 / (0.05 * 0.05)).abs() < 1e-6);
+        assert_eq!(c.row, [0.05, -0.05]);
+        let sys = system(&model("clearance = 0.002 rad"));
+        let c = &sys.graph.clearances[0];
+        assert_eq!((c.unit, c.stiffness), ("rad", 1e5));
+        assert_eq!(c.row, [1.0, -1.0]);
+    }
+
+    /// `gear check` refuses a circular clearance where it would act (E0750), and only there:
+    /// not `per_axis`, not without radial stiffness, not in a model without `x` and `y`.
+    #[test]
+    fn circular_clearance_is_refused_by_check_where_it_acts() {
+        let codes = |bearing: &str, dofs: &str| -> Vec<&'static str> {
+            let src = format!(
+                "model m {{ dofs = {dofs} }}\nnode a {{}}\ndisk d {{ at = a  mass = 2 kg  polar_inertia = 0.01 kg*m^2 }}\nbearing g {{ at = a  {bearing} }}\n"
+            );
+            match crate::compile(&src) {
+                Ok(_) => Vec::new(),
+                Err(d) => d.iter().map(|d| d.code.0).collect(),
+            }
+        };
+        let radial = "kx = 1e8 N/m  ky = 1e8 N/m  krz = 1e4 N*m/rad  clearance = 10 um";
+        assert_eq!(codes(radial, "[x, y, rz]"), ["E0750"]);
+        assert_eq!(
+            codes(&format!("{radial}  clearance_form = radial"), "[x, y, rz]"),
+            ["E0750"]
+        );
+        assert!(codes(
+            &format!("{radial}  clearance_form = per_axis"),
+            "[x, y, rz]"
+        )
+        .is_empty());
+        assert!(codes(radial, "torsional").is_empty());
+        assert!(codes("krz = 1e4 N*m/rad  clearance = 10 um", "[x, y, rz]").is_empty());
     }
 }

@@ -207,8 +207,8 @@ fn stiffness(model: &Model, it: &ModelItem, me: &MeshElement) -> Result<Stiffnes
         })?,
         // Paper 003's analytic helical model: k_l(u) sampled over one cycle (its moment and
         // tilt parts are the law's tilt part).
-        "helical_analytic" => helical_table(me.helical.as_ref(), |hp| &hp.k_l, 1.0).ok_or_else(
-            || {
+        "helical_analytic" => {
+            helical_table(me.helical.as_ref(), |hp| &hp.k_l, 1.0).ok_or_else(|| {
                 Diagnostic::error(
                     codes::ELEMENT,
                     format!(
@@ -217,8 +217,8 @@ fn stiffness(model: &Model, it: &ModelItem, me: &MeshElement) -> Result<Stiffnes
                     ),
                 )
                 .primary(me.span, "in this mesh")
-            },
-        )?,
+            })?
+        }
         _ => Stiffness::Constant(k_mean),
     })
 }
@@ -337,7 +337,12 @@ impl Lowerer<'_> {
     }
 
     /// The friction of mesh `me` (module docs), or a diagnostic.
-    fn friction(&self, it: &ModelItem, me: &MeshElement, mu: f64) -> Result<MeshFriction, Diagnostic> {
+    fn friction(
+        &self,
+        it: &ModelItem,
+        me: &MeshElement,
+        mu: f64,
+    ) -> Result<MeshFriction, Diagnostic> {
         let unplaced = || {
             Diagnostic::error(
                 codes::UNSUPPORTED,
@@ -425,5 +430,287 @@ impl Lowerer<'_> {
             axes: [[ap.x, ap.y, ap.z], [ag.x, ag.y, ag.z]],
             speed_ratios: [nodes[np].speed_ratio, nodes[ng].speed_ratio],
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assemble::{assemble, System};
+    use crate::model::Table;
+
+    fn shipped(path: &str) -> String {
+        std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path))
+            .unwrap_or_else(|e| panic!("{path}: {e}"))
+    }
+
+    /// `examples/spur_pair.gear` with its mesh's `stiffness = 3e8 N/m` line replaced, and
+    /// `extra` added to the mesh.
+    fn spur_pair(stiffness: &str, extra: &str) -> String {
+        shipped("examples/spur_pair.gear").replace(
+            "  stiffness = 3e8 N/m\n",
+            &format!("  stiffness = {stiffness}\n{extra}\n"),
+        )
+    }
+
+    /// Check, add `tables`, lower and assemble.
+    fn system_with(src: &str, tables: &[(&str, Table)]) -> System {
+        let mut model = crate::compile(src).unwrap_or_else(|d| panic!("{d:?}"));
+        for (name, t) in tables {
+            model.tables.insert(name.to_string(), t.clone());
+        }
+        let graph = crate::lower::lower(&model).unwrap_or_else(|d| panic!("{d:?}"));
+        assemble(&graph, None).unwrap_or_else(|d| panic!("{d:?}"))
+    }
+
+    fn system(src: &str) -> System {
+        system_with(src, &[])
+    }
+
+    fn dynamics(me: &MeshElement) -> &MeshDynamics {
+        me.law.as_ref().unwrap_or_else(|d| panic!("{}", d.message))
+    }
+
+    /// The mean over one mesh cycle of `k(theta)` by the midpoint rule on `n` points.
+    fn cycle_mean(k: &Stiffness, n: usize) -> f64 {
+        (0..n)
+            .map(|i| k.value(2.0 * PI * (i as f64 + 0.5) / n as f64))
+            .sum::<f64>()
+            / n as f64
+    }
+
+    /// The mean stiffness the linear analyses assemble into K (`k_mean`, the system mesh's
+    /// `k`, and the tilt part's means) is the cycle mean of the law the time response
+    /// integrates, for every stiffness model of the schema. The reference is the midpoint
+    /// rule over 2^16 points of the law itself: exact up to the round-off of the sum
+    /// (some 1e-12 of it over 2^16 terms) for the constants and the trigonometric series
+    /// (their harmonics integrate to zero on a uniform grid), within the grid's
+    /// resolution (1 / 2^16 of max - min) for the rectangular wave, and within the
+    /// midpoint rule's O(1/n^2) for the piecewise-linear tables.
+    #[test]
+    fn the_law_mean_over_a_cycle_is_the_assembled_mean_stiffness() {
+        const N: usize = 1 << 16;
+        let table = Table {
+            x: vec![0.0, 0.3, 0.55, 0.8],
+            y: vec![2.5e8, 3.5e8, 3.0e8, 2.0e8],
+        };
+        let cases: [(&str, &str, f64); 10] = [
+            ("constant (a number)", "3e8 N/m", 1e-10),
+            ("constant", "constant(k = 3.2e8 N/m)", 1e-10),
+            (
+                "harmonic",
+                "harmonic(mean = 3e8 N/m, amplitude = 0.2, amplitudes = [0.05, 0.01], phases = [0.3 rad, 1 rad, 2 rad])",
+                1e-10,
+            ),
+            (
+                "fourier",
+                "fourier(mean = 3e8 N/m, a = [2e7 N/m, 5e6 N/m], b = [1e7 N/m])",
+                1e-10,
+            ),
+            (
+                "rectangular from geometry",
+                "rectangular(max = 4e8 N/m, min = 2.5e8 N/m)",
+                2.0 / N as f64,
+            ),
+            (
+                "rectangular given",
+                "rectangular(max = 4e8 N/m, min = 2.5e8 N/m, contact_ratio = 1.4)",
+                2.0 / N as f64,
+            ),
+            (
+                "rectangular max = min",
+                "rectangular(max = 3e8 N/m, min = 3e8 N/m)",
+                1e-10,
+            ),
+            ("iso6336", "iso6336()", 1e-10),
+            ("iso6336 fluctuating", "iso6336(fluctuation = 0.1)", 1e-10),
+            ("table", "table(file = \"k.csv\")", 1e-8),
+        ];
+        let mut checked = Vec::new();
+        for (what, stiffness, tol) in cases {
+            let sys = system_with(&spur_pair(stiffness, ""), &[("k.csv", table.clone())]);
+            let me = &sys.graph.meshes[0];
+            let k = &dynamics(me).law.stiffness;
+            let numeric = cycle_mean(k, N);
+            assert!(
+                (numeric - me.k_mean).abs() <= tol * me.k_mean,
+                "{what}: cycle mean {numeric:e} vs k_mean {:e}",
+                me.k_mean
+            );
+            assert!(
+                (k.mean() - me.k_mean).abs() <= 1e-15 * me.k_mean,
+                "{what}: {:e} vs {:e}",
+                k.mean(),
+                me.k_mean
+            );
+            assert_eq!(sys.meshes[0].k, me.k_mean, "{what}");
+            checked.push(what);
+        }
+        // Paper 003's analytic helical mesh: the line part, and the cross and tilt parts of
+        // its 2x2 law against the means assembled with the tilt coupling.
+        let sys = system(&shipped("models/helical_pair.gear"));
+        let me = &sys.graph.meshes[0];
+        let law = &dynamics(me).law;
+        let numeric = cycle_mean(&law.stiffness, N);
+        assert!(
+            (numeric - me.k_mean).abs() <= 1e-8 * me.k_mean,
+            "helical_analytic: {numeric:e} vs {:e}",
+            me.k_mean
+        );
+        let (tilt, st) = (
+            law.tilt.as_ref().unwrap(),
+            sys.meshes[0].tilt.as_ref().unwrap(),
+        );
+        for (what, part, mean) in [
+            ("cross", &tilt.cross, st.k_cross),
+            ("tilt", &tilt.tilt, st.k_tilt),
+        ] {
+            let numeric = cycle_mean(part, N);
+            assert!(
+                (numeric - mean).abs() <= 1e-8 * mean.abs(),
+                "helical_analytic {what}: {numeric:e} vs {mean:e}"
+            );
+        }
+        checked.push("helical_analytic");
+        // Every stiffness model of the schema is covered.
+        for m in crate::schema::MESH_STIFFNESS.iter().map(|c| c.name) {
+            assert!(
+                checked.iter().any(|c| c.starts_with(m)),
+                "stiffness model `{m}` has no case"
+            );
+        }
+    }
+
+    /// Two lumped gears (no positions): the torsional pair the friction and phase tests use.
+    const UNPLACED: &str = r#"
+model m { dofs = torsional }
+node a {}
+node b {}
+gear g1 { at = a  teeth = 20  module = 2 mm  face_width = 20 mm  polar_inertia = 1e-3 kg*m^2 }
+gear g2 { at = b  teeth = 40  module = 2 mm  face_width = 20 mm  polar_inertia = 4e-3 kg*m^2 }
+mesh m1 { pinion = g1  gear = g2  stiffness = 3e8 N/m  MESH }
+"#;
+
+    /// `phase = auto` is resolved in lowering: the tooth-passing offset `frac(z gamma / 2 pi)`
+    /// of the distribution angle on the gear's teeth (z = 40, gamma = 100 deg: 11.111...
+    /// cycles, phase 0.111... of a cycle); no angle is phase 0; a given phase is kept.
+    #[test]
+    fn auto_phase_is_resolved_in_lowering() {
+        let phase = |mesh: &str| {
+            let sys = system(&UNPLACED.replace("MESH", mesh));
+            dynamics(&sys.graph.meshes[0]).law.phase
+        };
+        let want = 2.0 * PI * (40.0 * 100f64.to_radians() / (2.0 * PI)).fract();
+        assert!((phase("angle = 100 deg") - want).abs() < 1e-12);
+        assert_eq!(phase(""), 0.0);
+        assert_eq!(phase("angle = 100 deg  phase = 0.5 rad"), 0.5);
+    }
+
+    /// Spur pair m = 2 mm, z = 20/40, alpha = 20 deg, standard centre distance.
+    /// By hand: r_b1 = 20 cos 20 = 18.7939 mm, r_a1 = 22 mm, p_b = 2 pi r_b1 / 20 =
+    /// 5.904263 mm, eps = 1.635186 (ISO 21771 formula, also the lowering's worked example),
+    /// recess length sqrt(r_a1^2 - r_b1^2) - r_b1 tan 20 = 4.595991 mm, so the contact
+    /// passes the pitch point at 1.635186 - 4.595991 / 5.904263 = 0.856767 of the cycle
+    /// (paper 001 eqs. 8-9). The friction force on the driving pinion points away from the
+    /// pitch point (towards its tip in the recess; e.g. Niemann-Winter, or any gear text:
+    /// on the driver, the sliding velocity points towards the pitch line): with
+    /// `eta = +1` the force on the pinion is `-mu F s`, so `s . rho < 0`, `rho` the radial
+    /// direction from the pinion centre to the pitch point. The moment of a unit friction
+    /// force at the pitch point about the pinion axis is `r_p sin alpha = 6.840403 mm`.
+    /// At the opposite speed the sliding reverses and so does the direction.
+    #[test]
+    fn spur_friction_geometry_by_hand() {
+        let sys = system(&spur_pair("3e8 N/m", "  friction = 0.08"));
+        let me = &sys.graph.meshes[0];
+        let mf = dynamics(me).friction.as_ref().unwrap();
+        let f = mf.at_speed(sys.speed);
+        assert_eq!(f.coefficient, 0.08);
+        assert!(
+            (f.pitch_fraction - 0.8567668118838825).abs() < 1e-9,
+            "{}",
+            f.pitch_fraction
+        );
+        assert_eq!(f.sliding_sign(0.5 * 2.0 * PI), -1.0);
+        assert_eq!(f.sliding_sign(0.9 * 2.0 * PI), 1.0);
+        // Pinion node DOFs (node frame = global here: axis z).
+        let g = &sys.graph;
+        let np = me.nodes[0];
+        let dof = |d: usize| g.dofs.index(np, d).unwrap();
+        let d = f.direction.to_dense(sys.n());
+        let c = me.contact.unwrap();
+        let p = g.nodes[np].position;
+        let rho = [c[0] - p[0], c[1] - p[1]];
+        let rn = (rho[0] * rho[0] + rho[1] * rho[1]).sqrt();
+        let s_rho = (d[dof(0)] * rho[0] + d[dof(1)] * rho[1]) / rn;
+        assert!(
+            s_rho < 0.0,
+            "friction on the pinion in the recess must point to its tip"
+        );
+        // Unit vector perpendicular to the line of action.
+        let n = me.line_of_action.unwrap();
+        let (sx, sy) = (d[dof(0)], d[dof(1)]);
+        assert!((sx * sx + sy * sy - 1.0).abs() < 1e-12);
+        assert!((sx * n[0] + sy * n[1]).abs() < 1e-12);
+        let arm = d[dof(5)].abs();
+        assert!((arm - 0.006840402866513375).abs() < 1e-12, "{arm}");
+        let back = mf.at_speed(-sys.speed).direction.to_dense(sys.n());
+        assert_eq!(back, -d);
+    }
+
+    /// Paper 001, eq. 7, for its own frame (the model's: x along the face-gear axis, y
+    /// along the pinion axis, z tangential) with alpha_n = 20 deg, beta = 15 deg: the line
+    /// of action is (a5, a3, a4) = (0.342020, 0.243210, 0.907673) and the friction
+    /// direction (a6, -a1, -a2) = (0.939693, -0.088521, -0.330366), up to the sign of
+    /// each (the model's hand and sense of rotation choose those; the friction's is set by
+    /// the sliding kinematics). The pinion's translational parts of `H` and of the
+    /// friction vector are compared component by component in magnitude, and `s . n = 0`.
+    #[test]
+    fn helical_face_gear_friction_matches_paper_001_eq_7() {
+        let sys = system(&shipped("models/helical_face_gear.gear"));
+        let me = &sys.graph.meshes[0];
+        let f = dynamics(me).friction.as_ref().unwrap().at_speed(sys.speed);
+        let g = &sys.graph;
+        let np = g.node_index("pinion_center").unwrap();
+        let nk = g.dofs.kept.len();
+        // Pinion node frame: z along its axis (global y); take the global components.
+        let frame = g.nodes[np].frame;
+        let d = f.direction.to_dense(sys.n());
+        let local = |v: &nalgebra::DVector<f64>| {
+            let mut l = Vector3::zeros();
+            for (j, &k) in g.dofs.kept.iter().enumerate() {
+                if k < 3 {
+                    l[k] = v[np * nk + j];
+                }
+            }
+            frame * l
+        };
+        let s = local(&d);
+        let h = local(&nalgebra::DVector::from_column_slice(&sys.meshes[0].h));
+        let close =
+            |got: f64, want: f64| assert!((got.abs() - want).abs() < 1e-9, "{got} vs {want}");
+        close(h.x, 0.3420201433256687);
+        close(h.y, 0.24321034680169396);
+        close(h.z, 0.9076733711903687);
+        close(s.x, 0.9396926207859084);
+        close(s.y, 0.08852132690137686);
+        close(s.z, 0.33036608954935215);
+        assert!(s.dot(&h).abs() < 1e-12);
+        // Signs: eq. 7 with eq. 8's eta puts the friction on the pinion (-a6 eta f F along
+        // x) towards the pinion's axis in the recess, against the sliding kinematics (on
+        // the driver, friction points away from the pitch point; see the spur test). The
+        // friction here follows the kinematics, so its direction is eq. 7's reversed:
+        // s ~ -(a6, -a1, -a2) when n ~ (a5, a3, a4).
+        assert!(s.x * h.x < 0.0 && s.y * h.y > 0.0 && s.z * h.z > 0.0);
+    }
+
+    /// Friction on gears without positions has no sliding direction: the law keeps the
+    /// diagnostic (E1004) for the time response, and the linear analyses still lower.
+    #[test]
+    fn friction_on_unplaced_gears_is_kept_as_a_diagnostic() {
+        let src = UNPLACED.replace("MESH", "friction = 0.05");
+        let sys = system(&src);
+        let d = sys.graph.meshes[0].law.as_ref().unwrap_err();
+        assert_eq!(d.code, codes::UNSUPPORTED);
+        assert!(d.message.contains("placed in space"), "{}", d.message);
     }
 }
