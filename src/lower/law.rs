@@ -42,10 +42,8 @@
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
-use nalgebra::Vector3;
-
 use super::clearance::projection;
-use super::{HelicalParts, Lowerer, MeshElement};
+use super::{v3, HelicalParts, Lowerer, MeshElement};
 use crate::diagnostics::{codes, Diagnostic};
 use crate::dynamics::{
     Coupling, DampingMode, Friction, MeshLaw, PeriodicTable, Stiffness, TiltStiffness,
@@ -90,10 +88,6 @@ pub struct MeshFriction {
     pub axes: [[f64; 3]; 2],
     /// Pinion and gear speeds over the reference speed.
     pub speed_ratios: [f64; 2],
-}
-
-fn v3(a: [f64; 3]) -> Vector3<f64> {
-    Vector3::new(a[0], a[1], a[2])
 }
 
 impl MeshFriction {
@@ -438,6 +432,7 @@ mod tests {
     use super::*;
     use crate::assemble::{assemble, System};
     use crate::model::Table;
+    use nalgebra::Vector3;
 
     fn shipped(path: &str) -> String {
         std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path))
