@@ -444,7 +444,7 @@ const BEARING: &[Prop] = &[
         Ty::Word(&["radial", "per_axis"]),
         Range::Any,
         "radial",
-        "Shape of the radial clearance: `radial`, a circular gap (force once |r| > clearance; not yet supported by the time response); `per_axis`, an independent dead zone of half-width `clearance` along x and along y (paper 001).",
+        "Shape of the radial clearance: `radial`, a circular gap (force once |r| > clearance; not supported by the time response: `gear check` refuses it on a bearing with radial stiffness, E0750); `per_axis`, an independent dead zone of half-width `clearance` along x and along y (paper 001).",
     ),
     def(
         "axial_clearance",
