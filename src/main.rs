@@ -1078,30 +1078,28 @@ fn integrator_of(i: IntegratorArg) -> gear::simulate::Integrator {
     }
 }
 
-/// The `--set` overrides and the model checked with them (diagnostics printed on failure).
-fn overrides_and_model(
+/// The model compiled once from its file with the `--set` overrides, for the analyses
+/// that compile it again in memory (a param sweep); its diagnostics printed when it
+/// fails, its warnings also when `warnings`.
+fn compiled_once(
     path: &str,
     set: &[String],
-) -> Result<(gear::Model, Vec<(String, String)>), ExitCode> {
-    let overrides = parse_overrides(set)?;
-    let model = checked_model(path, &overrides)?;
-    Ok((model, overrides))
-}
-
-fn checked_model(path: &str, overrides: &[(String, String)]) -> Result<gear::Model, ExitCode> {
-    match gear::check_path(
-        std::path::Path::new(path),
-        &gear::Options {
-            overrides: overrides.to_vec(),
-        },
-    ) {
-        Ok((text, o)) => match o.model {
-            Some(m) => Ok(m),
-            None => {
-                emit(path, &text, &o.diagnostics, DiagFormat::Text);
-                Err(ExitCode::from(1))
+    warnings: bool,
+) -> Result<gear::pipeline::Compiled, ExitCode> {
+    let opts = gear::Options {
+        overrides: parse_overrides(set)?,
+    };
+    match gear::pipeline::Compiled::from_path(std::path::Path::new(path), &opts) {
+        Ok(Ok(c)) => {
+            if warnings {
+                emit(path, &c.text, &c.warnings, DiagFormat::Text);
             }
-        },
+            Ok(c)
+        }
+        Ok(Err(f)) => {
+            emit(path, &f.text, &f.diagnostics, DiagFormat::Text);
+            Err(ExitCode::from(1))
+        }
         Err(e) => {
             eprintln!("error: cannot read `{path}`: {e}");
             Err(ExitCode::from(2))
@@ -1117,13 +1115,12 @@ fn sweep_cmd(
     json: bool,
     set: &[String],
 ) -> ExitCode {
-    let (model, overrides) = match overrides_and_model(path, set) {
-        Ok(x) => x,
+    let compiled = match compiled_once(path, set, false) {
+        Ok(c) => c,
         Err(c) => return c,
     };
-    let block = gear::run::analysis_block(&model, "sweep");
-    let p = std::path::Path::new(path);
-    let spec = match gear::sweep::sweep_spec(p, a, block, &overrides) {
+    let block = gear::run::analysis_block(&compiled.model, "sweep");
+    let spec = match gear::sweep::sweep_spec(&compiled, a, block) {
         Ok(s) => s,
         Err(e) => return sweep_error(path, e, false),
     };
@@ -1136,9 +1133,8 @@ fn sweep_cmd(
     }
     let bar = Bar::new();
     match gear::results::sweep_to(
-        p,
+        &compiled,
         &spec,
-        &overrides,
         out.map(std::path::Path::new),
         resume,
         &bar,
@@ -1217,12 +1213,8 @@ impl gear::results::Progress for Bar {
 }
 
 fn run_all(path: &str, out: Option<&str>, json: bool, set: &[String]) -> ExitCode {
-    let (model, overrides) = match overrides_and_model(path, set) {
-        Ok(x) => x,
-        Err(c) => return c,
-    };
-    let sys = match compiled(path, set, None) {
-        Ok(s) => s,
+    let compiled = match compiled_once(path, set, true) {
+        Ok(c) => c,
         Err(c) => return c,
     };
     let mut worst = 0u8;
@@ -1242,10 +1234,7 @@ fn run_all(path: &str, out: Option<&str>, json: bool, set: &[String]) -> ExitCod
     };
     let bar = Bar::new();
     let all = gear::run::run_analyses(
-        std::path::Path::new(path),
-        &model,
-        &sys,
-        &overrides,
+        &compiled,
         out.map(std::path::Path::new),
         &bar,
         &mut print,

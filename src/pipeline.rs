@@ -1,11 +1,50 @@
-//! The whole front-to-back pipeline for one model file, as the commands use it:
-//! check (with table files), lower, assemble. Every stage's diagnostics come back
-//! together with the source text, so the caller can render them.
+//! The whole front-to-back pipeline for one model, as the commands and library users
+//! use it: parse, check (with table files), lower, assemble. Every stage's diagnostics
+//! come back together with the source text, so the caller can render them.
+//!
+//! [`Compiled`] keeps what a model was compiled from (its text, AST, overrides and
+//! tables) beside the checked model and the assembled system, so that a sweep compiles
+//! it again at each value of a parameter from memory, never from its file:
+//!
+//! ```
+//! use gear::pipeline::Compiled;
+//! use gear::sweep::{run_sweep, SweepParam, SweepSpec};
+//!
+//! let text = "
+//! param k = 3e8 N/m
+//! material steel { E = 206 GPa  nu = 0.3  rho = 7850 kg/m^3 }
+//! node a { }
+//! node b { }
+//! gear p { at = a  teeth = 20  module = 2 mm  face_width = 20 mm  material = steel }
+//! gear w { at = b  teeth = 40  module = 2 mm  face_width = 20 mm  material = steel }
+//! mesh m { pinion = p  gear = w  stiffness = k  error = harmonic(amplitude = 5 um) }
+//! model pair { dofs = torsional  reference = p  speed = 1000 rpm  reference_frame = relative }
+//! ";
+//! let model = Compiled::from_source("pair.gear", text, &gear::Options::default())
+//!     .map_err(|f| format!("{:?}", f.diagnostics))?;
+//! // Two values of the mesh stiffness `k`, each a short time response.
+//! let spec = SweepSpec {
+//!     param: SweepParam::Param("k".into()),
+//!     from: 2e8,
+//!     to: 4e8,
+//!     steps: 2,
+//!     cycles: 8,
+//!     discard: 4,
+//!     points_per_cycle: 32,
+//!     ..SweepSpec::default()
+//! };
+//! let result = run_sweep(&model, &spec, None, &|_| {})?;
+//! assert_eq!(result.runs[0].steps.len(), 2);
+//! assert_eq!(result.unit, "N/m");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use crate::assemble::{assemble, System};
-use crate::check::{check_path, Options};
+use crate::check::{check_file, check_file_with, load_tables_beside, Options, Outcome, Override};
 use crate::diagnostics::Diagnostic;
 use crate::model::Model;
+use crate::syntax::ast::File;
+use crate::units::Dim;
 use std::path::Path;
 
 /// A model file taken as far as the pipeline goes.
@@ -26,15 +65,55 @@ impl Built {
 /// Check, lower and assemble a model file. `speed` overrides the reference speed
 /// (rad/s) for the speed-dependent terms. I/O errors are returned as such.
 pub fn build_path(path: &Path, opts: &Options, speed: Option<f64>) -> std::io::Result<Built> {
-    let (text, out) = check_path(path, opts)?;
-    let mut diagnostics = out.diagnostics;
-    let Some(model) = out.model else {
+    let (text, bad_bytes) = crate::syntax::decode(std::fs::read(path)?);
+    if let Some(d) = bad_bytes {
         return Ok(Built {
             text,
             model: None,
             system: None,
-            diagnostics,
+            diagnostics: vec![d],
         });
+    }
+    Ok(build_text(text, opts, Some(path), speed).1)
+}
+
+/// Parse, check (the table files beside `tables_beside`, when given), lower and
+/// assemble `text`; its AST too when it parses.
+fn build_text(
+    text: String,
+    opts: &Options,
+    tables_beside: Option<&Path>,
+    speed: Option<f64>,
+) -> (Option<File>, Built) {
+    let file = match crate::syntax::parse(&text) {
+        Ok(f) => f,
+        Err(d) => {
+            let built = Built {
+                text,
+                model: None,
+                system: None,
+                diagnostics: vec![d],
+            };
+            return (None, built);
+        }
+    };
+    let mut out = check_file(&file, opts);
+    if let Some(path) = tables_beside {
+        load_tables_beside(&mut out, path);
+    }
+    (Some(file), lower_and_assemble(text, out, speed))
+}
+
+/// Lower and assemble the model of a check's outcome.
+fn lower_and_assemble(text: String, out: Outcome, speed: Option<f64>) -> Built {
+    let mut diagnostics = out.diagnostics;
+    let Some(model) = out.model else {
+        return Built {
+            text,
+            model: None,
+            system: None,
+            diagnostics,
+        };
     };
     let system = match crate::lower::lower(&model) {
         Err(d) => {
@@ -53,10 +132,151 @@ pub fn build_path(path: &Path, opts: &Options, speed: Option<f64>) -> std::io::R
         }
     };
     crate::diagnostics::sort(&mut diagnostics);
-    Ok(Built {
+    Built {
         text,
         model: Some(model),
         system,
         diagnostics,
-    })
+    }
+}
+
+/// A model compiled to its assembled system, with what it was compiled from: the
+/// source text, its AST, the `--set` overrides (as written, and as the checker typed
+/// them) and the table files it names (in `model.tables`). [`Compiled::with_overrides`]
+/// compiles it again with other parameter values from these alone.
+pub struct Compiled {
+    /// The name diagnostics are shown under: the path as given, or the caller's name.
+    pub name: String,
+    pub text: String,
+    pub file: File,
+    pub model: Model,
+    pub system: System,
+    /// The warnings of the check, lowering and assembly, sorted by position.
+    pub warnings: Vec<Diagnostic>,
+    written: Vec<(String, String)>,
+    overrides: Vec<Override>,
+}
+
+/// A model that did not compile: its text and every diagnostic (errors and warnings),
+/// sorted by position.
+#[derive(Debug)]
+pub struct Failed {
+    pub text: String,
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Compiled {
+    /// Compile the model file at `path`, with the table files it names read beside it.
+    /// I/O errors are returned as such, the model's errors as [`Failed`].
+    pub fn from_path(path: &Path, opts: &Options) -> std::io::Result<Result<Compiled, Failed>> {
+        let (text, bad_bytes) = crate::syntax::decode(std::fs::read(path)?);
+        if let Some(d) = bad_bytes {
+            return Ok(Err(Failed {
+                text,
+                diagnostics: vec![d],
+            }));
+        }
+        let (file, built) = build_text(text, opts, Some(path), None);
+        Ok(Compiled::from_built(
+            path.display().to_string(),
+            file,
+            built,
+            opts,
+        ))
+    }
+
+    /// Compile model text held in memory, named `name` in diagnostics. No file is read:
+    /// a model that names a table file does not lower.
+    pub fn from_source(name: &str, text: &str, opts: &Options) -> Result<Compiled, Failed> {
+        let (file, built) = build_text(text.to_string(), opts, None, None);
+        Compiled::from_built(name.to_string(), file, built, opts)
+    }
+
+    fn from_built(
+        name: String,
+        file: Option<File>,
+        built: Built,
+        opts: &Options,
+    ) -> Result<Compiled, Failed> {
+        let has_errors = built.has_errors();
+        match (file, built.model, built.system) {
+            (Some(file), Some(model), Some(system)) if !has_errors => {
+                // Each `--set` as the checker evaluated it, in the order written, so that
+                // checking again applies them as the first check did.
+                let overrides = opts
+                    .overrides
+                    .iter()
+                    .filter_map(|(n, _)| {
+                        let p = model.params.get(n).filter(|p| p.overridden)?;
+                        Some(Override {
+                            name: n.clone(),
+                            value: p.value.clone(),
+                        })
+                    })
+                    .collect();
+                Ok(Compiled {
+                    name,
+                    text: built.text,
+                    file,
+                    model,
+                    system,
+                    warnings: built.diagnostics,
+                    written: opts.overrides.clone(),
+                    overrides,
+                })
+            }
+            _ => Err(Failed {
+                text: built.text,
+                diagnostics: built.diagnostics,
+            }),
+        }
+    }
+
+    /// The `--set` overrides as written on the command line.
+    pub fn written_overrides(&self) -> &[(String, String)] {
+        &self.written
+    }
+
+    /// The `--set` overrides as the checker typed them (SI value and dimension).
+    pub fn overrides(&self) -> &[Override] {
+        &self.overrides
+    }
+
+    /// The dimension of the model's parameter `name`.
+    pub fn param_dim(&self, name: &str) -> Option<Dim> {
+        self.model.params.get(name).map(|p| p.value.dim)
+    }
+
+    /// The model's parameters, by name.
+    pub fn param_names(&self) -> Vec<&str> {
+        self.model.params.keys().map(String::as_str).collect()
+    }
+
+    /// The model's canonical text (as `gear fmt` writes it), from the AST in memory.
+    pub fn canonical_text(&self) -> String {
+        crate::fmt::format_file(&self.file, &crate::syntax::unix_line_ends(&self.text))
+    }
+
+    /// The model checked again with `overrides` laid over the compiled ones (the last
+    /// for a name wins), lowered and assembled: a sweep's step. Nothing is read: the
+    /// AST and the tables are those in memory. The diagnostics when it fails.
+    pub fn with_overrides(&self, overrides: &[Override]) -> Result<(System, Model), Vec<Diagnostic>> {
+        let typed: Vec<Override> = self
+            .overrides
+            .iter()
+            .filter(|o| overrides.iter().all(|x| x.name != o.name))
+            .chain(overrides)
+            .cloned()
+            .collect();
+        let mut out = check_file_with(&self.file, &Options::default(), &typed);
+        if let Some(model) = &mut out.model {
+            model.tables = self.model.tables.clone();
+        }
+        let built = lower_and_assemble(String::new(), out, None);
+        let has_errors = built.has_errors();
+        match (built.model, built.system) {
+            (Some(model), Some(system)) if !has_errors => Ok((system, model)),
+            _ => Err(built.diagnostics),
+        }
+    }
 }

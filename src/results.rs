@@ -4,6 +4,7 @@
 //! interrupted sweep keeps what it computed and `--resume` continues it), then the
 //! final CSV, JSON summary and SVG plots, each written atomically.
 
+use crate::pipeline::Compiled;
 use crate::sweep::{
     Direction, Record, RunDirection, Step, StepEvent, SweepError, SweepParam, SweepResult,
     SweepSpec,
@@ -214,24 +215,23 @@ pub fn read_resume(dir: &Path) -> Result<crate::sweep::Resume, String> {
 pub const SWEEP_SPEC_FILE: &str = "sweep_spec.json";
 
 /// What defines a sweep's results, kept in its folder as [`SWEEP_SPEC_FILE`] so that
-/// `--resume` continues only the same sweep: the model's canonical text (`gear fmt`),
-/// the `--set` overrides and every setting that changes a step. `--detail` only
+/// `--resume` continues only the same sweep: the model's canonical text (`gear fmt`, of
+/// the model in memory: the file is not read again), the `--set` overrides as written
+/// and every setting that changes a step. `--detail` only
 /// chooses which steps are plotted and is left out.
-pub fn sweep_identity(
-    path: &Path,
-    spec: &SweepSpec,
-    overrides: &[(String, String)],
-) -> Result<serde_json::Value, SweepError> {
-    let text = std::fs::read_to_string(path).map_err(SweepError::Io)?;
-    let model = crate::fmt::format_source(&text).unwrap_or(text);
+pub fn sweep_identity(model: &Compiled, spec: &SweepSpec) -> serde_json::Value {
     let direction = match spec.direction {
         Direction::Up => "up",
         Direction::Down => "down",
         Direction::Both => "both",
     };
-    let set: Vec<String> = overrides.iter().map(|(n, v)| format!("{n}={v}")).collect();
-    Ok(serde_json::json!({
-        "model": model,
+    let set: Vec<String> = model
+        .written_overrides()
+        .iter()
+        .map(|(n, v)| format!("{n}={v}"))
+        .collect();
+    serde_json::json!({
+        "model": model.canonical_text(),
         "set": set,
         "param": spec.param.name(),
         "from": spec.from,
@@ -247,7 +247,7 @@ pub fn sweep_identity(
         "spectrum": spec.spectrum,
         "lyapunov": spec.lyapunov,
         "dimensionless": spec.dimensionless,
-    }))
+    })
 }
 
 /// How the sweep `now` differs from the one `then` began, one line per setting (empty
@@ -333,9 +333,8 @@ impl Progress for NoProgress {}
 /// ([`write_sweep`]). With `resume`, the steps found in `out` are kept and the sweep
 /// continues after them.
 pub fn sweep_to(
-    path: &Path,
+    model: &Compiled,
     spec: &SweepSpec,
-    overrides: &[(String, String)],
     out: Option<&Path>,
     resume: bool,
     progress: &dyn Progress,
@@ -350,11 +349,9 @@ pub fn sweep_to(
         let unit = match &spec.param {
             SweepParam::Speed => "rpm".to_string(),
             SweepParam::FrequencyRatio => String::new(),
-            SweepParam::Param(n) => crate::sweep::param_dim(path, overrides, n)
-                .map(|d| d.si_unit())
-                .unwrap_or_default(),
+            SweepParam::Param(n) => model.param_dim(n).map(|d| d.si_unit()).unwrap_or_default(),
         };
-        let identity = sweep_identity(path, spec, overrides)?;
+        let identity = sweep_identity(model, spec);
         if resume {
             check_resume(&f.dir, &identity)?;
             previous = Some(read_resume(&f.dir).map_err(SweepError::Resume)?);
@@ -397,7 +394,7 @@ pub fn sweep_to(
             }
         }
     };
-    let r = crate::sweep::run_sweep(path, spec, overrides, previous, &on_step);
+    let r = crate::sweep::run_sweep(model, spec, previous, &on_step);
     progress.finish();
     if let Some(e) = write_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(SweepError::StepFiles(e));

@@ -2,8 +2,8 @@
 //! settings, results in one subdirectory per analysis (`result.json` and the files of
 //! the analysis: Campbell diagram, simulation CSV and figures, sweep files).
 
-use crate::assemble::System;
 use crate::model::{Model, ModelItem};
+use crate::pipeline::Compiled;
 use crate::results::{sanitize, sweep_to, write_simulation, Progress};
 use crate::sweep::{block_int, sweep_spec, SweepArgs, SweepError};
 use std::path::{Path, PathBuf};
@@ -71,18 +71,15 @@ pub fn analysis_block<'a>(model: &'a Model, kind: &str) -> Option<&'a ModelItem>
         .find(|b| b.word("type") == Some(kind))
 }
 
-/// Run every analysis block of `model` (checked and assembled from `path` with
-/// `overrides` as `sys`), writing into `out/<analysis>` when given. `done` is called
-/// after each analysis, in order.
+/// Run every analysis block of the compiled model, writing into `out/<analysis>` when
+/// given. `done` is called after each analysis, in order.
 pub fn run_analyses(
-    path: &Path,
-    model: &Model,
-    sys: &System,
-    overrides: &[(String, String)],
+    compiled: &Compiled,
     out: Option<&Path>,
     progress: &dyn Progress,
     done: &mut dyn FnMut(&Analysis),
 ) -> Result<Vec<Analysis>, RunError> {
+    let (model, sys) = (&compiled.model, &compiled.system);
     let blocks: Vec<&ModelItem> = model.items_of("analysis").collect();
     if blocks.is_empty() {
         return Err(RunError::NoAnalysis);
@@ -198,9 +195,9 @@ pub fn run_analyses(
                     })
             }
             "sweep" => {
-                let spec = sweep_spec(path, &SweepArgs::default(), Some(b), overrides)
+                let spec = sweep_spec(compiled, &SweepArgs::default(), Some(b))
                     .map_err(RunError::Sweep)?;
-                let r = sweep_to(path, &spec, overrides, dir.as_deref(), false, progress)
+                let r = sweep_to(compiled, &spec, dir.as_deref(), false, progress)
                     .map_err(RunError::Sweep)?;
                 Ok((r.render(), r.to_json()))
             }

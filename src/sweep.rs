@@ -11,8 +11,9 @@
 //!   torsional pair this is `m_e = 1 / (r1^2 / I1 + r2^2 / I2)` (in the relative
 //!   coordinate `I_eq / r1^2`), the usual definition of papers 001 and 004. The step is
 //!   run at the speed whose first mesh frequency is `Omega omega_n`.
-//! - `param NAME`: each step re-checks the model with `--set NAME=value` (the value in
-//!   the parameter's SI unit) and rebuilds it.
+//! - `param NAME`: each step checks the model's AST again with the typed override
+//!   `NAME = value` (the value in the parameter's SI unit) over the compiled ones, and
+//!   lowers and assembles it ([`Compiled::with_overrides`]); the file is not read again.
 //!
 //! Continuation: each step starts from the end state of the previous step of the same
 //! direction; the first step from the static equilibrium (`continuation = false`
@@ -25,14 +26,14 @@
 //! period of the first mesh, locked to the excitation phase.
 
 use crate::assemble::System;
+use crate::check::Override;
 use crate::model::Model;
-use crate::pipeline::build_path;
+use crate::pipeline::Compiled;
 use crate::post::{self, ClassifyOptions, JumpGroup, JumpOptions, MeshCurve, Motion, MotionInput};
 use crate::simulate::{self, Integrator, SimulateOptions};
 use crate::units::Dim;
 use serde::Serialize;
 use std::f64::consts::PI;
-use std::path::Path;
 use std::sync::OnceLock;
 
 mod lyapunov;
@@ -386,43 +387,14 @@ pub fn mesh_natural_frequency(sys: &System) -> Result<(f64, f64), String> {
     Ok((wn, per_speed))
 }
 
-/// The `--set` text of an SI value of dimension `dim`.
-pub fn override_text(si: f64, dim: Dim) -> String {
-    let u = dim.si_unit();
-    if u.is_empty() {
-        format!("{si:e}")
-    } else if let Some(den) = u.strip_prefix("1/") {
-        format!("{si:e} / (1 {})", den.replace('/', "*"))
-    } else {
-        format!("{si:e} * (1 {u})")
-    }
-}
-
-fn model_error(b: crate::pipeline::Built) -> SweepError {
-    SweepError::Model(b.text, b.diagnostics)
-}
-
-fn build(path: &Path, overrides: &[(String, String)]) -> Result<(System, Model), SweepError> {
-    let b = build_path(
-        path,
-        &crate::Options {
-            overrides: overrides.to_vec(),
-        },
-        None,
-    )
-    .map_err(SweepError::Io)?;
-    if b.has_errors() || b.system.is_none() || b.model.is_none() {
-        return Err(model_error(b));
-    }
-    Ok((b.system.unwrap(), b.model.unwrap()))
-}
-
 /// How each step's system is obtained.
 enum Source<'a> {
-    Fixed(Box<(System, Model)>),
+    /// Speed and frequency-ratio sweeps: the compiled system at every value.
+    Fixed(&'a Compiled),
+    /// A param sweep: the model compiled again from memory at every value, with the
+    /// param `name` (of dimension `dim`) set to it.
     Param {
-        path: &'a Path,
-        overrides: &'a [(String, String)],
+        model: &'a Compiled,
         name: String,
         dim: Dim,
     },
@@ -438,33 +410,24 @@ impl Source<'_> {
         owned: &'s mut Option<(System, Model)>,
     ) -> Result<(&'s System, &'s Model, f64), SweepError> {
         match self {
-            Source::Fixed(b) => Ok((&b.0, &b.1, to_speed(v))),
-            Source::Param {
-                path,
-                overrides,
-                name,
-                dim,
-            } => {
-                let (sys, model) =
-                    owned.insert(build(path, &param_overrides(overrides, name, v, *dim))?);
+            Source::Fixed(c) => Ok((&c.system, &c.model, to_speed(v))),
+            Source::Param { model, name, dim } => {
+                let at_v = model
+                    .with_overrides(&[Override::si(name, v, *dim)])
+                    .map_err(|d| SweepError::Model(model.text.clone(), d))?;
+                let (sys, model) = owned.insert(at_v);
                 let speed = sys.speed;
                 Ok((sys, model, speed))
             }
         }
     }
-}
 
-/// The overrides of a param sweep's value `v`: the caller's, with `name` set to `v`.
-fn param_overrides(
-    overrides: &[(String, String)],
-    name: &str,
-    v: f64,
-    dim: Dim,
-) -> Vec<(String, String)> {
-    let mut o = overrides.to_vec();
-    o.retain(|(n, _)| n != name);
-    o.push((name.to_string(), override_text(v, dim)));
-    o
+    /// The system compiled without the sweep's value (its size is every step's).
+    fn compiled(&self) -> &System {
+        match self {
+            Source::Fixed(c) | Source::Param { model: c, .. } => &c.system,
+        }
+    }
 }
 
 /// `--discard auto`: the largest over the sweep's values `vals` of the cycles the
@@ -509,15 +472,10 @@ fn auto_discard_over(
     Ok(most)
 }
 
-/// The SI unit of a model parameter, after checking the model.
-pub fn param_dim(
-    path: &Path,
-    overrides: &[(String, String)],
-    name: &str,
-) -> Result<Dim, SweepError> {
-    let (_, model) = build(path, overrides)?;
-    model.params.get(name).map(|p| p.value.dim).ok_or_else(|| {
-        let names: Vec<&str> = model.params.keys().map(String::as_str).collect();
+/// The SI unit of a model parameter, from the compiled model.
+pub fn param_dim(model: &Compiled, name: &str) -> Result<Dim, SweepError> {
+    model.param_dim(name).ok_or_else(|| {
+        let names = model.param_names();
         SweepError::Usage(format!(
             "`{name}` is not a param of the model (params: {}; or use speed, frequency_ratio)",
             if names.is_empty() {
@@ -567,10 +525,9 @@ pub fn block_int(b: Option<&crate::model::ModelItem>, k: &str) -> Option<usize> 
 /// The sweep spec from the caller's settings `a` over the `sweep` analysis block
 /// `block` (its range applies when it sweeps the same parameter) and the defaults.
 pub fn sweep_spec(
-    path: &Path,
+    model: &Compiled,
     a: &SweepArgs,
     block: Option<&crate::model::ModelItem>,
-    overrides: &[(String, String)],
 ) -> Result<SweepSpec, SweepError> {
     let usage = SweepError::Usage;
     let block_param = block.map(|b| b.word("param").unwrap_or("speed").to_string());
@@ -585,11 +542,7 @@ pub fn sweep_spec(
     let dim = match &param {
         SweepParam::Speed => crate::units::Dim::SPEED,
         SweepParam::FrequencyRatio => crate::units::Dim::NONE,
-        SweepParam::Param(n) => match param_dim(path, overrides, n) {
-            Ok(d) => d,
-            Err(e @ SweepError::Model(..)) => return Err(e),
-            Err(e) => return Err(usage(e.to_string())),
-        },
+        SweepParam::Param(n) => param_dim(model, n)?,
     };
     let value = |given: &Option<String>, key: &str| -> Result<f64, SweepError> {
         match given {
@@ -695,11 +648,11 @@ pub fn sweep_spec(
     })
 }
 
-/// Run a sweep of the model at `path`.
+/// Run a sweep of a compiled model. A param sweep compiles the model again from memory
+/// at every value ([`Compiled::with_overrides`]); nothing is read from its file.
 pub fn run_sweep(
-    path: &Path,
+    model: &Compiled,
     spec: &SweepSpec,
-    overrides: &[(String, String)],
     resume: Option<Resume>,
     on_step: &(dyn Fn(StepEvent<'_>) + Sync),
 ) -> Result<SweepResult, SweepError> {
@@ -712,41 +665,7 @@ pub fn run_sweep(
             spec.discard, spec.cycles
         )));
     }
-    let mut wn_out = None;
-    let (source, unit, to_speed): (Source, String, Box<dyn Fn(f64) -> f64 + Sync>) =
-        match &spec.param {
-            SweepParam::Speed => {
-                let (s, m) = build(path, overrides)?;
-                (
-                    Source::Fixed(Box::new((s, m))),
-                    "rpm".into(),
-                    Box::new(|w| w),
-                )
-            }
-            SweepParam::FrequencyRatio => {
-                let (s, m) = build(path, overrides)?;
-                let (wn, per) = mesh_natural_frequency(&s).map_err(SweepError::Usage)?;
-                wn_out = Some(wn);
-                (
-                    Source::Fixed(Box::new((s, m))),
-                    String::new(),
-                    Box::new(move |r| r * wn / per),
-                )
-            }
-            SweepParam::Param(name) => {
-                let dim = param_dim(path, overrides, name)?;
-                (
-                    Source::Param {
-                        path,
-                        overrides,
-                        name: name.clone(),
-                        dim,
-                    },
-                    dim.si_unit(),
-                    Box::new(|w| w),
-                )
-            }
-        };
+    let axis = SweepAxis::of(model, spec)?;
     let dirs: Vec<RunDirection> = match spec.direction {
         Direction::Up => vec![RunDirection::Up],
         Direction::Down => vec![RunDirection::Down],
@@ -754,9 +673,10 @@ pub fn run_sweep(
     };
     // Threads per direction for the independent steps of a `--no-continuation` sweep.
     let workers = (std::thread::available_parallelism().map_or(1, |n| n.get()) / dirs.len()).max(1);
+    let to_speed = &*axis.to_speed;
     let auto;
     let spec = if spec.auto_discard {
-        let discard = auto_discard_over(spec, &source, &*to_speed, &values(spec), dirs.len())?;
+        let discard = auto_discard_over(spec, &axis.source, to_speed, &values(spec), dirs.len())?;
         auto = SweepSpec {
             cycles: discard + (spec.cycles - spec.discard),
             discard,
@@ -767,21 +687,25 @@ pub fn run_sweep(
         spec
     };
     // Refuse what cannot fit before allocating the values and the steps.
-    let size = |sys: &System| crate::limits::Integration {
+    let sys = axis.source.compiled();
+    let size = crate::limits::Integration {
         ndof: sys.n(),
         meshes: sys.meshes.len(),
         cycles: spec.cycles,
         points_per_cycle: spec.points_per_cycle,
         keep_cycles: spec.cycles - spec.discard,
     };
-    let size = match &source {
-        Source::Fixed(b) => size(&b.0),
-        Source::Param { .. } => size(&build(path, overrides)?.0),
-    };
     let batch = if spec.continuation { 1 } else { workers };
     crate::limits::check_sweep(&size, spec.steps, dirs.len(), batch).map_err(SweepError::Usage)?;
     let vals = values(spec);
     let resume = resume.unwrap_or_default();
+    let sweeper = Sweeper {
+        spec,
+        source: &axis.source,
+        to_speed,
+        on_step,
+        workers,
+    };
     let job = |d: RunDirection| -> Result<Run, SweepError> {
         let (done, state) = match d {
             RunDirection::Up => (resume.up.clone(), resume.up_state.clone()),
@@ -791,9 +715,7 @@ pub fn run_sweep(
             RunDirection::Up => vals.clone(),
             RunDirection::Down => vals.iter().rev().copied().collect(),
         };
-        run_direction(
-            d, &order, spec, &source, &*to_speed, done, state, on_step, workers,
-        )
+        sweeper.run_direction(d, &order, done, state)
     };
     let runs: Vec<Result<Run, SweepError>> = if dirs.len() == 2 {
         std::thread::scope(|s| {
@@ -808,8 +730,72 @@ pub fn run_sweep(
         dirs.iter().map(|d| job(*d)).collect()
     };
     let runs: Vec<Run> = runs.into_iter().collect::<Result<_, _>>()?;
+    let jumps = jumps_of(&runs);
+    Ok(SweepResult {
+        param: spec.param.name().to_string(),
+        unit: axis.unit,
+        integrator: spec.integrator.name().to_string(),
+        cycles: spec.cycles,
+        discard: spec.discard,
+        points_per_cycle: spec.points_per_cycle,
+        continuation: spec.continuation,
+        dimensionless: spec.dimensionless,
+        natural_frequency_rad_s: axis.natural_frequency,
+        runs,
+        jumps,
+    })
+}
+
+/// What a sweep's parameter is: where each step's system comes from, the unit of the
+/// values, the reference speed (rad/s) at a value, and omega_n of the first mesh for a
+/// frequency-ratio sweep.
+struct SweepAxis<'a> {
+    source: Source<'a>,
+    unit: String,
+    to_speed: Box<dyn Fn(f64) -> f64 + Sync>,
+    natural_frequency: Option<f64>,
+}
+
+impl<'a> SweepAxis<'a> {
+    fn of(model: &'a Compiled, spec: &SweepSpec) -> Result<SweepAxis<'a>, SweepError> {
+        Ok(match &spec.param {
+            SweepParam::Speed => SweepAxis {
+                source: Source::Fixed(model),
+                unit: "rpm".into(),
+                to_speed: Box::new(|w| w),
+                natural_frequency: None,
+            },
+            SweepParam::FrequencyRatio => {
+                let (wn, per) =
+                    mesh_natural_frequency(&model.system).map_err(SweepError::Usage)?;
+                SweepAxis {
+                    source: Source::Fixed(model),
+                    unit: String::new(),
+                    to_speed: Box::new(move |r| r * wn / per),
+                    natural_frequency: Some(wn),
+                }
+            }
+            SweepParam::Param(name) => {
+                let dim = param_dim(model, name)?;
+                SweepAxis {
+                    source: Source::Param {
+                        model,
+                        name: name.clone(),
+                        dim,
+                    },
+                    unit: dim.si_unit(),
+                    to_speed: Box::new(|w| w),
+                    natural_frequency: None,
+                }
+            }
+        })
+    }
+}
+
+/// The jumps of every run, looked for between its bounded steps.
+fn jumps_of(runs: &[Run]) -> Vec<JumpGroup> {
     let mut jumps = Vec::new();
-    for r in &runs {
+    for r in runs {
         if r.steps.len() < 2 {
             continue;
         }
@@ -835,68 +821,134 @@ pub fn run_sweep(
             jumps.extend(g);
         }
     }
-    Ok(SweepResult {
-        param: spec.param.name().to_string(),
-        unit,
-        integrator: spec.integrator.name().to_string(),
-        cycles: spec.cycles,
-        discard: spec.discard,
-        points_per_cycle: spec.points_per_cycle,
-        continuation: spec.continuation,
-        dimensionless: spec.dimensionless,
-        natural_frequency_rad_s: wn_out,
-        runs,
-        jumps,
-    })
+    jumps
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_direction(
-    d: RunDirection,
-    order: &[f64],
-    spec: &SweepSpec,
-    source: &Source,
-    to_speed: &(dyn Fn(f64) -> f64 + Sync),
-    mut steps: Vec<Step>,
-    mut state: Option<(Vec<f64>, Vec<f64>)>,
-    on_step: &(dyn Fn(StepEvent<'_>) + Sync),
+/// The state a step ends in, the next one's start (`None`: the static equilibrium).
+type EndState = Option<(Vec<f64>, Vec<f64>)>;
+
+/// What every direction of a sweep shares.
+struct Sweeper<'a> {
+    spec: &'a SweepSpec,
+    source: &'a Source<'a>,
+    to_speed: &'a (dyn Fn(f64) -> f64 + Sync),
+    on_step: &'a (dyn Fn(StepEvent<'_>) + Sync),
+    /// Threads for the independent steps of a sweep without continuation.
     workers: usize,
-) -> Result<Run, SweepError> {
-    steps.truncate(order.len());
-    if steps.is_empty() {
-        state = None;
-    }
-    let opts = SimulateOptions {
-        integrator: spec.integrator,
-        cycles: spec.cycles,
-        points_per_cycle: spec.points_per_cycle,
-        keep_cycles: spec.cycles - spec.discard,
-        from_rest: false,
-        tolerance: spec.tolerance,
-    };
-    // Which step indices keep their records.
-    let out_value = |v: f64| spec.output_value(v);
-    let detail: Vec<usize> = spec
-        .detail
-        .iter()
-        .filter_map(|&x| {
-            (0..order.len()).min_by(|&a, &b| {
-                (out_value(order[a]) - x)
-                    .abs()
-                    .total_cmp(&(out_value(order[b]) - x).abs())
+}
+
+/// What the steps of one direction share: the indices whose records are kept and the
+/// rigid-body modes of a speed or frequency-ratio sweep.
+struct DirectionSteps {
+    detail: Vec<usize>,
+    fixed_rigid: OnceLock<Vec<(Vec<f64>, Vec<f64>)>>,
+}
+
+impl Sweeper<'_> {
+    /// The steps of direction `d` over the values `order`, after the `steps` done
+    /// already (resumed, continuing from `state`).
+    fn run_direction(
+        &self,
+        d: RunDirection,
+        order: &[f64],
+        mut steps: Vec<Step>,
+        mut state: EndState,
+    ) -> Result<Run, SweepError> {
+        let spec = self.spec;
+        steps.truncate(order.len());
+        if steps.is_empty() {
+            state = None;
+        }
+        // Which step indices keep their records.
+        let out_value = |v: f64| spec.output_value(v);
+        let detail: Vec<usize> = spec
+            .detail
+            .iter()
+            .filter_map(|&x| {
+                (0..order.len()).min_by(|&a, &b| {
+                    (out_value(order[a]) - x)
+                        .abs()
+                        .total_cmp(&(out_value(order[b]) - x).abs())
+                })
             })
+            .collect();
+        let shared = DirectionSteps {
+            detail,
+            fixed_rigid: OnceLock::new(),
+        };
+        let compute = |i: usize, v: f64, start: EndState| self.step(d, i, v, start, &shared);
+        let todo: Vec<(usize, f64)> = order
+            .iter()
+            .copied()
+            .enumerate()
+            .skip(steps.len())
+            .collect();
+        // With continuation each step needs the one before; without, the steps are
+        // independent and run `workers` at a time, handed on in order (so the files, the
+        // resume point and every result are those of a serial run).
+        let batch = if spec.continuation {
+            1
+        } else {
+            self.workers.max(1)
+        };
+        for chunk in todo.chunks(batch) {
+            let results: Vec<Result<(Step, EndState), SweepError>> = if chunk.len() == 1 {
+                let start = if spec.continuation {
+                    state.take()
+                } else {
+                    None
+                };
+                vec![compute(chunk[0].0, chunk[0].1, start)]
+            } else {
+                let compute = &compute;
+                std::thread::scope(|s| {
+                    let handles: Vec<_> = chunk[1..]
+                        .iter()
+                        .map(|&(i, v)| s.spawn(move || compute(i, v, None)))
+                        .collect();
+                    let first = compute(chunk[0].0, chunk[0].1, None);
+                    std::iter::once(first)
+                        .chain(handles.into_iter().map(|h| {
+                            h.join().unwrap_or_else(|_| {
+                                Err(SweepError::Step("a sweep step panicked".into()))
+                            })
+                        }))
+                        .collect()
+                })
+            };
+            for r in results {
+                let (step, end) = r?;
+                state = end;
+                (self.on_step)(StepEvent {
+                    direction: d,
+                    step: &step,
+                    end_state: state.as_ref(),
+                });
+                steps.push(step);
+            }
+        }
+        Ok(Run {
+            direction: d,
+            steps,
+            end_state: state,
         })
-        .collect();
-    // The rigid-body modes (for `--lyapunov`) come from K and M alone, which a speed or
-    // frequency-ratio sweep does not change: one eigenproblem per sweep (30-40 ms on the
-    // split-torque model) instead of one per step.
-    let fixed_rigid: OnceLock<Vec<(Vec<f64>, Vec<f64>)>> = OnceLock::new();
-    // One step from `start` (the static equilibrium when `None`): the step and its end
-    // state (`None` for an unbounded step, after which the next starts from rest).
-    type EndState = Option<(Vec<f64>, Vec<f64>)>;
-    let compute = |i: usize, v: f64, start: EndState| -> Result<(Step, EndState), SweepError> {
+    }
+
+    /// Step `i` of direction `d`, at the value `v`, from `start` (the static equilibrium
+    /// when `None`): the step and its end state (`None` for an unbounded step, after
+    /// which the next starts from rest).
+    fn step(
+        &self,
+        d: RunDirection,
+        i: usize,
+        v: f64,
+        start: EndState,
+        shared: &DirectionSteps,
+    ) -> Result<(Step, EndState), SweepError> {
+        let spec = self.spec;
+        let out_value = |v: f64| spec.output_value(v);
         let mut owned = None;
-        let (sys, model, speed) = source.at(v, to_speed, &mut owned)?;
+        let (sys, model, speed) = self.source.at(v, self.to_speed, &mut owned)?;
         let fail = |m: String| {
             SweepError::Step(format!(
                 "{} sweep, step {} ({} = {}): {m}",
@@ -925,6 +977,14 @@ fn run_direction(
         } else {
             None
         };
+        let opts = SimulateOptions {
+            integrator: spec.integrator,
+            cycles: spec.cycles,
+            points_per_cycle: spec.points_per_cycle,
+            keep_cycles: spec.cycles - spec.discard,
+            from_rest: false,
+            tolerance: spec.tolerance,
+        };
         let r = match simulate::simulate(&dm, start, &opts) {
             Ok(r) => r,
             // The model's response grows without bound at this value (module docs): a
@@ -936,11 +996,14 @@ fn run_direction(
             Err(e) => return Err(fail(e.to_string())),
         };
         let lyap = if spec.lyapunov {
+            // The rigid-body modes come from K and M alone, which a speed or
+            // frequency-ratio sweep does not change: one eigenproblem per direction
+            // (30-40 ms on the split-torque model) instead of one per step.
             let fresh;
-            let rigid = match source {
-                Source::Fixed(_) => {
-                    fixed_rigid.get_or_init(|| rigid_modes(&sys.at_speed(dm.speed)))
-                }
+            let rigid = match self.source {
+                Source::Fixed(_) => shared
+                    .fixed_rigid
+                    .get_or_init(|| rigid_modes(&sys.at_speed(dm.speed))),
                 Source::Param { .. } => {
                     fresh = rigid_modes(&sys.at_speed(dm.speed));
                     &fresh
@@ -956,7 +1019,7 @@ fn run_direction(
             &dm,
             &r,
             spec,
-            detail.contains(&i),
+            shared.detail.contains(&i),
             lyap,
             scales,
         )
@@ -968,58 +1031,7 @@ fn run_direction(
             spec.discard,
         );
         Ok((step, r.end_state))
-    };
-    let todo: Vec<(usize, f64)> = order
-        .iter()
-        .copied()
-        .enumerate()
-        .skip(steps.len())
-        .collect();
-    // With continuation each step needs the one before; without, the steps are
-    // independent and run `workers` at a time, handed on in order (so the files, the
-    // resume point and every result are those of a serial run).
-    let batch = if spec.continuation { 1 } else { workers.max(1) };
-    for chunk in todo.chunks(batch) {
-        let results: Vec<Result<(Step, EndState), SweepError>> = if chunk.len() == 1 {
-            let start = if spec.continuation {
-                state.take()
-            } else {
-                None
-            };
-            vec![compute(chunk[0].0, chunk[0].1, start)]
-        } else {
-            let compute = &compute;
-            std::thread::scope(|s| {
-                let handles: Vec<_> = chunk[1..]
-                    .iter()
-                    .map(|&(i, v)| s.spawn(move || compute(i, v, None)))
-                    .collect();
-                let first = compute(chunk[0].0, chunk[0].1, None);
-                std::iter::once(first)
-                    .chain(handles.into_iter().map(|h| {
-                        h.join().unwrap_or_else(|_| {
-                            Err(SweepError::Step("a sweep step panicked".into()))
-                        })
-                    }))
-                    .collect()
-            })
-        };
-        for r in results {
-            let (step, end) = r?;
-            state = end;
-            on_step(StepEvent {
-                direction: d,
-                step: &step,
-                end_state: state.as_ref(),
-            });
-            steps.push(step);
-        }
     }
-    Ok(Run {
-        direction: d,
-        steps,
-        end_state: state,
-    })
 }
 
 /// The largest Lyapunov exponent of a computed step, from its end state (`None` when

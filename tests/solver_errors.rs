@@ -157,9 +157,10 @@ fn every_analysis_of_every_shipped_model_runs() {
         .collect();
     models.sort();
     for path in models {
-        let built = gear::pipeline::build_path(&path, &gear::Options::default(), None).unwrap();
-        assert!(!built.has_errors(), "{}", path.display());
-        let (sys, mut model) = (built.system.unwrap(), built.model.unwrap());
+        let mut compiled = gear::pipeline::Compiled::from_path(&path, &gear::Options::default())
+            .unwrap()
+            .unwrap_or_else(|f| panic!("{}: {:?}", path.display(), f.diagnostics));
+        let model = &mut compiled.model;
         if model.items_of("analysis").next().is_none() {
             continue;
         }
@@ -183,10 +184,7 @@ fn every_analysis_of_every_shipped_model_runs() {
             item.props.remove("direction");
         }
         let all = gear::run::run_analyses(
-            &path,
-            &model,
-            &sys,
-            &[],
+            &compiled,
             None,
             &gear::results::NoProgress,
             &mut |_| {},
@@ -217,11 +215,13 @@ fn overflowing_sweep_step_is_unbounded() {
         discard: Some(gear::sweep::Discard::Cycles(2)),
         ..Default::default()
     };
-    let spec = gear::sweep::sweep_spec(&path, &a, None, &overrides).unwrap();
+    let compiled = gear::pipeline::Compiled::from_path(&path, &gear::Options { overrides })
+        .unwrap()
+        .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
+    let spec = gear::sweep::sweep_spec(&compiled, &a, None).unwrap();
     let r = gear::results::sweep_to(
-        &path,
+        &compiled,
         &spec,
-        &overrides,
         None,
         false,
         &gear::results::NoProgress,

@@ -10,6 +10,7 @@
 //!   any vibration text, e.g. Inman, Engineering Vibration, base excitation).
 //! - Serial and parallel `both` sweeps identical; JSON keys of issue 5; `--resume`.
 
+use gear::pipeline::Compiled;
 use gear::sweep::{run_sweep, Direction, SweepParam, SweepResult, SweepSpec};
 use std::path::{Path, PathBuf};
 
@@ -46,8 +47,15 @@ fn grid_spec(lo: usize, hi: usize, direction: Direction) -> SweepSpec {
     }
 }
 
+/// The model file at `path`, compiled.
+fn compiled(path: &Path) -> Compiled {
+    Compiled::from_path(path, &gear::Options::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .unwrap_or_else(|f| panic!("{}: {:?}", path.display(), f.diagnostics))
+}
+
 fn sweep(name: &str, spec: &SweepSpec) -> SweepResult {
-    run_sweep(&model(name), spec, &[], None, &|_| {}).unwrap_or_else(|e| panic!("{e}"))
+    run_sweep(&compiled(&model(name)), spec, None, &|_| {}).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn ref_steps<'a>(r: &'a serde_json::Value, dir: &str) -> &'a Vec<serde_json::Value> {
@@ -737,9 +745,9 @@ fn kahraman_unbounded_step_in_a_parametric_tongue_and_the_sweep_goes_on() {
     use gear::sweep::Resume;
     // The independent numbers first: omega_n, the tongue.
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/kahraman_spur.gear");
-    let built = gear::pipeline::build_path(&path, &gear::Options::default(), None).unwrap();
-    let sys = built.system.unwrap();
-    let (wn, _) = gear::sweep::mesh_natural_frequency(&sys).unwrap();
+    let kahraman = compiled(&path);
+    let sys = &kahraman.system;
+    let (wn, _) = gear::sweep::mesh_natural_frequency(sys).unwrap();
     assert!((wn - Kahraman::omega_n()).abs() < 1e-3 * wn, "{wn}");
     let mu = Kahraman::multiplier(1764.2140468227424);
     assert!((mu - 1.0570).abs() < 0.003, "multiplier {mu}");
@@ -763,12 +771,11 @@ fn kahraman_unbounded_step_in_a_parametric_tongue_and_the_sweep_goes_on() {
     let resumed = |from: f64, to: f64, steps: usize| -> SweepResult {
         let s = spec(from, to, steps, true);
         let first = run_sweep(
-            &path,
+            &kahraman,
             &SweepSpec {
                 steps: 1,
                 ..s.clone()
             },
-            &[],
             None,
             &|_| {},
         )
@@ -783,7 +790,7 @@ fn kahraman_unbounded_step_in_a_parametric_tongue_and_the_sweep_goes_on() {
             up_state: Some((q, v)),
             ..Resume::default()
         };
-        run_sweep(&path, &s, &[], Some(resume), &|_| {}).unwrap()
+        run_sweep(&kahraman, &s, Some(resume), &|_| {}).unwrap()
     };
     let r = resumed(1635.785953177258, 1892.642140468227, 3);
     let steps = &r.runs[0].steps;
@@ -806,9 +813,8 @@ fn kahraman_unbounded_step_in_a_parametric_tongue_and_the_sweep_goes_on() {
     // The step after starts from the static equilibrium: as in a sweep without
     // continuation, to the bit.
     let fresh = run_sweep(
-        &path,
+        &kahraman,
         &spec(1635.785953177258, 1892.642140468227, 3, false),
-        &[],
         None,
         &|_| {},
     )
@@ -1018,19 +1024,15 @@ analysis s {{
             cycles.replace("  ", "\n  ")
         )
     };
-    let out = gear::check_source(
+    let model = Compiled::from_source(
+        "block.gear",
         &text("transient_cycles = 30  rms_cycles = 10"),
         &gear::Options::default(),
-    );
-    let model = out.model.expect("checks");
-    let block = model.items.get("s");
-    let spec = gear::sweep::sweep_spec(
-        Path::new("unused.gear"),
-        &gear::sweep::SweepArgs::default(),
-        block,
-        &[],
     )
-    .unwrap_or_else(|e| panic!("{e}"));
+    .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
+    let block = model.model.items.get("s");
+    let spec = gear::sweep::sweep_spec(&model, &gear::sweep::SweepArgs::default(), block)
+        .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(spec.param, SweepParam::FrequencyRatio);
     assert_eq!((spec.from, spec.to), (0.5, 1.5));
     assert_eq!((spec.cycles, spec.discard), (40, 30));
@@ -1126,4 +1128,112 @@ fn a_backlash_step_in_full_contact_that_has_not_settled_reads_unsettled() {
     };
     assert_eq!(motion_at_2_1("150"), ("unsettled".to_string(), 0.0));
     assert_eq!(motion_at_2_1("auto").0, "period-1");
+}
+
+/// A param sweep compiles its model again at every step from the AST in memory, never
+/// from the file: a model file overwritten after the first step (here with another
+/// damping ratio, which changes every step) leaves the sweep's results bit for bit those
+/// of an undisturbed run, and the sweep's identity (`--resume`) is the text it began with.
+#[test]
+fn a_model_file_overwritten_during_its_sweep_does_not_change_the_results() {
+    let dir = std::env::temp_dir().join(format!("gear-overwritten-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("sdof_linear.gear");
+    let original = std::fs::read_to_string(model("sdof_linear.gear")).unwrap();
+    let changed = original.replace("param zeta = 0.05", "param zeta = 0.5");
+    assert_ne!(changed, original);
+    std::fs::write(&path, &original).unwrap();
+    let spec = SweepSpec {
+        param: SweepParam::Param("Omega".into()),
+        from: 0.5,
+        to: 1.5,
+        steps: 3,
+        direction: Direction::Both,
+        cycles: 20,
+        discard: 10,
+        integrator: gear::simulate::Integrator::Rk4,
+        ..SweepSpec::default()
+    };
+    let undisturbed = run_sweep(&compiled(&path), &spec, None, &|_| {}).unwrap();
+    let model = compiled(&path);
+    let overwritten = std::sync::atomic::AtomicBool::new(false);
+    let disturbed = run_sweep(&model, &spec, None, &|_| {
+        if !overwritten.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::fs::write(&path, &changed).unwrap();
+        }
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert!(overwritten.into_inner());
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), changed);
+    assert_eq!(disturbed, undisturbed);
+    // The new text does change the results: the sweep above did not read it.
+    let of_changed = run_sweep(&compiled(&path), &spec, None, &|_| {}).unwrap();
+    assert_ne!(of_changed.runs, undisturbed.runs);
+    let identity = gear::results::sweep_identity(&model, &spec);
+    assert_eq!(
+        identity["model"].as_str(),
+        Some(gear::fmt::format_source(&original).unwrap().as_str())
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The linear single-DOF mesh of `tests/sweep_models/sdof_linear.gear` written as a
+/// string, with no file on disk.
+const SDOF_LINEAR: &str = "
+param Omega = 1.0
+param zeta = 0.05
+model sdof { dofs = torsional  reference_frame = relative  reference = pinion  speed = Omega * 1 rad/s / 20 }
+node pinion_shaft {}
+node gear_shaft {}
+gear pinion { at = pinion_shaft  teeth = 20  module = 2 m / (20 * cos(20 deg))  face_width = 10 mm  force_arm = 1 m  polar_inertia = 2 kg*m^2 }
+gear wheel { at = gear_shaft  teeth = 20  module = 2 m / (20 * cos(20 deg))  face_width = 10 mm  force_arm = 1 m  polar_inertia = 2 kg*m^2 }
+mesh mesh { pinion = pinion  gear = wheel  pressure_angle = 20 deg  stiffness = 1 N/m  error = harmonic(amplitude = 0.01 m)  phase = 0 deg  damping = ratio(zeta = zeta) }
+torque input { at = pinion  mean = 0.1 N*m }
+torque output { at = wheel  mean = 0.1 N*m }
+";
+
+/// A library user compiles a model from a string and sweeps it, a param (`Omega`, the
+/// frequency ratio, as the model's speed is `Omega` rad/s per tooth) and the speed:
+/// the RMS DTE is the analytic base-excitation response
+/// `|delta| = Omega^2 E / sqrt((1 - Omega^2)^2 + (2 zeta Omega)^2)` over sqrt(2) (module
+/// docs), within 1 % as `linear_sweep_matches_the_analytic_frequency_response` asks, and
+/// the speed sweep at the same speeds gives the same steps as the param sweep.
+#[test]
+fn a_model_compiled_from_a_string_sweeps_through_the_public_api() {
+    let model = Compiled::from_source("sdof.gear", SDOF_LINEAR, &gear::Options::default())
+        .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
+    let by_param = SweepSpec {
+        param: SweepParam::Param("Omega".into()),
+        from: 0.5,
+        to: 1.5,
+        steps: 3,
+        cycles: 150,
+        discard: 100,
+        integrator: gear::simulate::Integrator::Rk4,
+        ..SweepSpec::default()
+    };
+    let r = run_sweep(&model, &by_param, None, &|_| {}).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.unit, "");
+    let (zeta, e) = (0.05, 0.01);
+    for s in &r.runs[0].steps {
+        let w = s.value;
+        let want = w * w * e / ((1.0 - w * w).powi(2) + (2.0 * zeta * w).powi(2)).sqrt()
+            / 2f64.sqrt();
+        let got = s.meshes[0].rms_dte_m;
+        assert!((got - want).abs() <= 0.01 * want, "Omega {w}: {got} vs {want}");
+    }
+    // Omega rad/s per tooth of 20: the same speeds, swept as the speed.
+    let by_speed = SweepSpec {
+        param: SweepParam::Speed,
+        from: 0.5 / 20.0,
+        to: 1.5 / 20.0,
+        ..by_param.clone()
+    };
+    let s = run_sweep(&model, &by_speed, None, &|_| {}).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.unit, "rpm");
+    for (a, b) in s.runs[0].steps.iter().zip(&r.runs[0].steps) {
+        let (x, y) = (a.meshes[0].rms_dte_m, b.meshes[0].rms_dte_m);
+        assert!((x - y).abs() <= 1e-9 * y, "{} rpm: {x} vs {y}", a.speed_rpm);
+    }
 }

@@ -29,8 +29,29 @@ pub use tables::{load_tables, parse_table};
 /// Settings of one check.
 #[derive(Debug, Clone, Default)]
 pub struct Options {
-    /// `--set name=value` overrides, as written on the command line.
+    /// `--set name=value` overrides, as written on the command line. The checker
+    /// evaluates each once, in the model's context (a bad one is error E0703), into the
+    /// parameter's value; [`crate::pipeline::Compiled`] keeps them as [`Override`]s.
     pub overrides: Vec<(String, String)>,
+}
+
+/// A parameter's value set from outside its file (a `--set`, a sweep's step): the value
+/// in SI units with its dimension, checked against the dimension of the parameter's
+/// declared value. It is applied as it is: never printed and parsed again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    pub name: String,
+    pub value: Num,
+}
+
+impl Override {
+    /// `name` set to `si`, in the SI unit of `dim`.
+    pub fn si(name: &str, si: f64, dim: crate::units::Dim) -> Override {
+        Override {
+            name: name.to_string(),
+            value: Num::plain(si, dim),
+        }
+    }
 }
 
 #[derive(Debug)]
@@ -57,6 +78,13 @@ pub fn check_path(path: &std::path::Path, opts: &Options) -> std::io::Result<(St
         return Ok((text, out));
     }
     let mut out = check_source(&text, opts);
+    load_tables_beside(&mut out, path);
+    Ok((text, out))
+}
+
+/// Load the table files a checked model names, relative to the directory of the model
+/// file at `path`; a table that cannot be read or parsed is an error of the outcome.
+pub fn load_tables_beside(out: &mut Outcome, path: &std::path::Path) {
     if let Some(model) = &mut out.model {
         let base = path.parent().unwrap_or(std::path::Path::new("."));
         let mut diags = load_tables(model, base);
@@ -68,7 +96,6 @@ pub fn check_path(path: &std::path::Path, opts: &Options) -> std::io::Result<(St
             }
         }
     }
-    Ok((text, out))
 }
 
 /// Parse and check source text.
@@ -231,9 +258,17 @@ impl Checker {
 }
 
 pub fn check_file(file: &File, opts: &Options) -> Outcome {
+    check_file_with(file, opts, &[])
+}
+
+/// [`check_file`] with typed overrides, applied after the written ones of `opts` (the
+/// last for a name wins).
+pub fn check_file_with(file: &File, opts: &Options, typed: &[Override]) -> Outcome {
     let expansion = expand(file);
     let mut ck = Checker::new(expansion.diagnostics);
-    ck.declare_params(&expansion.params, opts);
+    ck.declare_params(&expansion.params);
+    ck.written_overrides(&opts.overrides);
+    ck.typed_overrides(typed);
     ck.declare_items(&expansion.items);
     for name in ck.param_order.clone() {
         let span = ck.params.get(&name).map(|p| p.0).unwrap_or_default();
@@ -277,7 +312,7 @@ fn dedup(diags: &mut Vec<Diagnostic>) {
 }
 
 impl Checker {
-    fn declare_params(&mut self, params: &[crate::syntax::ast::ParamDecl], opts: &Options) {
+    fn declare_params(&mut self, params: &[crate::syntax::ast::ParamDecl]) {
         for p in params {
             if let Some((prev, _, _)) = self.params.get(&p.name.text) {
                 let prev = *prev;
@@ -301,19 +336,13 @@ impl Checker {
             names_in(&p.value, &mut refs);
             self.param_refs.insert(p.name.text.clone(), refs);
         }
-        for (name, text) in &opts.overrides {
-            let Some(slot) = self.params.get(name).cloned() else {
-                let mut d = Diagnostic::error(
-                    codes::BAD_OVERRIDE,
-                    format!("`--set {name}=...`: the model has no parameter `{name}`"),
-                );
-                let names: Vec<&str> = self.params.keys().map(String::as_str).collect();
-                d = match did_you_mean(name, names.iter().copied()) {
-                    Some(s) => d.help(format!("did you mean `{s}`?")),
-                    None if names.is_empty() => d.help("the model declares no `param`"),
-                    None => d.help(format!("parameters of this model: {}", names.join(", "))),
-                };
-                self.push(d);
+    }
+
+    /// `--set name=text` as written on the command line: each text is parsed and
+    /// evaluated here, in the model's context, and set as the parameter's value.
+    fn written_overrides(&mut self, written: &[(String, String)]) {
+        for (name, text) in written {
+            let Some(span) = self.override_target(name, &format!("--set {name}=...")) else {
                 continue;
             };
             let expr = match crate::syntax::parse_expr(text) {
@@ -329,51 +358,12 @@ impl Checker {
                     continue;
                 }
             };
-            // The override must have the dimension of the declared value.
-            let declared = match &slot.1 {
-                ParamState::Pending(e) => Some(e.clone()),
-                _ => None,
-            };
             let saved = std::mem::take(&mut self.diags);
-            let new_val = self.eval_num(&shift_to(expr, slot.0));
-            let old_val = declared.and_then(|e| self.eval_num(&e));
+            let new_val = self.eval_num(&shift_to(expr, span));
             let eval_errors = std::mem::replace(&mut self.diags, saved);
-            match (new_val, old_val) {
-                (Some(n), Some(o)) if n.dim != o.dim => self.push(
-                    Diagnostic::error(
-                        codes::BAD_OVERRIDE,
-                        format!(
-                            "`--set {name}={text}` is {}, but `{name}` is {}",
-                            n.dim.with_article(),
-                            o.dim.with_article()
-                        ),
-                    )
-                    .primary(
-                        slot.0,
-                        format!("`{name}` declared here as {}", o.dim.with_article()),
-                    )
-                    .help(format!(
-                        "give the value in units of {}: {}",
-                        o.dim,
-                        o.dim.example_units()
-                    )),
-                ),
-                (Some(n), _) => {
-                    self.params.insert(
-                        name.clone(),
-                        (slot.0, ParamState::Done(Some(n.clone())), true),
-                    );
-                    self.model.params.insert(
-                        name.clone(),
-                        Param {
-                            name: name.clone(),
-                            value: n,
-                            span: slot.0,
-                            overridden: true,
-                        },
-                    );
-                }
-                (None, _) => {
+            match new_val {
+                Some(n) => self.set_override(name, n, &format!("--set {name}={text}")),
+                None => {
                     let why = eval_errors
                         .first()
                         .map(|d| d.message.clone())
@@ -386,6 +376,100 @@ impl Checker {
                         .help("write a value with its unit, such as `--set backlash=0.08mm`"),
                     );
                 }
+            }
+        }
+    }
+
+    /// Typed overrides (a sweep's value): set as they are, after the same checks.
+    fn typed_overrides(&mut self, typed: &[Override]) {
+        for o in typed {
+            let shown = format!("{} = {}", o.name, o.value.display());
+            if self.override_target(&o.name, &shown).is_none() {
+                continue;
+            }
+            if !o.value.si.is_finite() {
+                self.push(
+                    Diagnostic::error(
+                        codes::BAD_OVERRIDE,
+                        format!("`{shown}`: the value is not a finite number"),
+                    )
+                    .help("give a finite value in SI units"),
+                );
+                continue;
+            }
+            self.set_override(&o.name, o.value.clone(), &shown);
+        }
+    }
+
+    /// The span of the parameter `name` declares, or E0703 when the model has none
+    /// (`what` is how the override is shown in the message).
+    fn override_target(&mut self, name: &str, what: &str) -> Option<Span> {
+        if let Some(slot) = self.params.get(name) {
+            return Some(slot.0);
+        }
+        let mut d = Diagnostic::error(
+            codes::BAD_OVERRIDE,
+            format!("`{what}`: the model has no parameter `{name}`"),
+        );
+        let names: Vec<&str> = self.params.keys().map(String::as_str).collect();
+        d = match did_you_mean(name, names.iter().copied()) {
+            Some(s) => d.help(format!("did you mean `{s}`?")),
+            None if names.is_empty() => d.help("the model declares no `param`"),
+            None => d.help(format!("parameters of this model: {}", names.join(", "))),
+        };
+        self.push(d);
+        None
+    }
+
+    /// Set the declared parameter `name` to the override's value `n` when it has the
+    /// dimension of the declared value (`what` is how the override is shown).
+    fn set_override(&mut self, name: &str, n: Num, what: &str) {
+        let Some(slot) = self.params.get(name).cloned() else {
+            return;
+        };
+        let declared = match &slot.1 {
+            ParamState::Pending(e) => Some(e.clone()),
+            _ => None,
+        };
+        // The declared value is evaluated for its dimension only; its own errors are
+        // reported where it is used, not here.
+        let saved = std::mem::take(&mut self.diags);
+        let old_val = declared.and_then(|e| self.eval_num(&e));
+        self.diags = saved;
+        match old_val {
+            Some(o) if n.dim != o.dim => self.push(
+                Diagnostic::error(
+                    codes::BAD_OVERRIDE,
+                    format!(
+                        "`{what}` is {}, but `{name}` is {}",
+                        n.dim.with_article(),
+                        o.dim.with_article()
+                    ),
+                )
+                .primary(
+                    slot.0,
+                    format!("`{name}` declared here as {}", o.dim.with_article()),
+                )
+                .help(format!(
+                    "give the value in units of {}: {}",
+                    o.dim,
+                    o.dim.example_units()
+                )),
+            ),
+            _ => {
+                self.params.insert(
+                    name.to_string(),
+                    (slot.0, ParamState::Done(Some(n.clone())), true),
+                );
+                self.model.params.insert(
+                    name.to_string(),
+                    Param {
+                        name: name.to_string(),
+                        value: n,
+                        span: slot.0,
+                        overridden: true,
+                    },
+                );
             }
         }
     }
