@@ -1233,12 +1233,7 @@ fn run_all(path: &str, out: Option<&str>, json: bool, set: &[String]) -> ExitCod
         }
     };
     let bar = Bar::new();
-    let all = gear::run::run_analyses(
-        &compiled,
-        out.map(std::path::Path::new),
-        &bar,
-        &mut print,
-    );
+    let all = gear::run::run_analyses(&compiled, out.map(std::path::Path::new), &bar, &mut print);
     match all {
         Ok(all) => {
             if let Some(c) = stdout_error {

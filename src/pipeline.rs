@@ -260,7 +260,10 @@ impl Compiled {
     /// The model checked again with `overrides` laid over the compiled ones (the last
     /// for a name wins), lowered and assembled: a sweep's step. Nothing is read: the
     /// AST and the tables are those in memory. The diagnostics when it fails.
-    pub fn with_overrides(&self, overrides: &[Override]) -> Result<(System, Model), Vec<Diagnostic>> {
+    pub fn with_overrides(
+        &self,
+        overrides: &[Override],
+    ) -> Result<(System, Model), Vec<Diagnostic>> {
         let typed: Vec<Override> = self
             .overrides
             .iter()
@@ -277,6 +280,130 @@ impl Compiled {
         match (built.model, built.system) {
             (Some(model), Some(system)) if !has_errors => Ok((system, model)),
             _ => Err(built.diagnostics),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_models::T1;
+
+    /// How a param sweep passed its value before it was typed: as `--set` text, in the
+    /// SI unit of the param's dimension.
+    fn old_override_text(si: f64, dim: Dim) -> String {
+        let u = dim.si_unit();
+        if u.is_empty() {
+            format!("{si:e}")
+        } else if let Some(den) = u.strip_prefix("1/") {
+            format!("{si:e} / (1 {})", den.replace('/', "*"))
+        } else {
+            format!("{si:e} * (1 {u})")
+        }
+    }
+
+    /// The typed value is the f64 the text form gave, to the bit: `{:e}` prints the
+    /// shortest text that reads back as the same f64, and an SI unit's factor is 1.
+    #[test]
+    fn a_typed_override_is_the_value_the_text_form_gave() {
+        let params = [
+            ("p_plain", "2", Dim::NONE),
+            ("p_length", "1 mm", Dim::LENGTH),
+            ("p_rate", "2 / (1 s)", Dim::RATE),
+            ("p_speed", "100 rpm", Dim::SPEED),
+            ("p_stiffness", "1 N/m", Dim::STIFFNESS),
+            ("p_torsional_damping", "1 N*m*s/rad", Dim::TORSIONAL_DAMPING),
+            ("p_inertia", "1 kg*m^2", Dim::INERTIA),
+            ("p_density", "7850 kg/m^3", Dim::DENSITY),
+        ];
+        let mut text = T1.to_string();
+        for (name, value, _) in params {
+            text.push_str(&format!("param {name} = {value}\n"));
+        }
+        let file = crate::syntax::parse(&text).unwrap();
+        for (name, _, dim) in params {
+            for v in [
+                0.1 + 0.2,
+                7.0 / 3.0,
+                -3.3e-5,
+                1e-7,
+                123456.789e3,
+                2.2e-298,
+                1e300,
+                0.0,
+            ] {
+                let written = Options {
+                    overrides: vec![(name.to_string(), old_override_text(v, dim))],
+                };
+                let by_text = check_file(&file, &written);
+                let by_value =
+                    check_file_with(&file, &Options::default(), &[Override::si(name, v, dim)]);
+                let si = |o: &Outcome| {
+                    let m = o
+                        .model
+                        .as_ref()
+                        .unwrap_or_else(|| panic!("{:?}", o.diagnostics));
+                    m.params[name].value.si.to_bits()
+                };
+                assert_eq!(si(&by_text), v.to_bits(), "{name} = {v}");
+                assert_eq!(si(&by_value), v.to_bits(), "{name} = {v}");
+            }
+        }
+    }
+
+    /// Compiling again with no new override gives the compiled system, with the `--set`
+    /// overrides still applied; a typed override gives what the same `--set` gives.
+    #[test]
+    fn compiling_again_keeps_the_set_overrides() {
+        let set = |s: &[(&str, &str)]| Options {
+            overrides: s
+                .iter()
+                .map(|(n, v)| (n.to_string(), v.to_string()))
+                .collect(),
+        };
+        let at_6000 = Compiled::from_source("t1.gear", T1, &set(&[("speed", "6000 rpm")]))
+            .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
+        assert_eq!(at_6000.overrides().len(), 1);
+        let (again, model) = at_6000.with_overrides(&[]).unwrap();
+        assert_eq!(again.snapshot(), at_6000.system.snapshot());
+        assert!(model.params["speed"].overridden);
+        let w = 9000.0 * std::f64::consts::PI / 30.0;
+        let (typed, _) = at_6000
+            .with_overrides(&[Override::si("speed", w, Dim::SPEED)])
+            .unwrap();
+        let at_9000 = Compiled::from_source("t1.gear", T1, &set(&[("speed", "9000 rpm")]))
+            .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
+        assert_eq!(typed.snapshot(), at_9000.system.snapshot());
+        assert_eq!(
+            at_6000.written_overrides(),
+            &[("speed".into(), "6000 rpm".into())]
+        );
+    }
+
+    /// A typed override is checked as a written one: a parameter of the model, of its
+    /// dimension, finite; each is error E0703.
+    #[test]
+    fn a_bad_typed_override_is_e0703() {
+        let c = Compiled::from_source("t1.gear", T1, &Options::default())
+            .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
+        for (o, says) in [
+            (
+                Override::si("sped", 1.0, Dim::SPEED),
+                "the model has no parameter `sped`",
+            ),
+            (
+                Override::si("speed", 1.0, Dim::LENGTH),
+                "is a length (m), but `speed` is",
+            ),
+            (
+                Override::si("speed", f64::NAN, Dim::SPEED),
+                "is not a finite number",
+            ),
+        ] {
+            let d = c.with_overrides(&[o]).err().unwrap_or_default();
+            assert_eq!(d.len(), 1, "{d:?}");
+            assert_eq!(d[0].code, crate::diagnostics::codes::BAD_OVERRIDE);
+            assert!(d[0].message.contains(says), "{}", d[0].message);
         }
     }
 }

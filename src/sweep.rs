@@ -766,8 +766,7 @@ impl<'a> SweepAxis<'a> {
                 natural_frequency: None,
             },
             SweepParam::FrequencyRatio => {
-                let (wn, per) =
-                    mesh_natural_frequency(&model.system).map_err(SweepError::Usage)?;
+                let (wn, per) = mesh_natural_frequency(&model.system).map_err(SweepError::Usage)?;
                 SweepAxis {
                     source: Source::Fixed(model),
                     unit: String::new(),

@@ -183,13 +183,8 @@ fn every_analysis_of_every_shipped_model_runs() {
             }
             item.props.remove("direction");
         }
-        let all = gear::run::run_analyses(
-            &compiled,
-            None,
-            &gear::results::NoProgress,
-            &mut |_| {},
-        )
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let all = gear::run::run_analyses(&compiled, None, &gear::results::NoProgress, &mut |_| {})
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         for a in all {
             if let Err(e) = a.result {
                 failures.push(format!("{} `{}` ({}): {e}", path.display(), a.name, a.kind));
@@ -219,14 +214,8 @@ fn overflowing_sweep_step_is_unbounded() {
         .unwrap()
         .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
     let spec = gear::sweep::sweep_spec(&compiled, &a, None).unwrap();
-    let r = gear::results::sweep_to(
-        &compiled,
-        &spec,
-        None,
-        false,
-        &gear::results::NoProgress,
-    )
-    .unwrap();
+    let r =
+        gear::results::sweep_to(&compiled, &spec, None, false, &gear::results::NoProgress).unwrap();
     let steps: Vec<_> = r.runs.iter().flat_map(|run| &run.steps).collect();
     assert_eq!(steps.len(), 2);
     for s in steps {

@@ -1218,10 +1218,13 @@ fn a_model_compiled_from_a_string_sweeps_through_the_public_api() {
     let (zeta, e) = (0.05, 0.01);
     for s in &r.runs[0].steps {
         let w = s.value;
-        let want = w * w * e / ((1.0 - w * w).powi(2) + (2.0 * zeta * w).powi(2)).sqrt()
-            / 2f64.sqrt();
+        let want =
+            w * w * e / ((1.0 - w * w).powi(2) + (2.0 * zeta * w).powi(2)).sqrt() / 2f64.sqrt();
         let got = s.meshes[0].rms_dte_m;
-        assert!((got - want).abs() <= 0.01 * want, "Omega {w}: {got} vs {want}");
+        assert!(
+            (got - want).abs() <= 0.01 * want,
+            "Omega {w}: {got} vs {want}"
+        );
     }
     // Omega rad/s per tooth of 20: the same speeds, swept as the speed.
     let by_speed = SweepSpec {
