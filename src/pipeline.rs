@@ -33,7 +33,7 @@
 //!     points_per_cycle: 32,
 //!     ..SweepSpec::default()
 //! };
-//! let result = run_sweep(&model, &spec, None, &|_| {})?;
+//! let result = run_sweep(&model, &spec, None, &|_| {}).map_err(|e| e.to_string())?;
 //! assert_eq!(result.runs[0].steps.len(), 2);
 //! assert_eq!(result.unit, "N/m");
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -347,6 +347,32 @@ mod tests {
                 };
                 assert_eq!(si(&by_text), v.to_bits(), "{name} = {v}");
                 assert_eq!(si(&by_value), v.to_bits(), "{name} = {v}");
+            }
+        }
+    }
+
+    /// A parameter that depends on an overridden one takes the override, whatever the
+    /// order of the overrides: `p_c = 2 p_b` is 6 mm with `p_b` set to 3 mm, also when
+    /// `p_a`, whose declared value uses `p_c`, is set first (its dimension check
+    /// evaluated `p_c` from the declared `p_b`, and `p_c` kept that 2 mm).
+    #[test]
+    fn a_param_follows_an_override_whatever_the_order() {
+        let text = format!("{T1}param p_b = 1 mm\nparam p_c = 2 * p_b\nparam p_a = p_c + 1 mm\n");
+        for set in [
+            [("p_a", "5 mm"), ("p_b", "3 mm")],
+            [("p_b", "3 mm"), ("p_a", "5 mm")],
+        ] {
+            let opts = Options {
+                overrides: set
+                    .iter()
+                    .map(|(n, v)| (n.to_string(), v.to_string()))
+                    .collect(),
+            };
+            let out = crate::check::check_source(&text, &opts);
+            let m = out.model.unwrap_or_else(|| panic!("{:?}", out.diagnostics));
+            let si = |n: &str| m.params[n].value.si;
+            for (n, want) in [("p_a", 5e-3), ("p_b", 3e-3), ("p_c", 6e-3)] {
+                assert!((si(n) - want).abs() < 1e-15, "{set:?}: {n} = {}", si(n));
             }
         }
     }

@@ -358,9 +358,7 @@ impl Checker {
                     continue;
                 }
             };
-            let saved = std::mem::take(&mut self.diags);
-            let new_val = self.eval_num(&shift_to(expr, span));
-            let eval_errors = std::mem::replace(&mut self.diags, saved);
+            let (new_val, eval_errors) = self.eval_aside(&shift_to(expr, span));
             match new_val {
                 Some(n) => self.set_override(name, n, &format!("--set {name}={text}")),
                 None => {
@@ -401,6 +399,21 @@ impl Checker {
         }
     }
 
+    /// Evaluate an override's expression, or a declared value for its dimension, with
+    /// no trace: the value and the errors it gave, while the diagnostics and the
+    /// parameters stay as they were. A parameter it evaluated on the way is evaluated
+    /// again where it is used, after every override is set (it kept the value it had
+    /// before an override given later, whatever the order of the `--set`s).
+    fn eval_aside(&mut self, e: &Expr) -> (Option<Num>, Vec<Diagnostic>) {
+        let saved = std::mem::take(&mut self.diags);
+        let (params, values) = (self.params.clone(), self.model.params.clone());
+        let v = self.eval_num(e);
+        let errors = std::mem::replace(&mut self.diags, saved);
+        self.params = params;
+        self.model.params = values;
+        (v, errors)
+    }
+
     /// The span of the parameter `name` declares, or E0703 when the model has none
     /// (`what` is how the override is shown in the message).
     fn override_target(&mut self, name: &str, what: &str) -> Option<Span> {
@@ -433,9 +446,7 @@ impl Checker {
         };
         // The declared value is evaluated for its dimension only; its own errors are
         // reported where it is used, not here.
-        let saved = std::mem::take(&mut self.diags);
-        let old_val = declared.and_then(|e| self.eval_num(&e));
-        self.diags = saved;
+        let old_val = declared.and_then(|e| self.eval_aside(&e).0);
         match old_val {
             Some(o) if n.dim != o.dim => self.push(
                 Diagnostic::error(
