@@ -86,7 +86,7 @@ impl Diagnostic {
 
 /// Diagnostic codes. Ranges: E00xx syntax, E01xx names, E02xx properties, E03xx units
 /// and dimensions, E04xx impossible values, E05xx gear pairing and geometry, E06xx
-/// kinematics, E07xx templates and parameters, E09xx files, E10xx lowering and solvers; W08xx and W10xx warnings.
+/// kinematics, E07xx templates and parameters, E09xx files, E10xx lowering and solvers; W07xx, W08xx and W10xx warnings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 pub struct Code(pub &'static str);
 
@@ -135,12 +135,17 @@ pub mod codes {
     pub const HAND_MISMATCH: Code = Code("E0720");
     pub const HAND_UNKNOWN: Code = Code("E0721");
     pub const CYCLE_COUNTS: Code = Code("E0722");
+    pub const RENAMED_PROPERTY: Code = Code("W0770");
     pub const TABLE_FILE: Code = Code("E0901");
     pub const NO_GROUND_PATH: Code = Code("W0801");
     pub const POWER_BALANCE: Code = Code("W0802");
     pub const UNUSED_PARAM: Code = Code("W0803");
     pub const NO_SPEED: Code = Code("W0804");
     pub const FORCE_ARM: Code = Code("W0805");
+    /// Not a diagnostic of the model: a usage or I/O error, or a sweep step's failure
+    /// whose message carries its own code; printed `error: message`. It has no page and
+    /// is not in [`ALL`].
+    pub const UNCODED: Code = Code("");
     pub const ELEMENT: Code = Code("E1001");
     pub const MASSLESS_DOF: Code = Code("E1002");
     pub const RIGID_BODY_LOAD: Code = Code("E1003");
@@ -156,7 +161,7 @@ pub mod codes {
     pub const DIVERGED: Code = Code("E1012");
     pub const NEWTON_FAILED: Code = Code("E1013");
     pub const INTEGRATOR_SETUP: Code = Code("E1014");
-    /// `--discard auto` / `transient_cycles = auto`: the transient never decays (an
+    /// `--discard auto` / `discard = auto`: the transient never decays (an
     /// undamped mode) or needs more cycles than the work limit.
     pub const AUTO_DISCARD: Code = Code("E1015");
     /// `gear simulate`: the kept window begins before the slowest mode's transient decayed.
@@ -226,6 +231,7 @@ pub mod codes {
             "helix or spiral hand neither given nor determined",
         ),
         (CYCLE_COUNTS, "cycle counts of an analysis that contradict"),
+        (RENAMED_PROPERTY, "a property written with its old name"),
         (TABLE_FILE, "table file missing or malformed"),
         (
             NO_GROUND_PATH,
@@ -517,4 +523,23 @@ pub fn did_you_mean<'a, I: IntoIterator<Item = &'a str>>(
                 .then(a.1.cmp(b.1))
         })
         .map(|(_, c)| c)
+}
+
+/// An error shown as diagnostics (code, message, labels, help): every error of the
+/// checker, the solvers, the time integration, the sweep and `gear run` implements it, so
+/// that a command and `gear run` print an error the same way.
+pub trait IntoDiagnostics {
+    fn into_diagnostics(self) -> Vec<Diagnostic>;
+}
+
+impl IntoDiagnostics for Vec<Diagnostic> {
+    fn into_diagnostics(self) -> Vec<Diagnostic> {
+        self
+    }
+}
+
+impl IntoDiagnostics for Diagnostic {
+    fn into_diagnostics(self) -> Vec<Diagnostic> {
+        vec![self]
+    }
 }

@@ -4,6 +4,7 @@
 //! (templates) -> `check` (typed [`model::Model`] in SI units, or diagnostics) ->
 //! lowering and solvers. `fmt` and `diff` work on the AST and the checked model.
 
+pub mod analysis;
 pub mod assemble;
 pub mod check;
 pub mod diagnostics;

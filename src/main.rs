@@ -2,7 +2,7 @@
 //! 1 the model has errors (diagnostics printed), 2 usage or I/O error.
 
 use clap::{Parser, Subcommand, ValueEnum};
-use gear::diagnostics::{self, Diagnostic, Severity, SourceFile};
+use gear::diagnostics::{self, Diagnostic, IntoDiagnostics, Severity, SourceFile};
 use std::io::{IsTerminal, Read, Write};
 use std::process::ExitCode;
 
@@ -21,13 +21,6 @@ struct Cli {
 enum DiagFormat {
     Text,
     Json,
-}
-
-#[derive(Clone, Copy, ValueEnum, PartialEq)]
-enum IntegratorArg {
-    Newmark,
-    Rk4,
-    Rk45,
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
@@ -122,15 +115,15 @@ enum Command {
         from: String,
         #[arg(long, allow_hyphen_values = true)]
         to: String,
-        /// Number of speeds, both ends included.
-        #[arg(long, default_value_t = 51)]
-        steps: usize,
-        /// Number of tracked frequencies.
-        #[arg(long, default_value_t = 12)]
-        count: usize,
-        /// Mesh-frequency harmonics counted as excitation orders (1 to 1000).
-        #[arg(long, default_value_t = 3)]
-        harmonics: usize,
+        /// Number of speeds, both ends included (default 51).
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Number of tracked frequencies (default 12).
+        #[arg(long)]
+        count: Option<usize>,
+        /// Mesh-frequency harmonics counted as excitation orders (1 to 1000; default 3).
+        #[arg(long)]
+        harmonics: Option<usize>,
         /// Write the Campbell diagram as SVG.
         #[arg(long)]
         plot: Option<String>,
@@ -145,31 +138,33 @@ enum Command {
     /// Time response: DTE and mesh force of every mesh, from the static equilibrium.
     Simulate {
         file: String,
-        /// Reference speed, e.g. `3000rpm` (the model's when omitted).
+        /// Reference speed, e.g. `3000rpm` (the simulate block's, else the model's, when omitted).
         #[arg(long, allow_hyphen_values = true)]
         speed: Option<String>,
-        #[arg(long, value_enum, default_value = "newmark")]
-        integrator: IntegratorArg,
-        /// Mesh cycles integrated (at least 1).
-        #[arg(long, default_value_t = 200)]
-        cycles: usize,
-        /// Time steps per mesh cycle (at least 4).
-        #[arg(long = "points-per-cycle", default_value_t = 100)]
-        points_per_cycle: usize,
-        /// Last cycles the statistics are taken over (1 to --cycles).
-        #[arg(long, default_value_t = 50)]
-        keep: usize,
+        /// Time integrator: newmark, rk4 or rk45 (default newmark). Flags not given take
+        /// the model's simulate block's settings, else the defaults.
+        #[arg(long, value_parser = integrator_arg)]
+        integrator: Option<gear::analysis::Integrator>,
+        /// Mesh cycles integrated (at least 1; default 200).
+        #[arg(long)]
+        cycles: Option<usize>,
+        /// Time steps per mesh cycle (at least 4; default 100).
+        #[arg(long = "points-per-cycle")]
+        points_per_cycle: Option<usize>,
+        /// Last cycles the statistics are taken over (1 to --cycles; default 50).
+        #[arg(long)]
+        keep: Option<usize>,
         /// Cycles discarded before the kept ones (then --cycles is --discard + --keep), or
         /// `auto`: enough for the slowest lightly damped mode of the linearised system to
         /// decay to 1e-6 of its start, ln(1e6) / (zeta omega_n) seconds.
-        #[arg(long, conflicts_with = "cycles", value_parser = discard_arg)]
-        discard: Option<DiscardArg>,
+        #[arg(long, conflicts_with = "cycles", value_parser = gear::analysis::Discard::parse)]
+        discard: Option<gear::analysis::Discard>,
         /// Start at rest instead of the static equilibrium.
         #[arg(long)]
         from_rest: bool,
-        /// Relative tolerance of rk45 (at least 1e-12, less than 1).
-        #[arg(long, default_value_t = 1e-6, value_parser = tolerance_arg)]
-        tolerance: f64,
+        /// Relative tolerance of rk45 (at least 1e-12, less than 1; default 1e-6).
+        #[arg(long, value_parser = tolerance_arg)]
+        tolerance: Option<f64>,
         /// Single-mesh models: time in units of 1/omega_n (omega_n = sqrt(k_m/m_e)) and DTE
         /// in units of the half backlash in the summary, CSV and plots (papers 001, 004).
         #[arg(long)]
@@ -208,13 +203,14 @@ enum Command {
         /// for the slowest lightly damped mode of the linearised system to decay to 1e-6
         /// of its start, ln(1e6) / (zeta omega_n) seconds, over the whole sweep; --cycles
         /// then grows to keep the kept cycles (a quarter of --cycles, or the block's
-        /// rms_cycles).
-        #[arg(long, value_parser = discard_arg)]
-        discard: Option<DiscardArg>,
+        /// keep).
+        #[arg(long, value_parser = gear::analysis::Discard::parse)]
+        discard: Option<gear::analysis::Discard>,
         #[arg(long = "points-per-cycle")]
         points_per_cycle: Option<usize>,
-        #[arg(long, value_enum)]
-        integrator: Option<IntegratorArg>,
+        /// Time integrator: newmark, rk4 or rk45.
+        #[arg(long, value_parser = integrator_arg)]
+        integrator: Option<gear::analysis::Integrator>,
         /// Relative tolerance of rk45 (at least 1e-12, less than 1).
         #[arg(long, value_parser = tolerance_arg)]
         tolerance: Option<f64>,
@@ -308,23 +304,21 @@ fn main() -> ExitCode {
             json,
             set,
         } => {
-            let a = gear::sweep::SweepArgs {
-                param,
-                from,
-                to,
+            let flags = gear::analysis::SweepSettings {
+                param: param.as_deref().map(gear::analysis::SweepParam::parse),
+                from: None,
+                to: None,
                 steps,
                 direction: direction.map(|d| match d {
-                    DirectionArg::Up => gear::sweep::Direction::Up,
-                    DirectionArg::Down => gear::sweep::Direction::Down,
-                    DirectionArg::Both => gear::sweep::Direction::Both,
+                    DirectionArg::Up => gear::analysis::Direction::Up,
+                    DirectionArg::Down => gear::analysis::Direction::Down,
+                    DirectionArg::Both => gear::analysis::Direction::Both,
                 }),
                 cycles,
-                discard: discard.map(|d| match d {
-                    DiscardArg::Cycles(n) => gear::sweep::Discard::Cycles(n),
-                    DiscardArg::Auto => gear::sweep::Discard::Auto,
-                }),
+                keep: None,
+                discard,
                 points_per_cycle,
-                integrator: integrator.map(integrator_of),
+                integrator,
                 tolerance,
                 no_continuation,
                 spectrum,
@@ -332,7 +326,8 @@ fn main() -> ExitCode {
                 lyapunov,
                 dimensionless,
             };
-            sweep_cmd(&file, &a, out.as_deref(), resume, json, &set)
+            let range = [from, to];
+            sweep_cmd(&file, flags, &range, out.as_deref(), resume, json, &set)
         }
         Command::Run {
             file,
@@ -363,35 +358,22 @@ fn main() -> ExitCode {
             json,
             set,
         } => {
-            let cycles = match discard {
-                Some(DiscardArg::Cycles(n)) => n.saturating_add(keep),
-                _ => cycles,
+            let speed = match speed_arg(speed.as_deref(), "speed") {
+                Ok(s) => s,
+                Err(c) => return c,
             };
-            if let Err(m) =
-                gear::limits::check_time_options(cycles, points_per_cycle, Some(keep), tolerance)
-            {
-                return usage_error(&m);
-            }
-            let integrator = integrator_of(integrator);
-            let opts = gear::simulate::SimulateOptions {
+            let flags = gear::analysis::SimulateSettings {
+                speed,
                 integrator,
                 cycles,
+                keep,
+                discard,
                 points_per_cycle,
-                keep_cycles: keep,
-                from_rest,
                 tolerance,
-            };
-            let out = out.as_deref();
-            simulate(
-                &file,
-                speed.as_deref(),
-                &opts,
-                discard == Some(DiscardArg::Auto),
+                from_rest,
                 dimensionless,
-                out,
-                json,
-                &set,
-            )
+            };
+            simulate(&file, &flags, out.as_deref(), json, &set)
         }
         Command::Modes {
             file,
@@ -404,7 +386,16 @@ fn main() -> ExitCode {
             if count == Some(0) {
                 return usage_error("--count 0: give the number of modes, at least 1");
             }
-            modes(&file, speed.as_deref(), count, undamped, json, &set)
+            let speed = match speed_arg(speed.as_deref(), "speed") {
+                Ok(s) => s,
+                Err(c) => return c,
+            };
+            let flags = gear::analysis::ModesSettings {
+                speed,
+                count,
+                undamped,
+            };
+            modes(&file, &flags, json, &set)
         }
         Command::Campbell {
             file,
@@ -417,19 +408,35 @@ fn main() -> ExitCode {
             csv,
             json,
             set,
-        } => campbell(
-            &file,
-            &from,
-            &to,
-            steps,
-            count,
-            harmonics,
-            plot.as_deref(),
-            csv.as_deref(),
-            json,
-            &set,
-        ),
+        } => {
+            let (from, to) = match (speed_arg(Some(&from), "from"), speed_arg(Some(&to), "to")) {
+                (Ok(a), Ok(b)) => (a, b),
+                (Err(c), _) | (_, Err(c)) => return c,
+            };
+            let flags = gear::analysis::CampbellSettings {
+                from,
+                to,
+                steps,
+                count,
+                harmonics,
+            };
+            let files = CampbellFiles {
+                plot: plot.as_deref(),
+                csv: csv.as_deref(),
+            };
+            campbell(&file, &flags, &files, json, &set)
+        }
     }
+}
+
+/// A speed flag's value (rad/s); a bad one is a usage error naming `--flag`.
+fn speed_arg(text: Option<&str>, flag: &str) -> Result<Option<f64>, ExitCode> {
+    text.map(|s| gear::quantity_arg(s, gear::units::Dim::SPEED))
+        .transpose()
+        .map_err(|e| {
+            eprintln!("error: --{flag} {e}");
+            ExitCode::from(2)
+        })
 }
 
 /// A model file's text; a file that cannot be read is exit 2, one that is not UTF-8 a
@@ -707,21 +714,6 @@ fn compiled_model(
     }
 }
 
-fn solver_error(path: &str, e: gear::solve::SolveError) -> ExitCode {
-    match e {
-        gear::solve::SolveError::Model(d) => {
-            if let Ok(text) = std::fs::read_to_string(path) {
-                emit(path, &text, &d, DiagFormat::Text);
-            }
-            ExitCode::from(1)
-        }
-        gear::solve::SolveError::Numerical(e) => {
-            print_solver_error(&e);
-            ExitCode::from(1)
-        }
-    }
-}
-
 fn print_json(text: &str) -> ExitCode {
     print_out(&format!("{text}\n"))
 }
@@ -787,114 +779,74 @@ fn build(path: &str, what: Emit, out: &str, speed: Option<&str>, set: &[String])
 }
 
 fn run_static(path: &str, json: bool, set: &[String]) -> ExitCode {
-    let sys = match compiled(path, set, None) {
-        Ok(s) => s,
+    let (model, sys) = match compiled_model(path, set, None) {
+        Ok(x) => x,
         Err(c) => return c,
     };
-    match gear::solve::static_::static_solve(&sys) {
+    // The file's static block under the command (which has no settings of its own).
+    let block = match gear::lower::analysis::first_of(&model, "static") {
+        Some(gear::analysis::Analysis::Static(s)) => s,
+        _ => Default::default(),
+    };
+    match gear::run::static_analysis(&sys, &block) {
         Ok(r) if json => print_json(&r.to_json()),
         Ok(r) => print_out(&r.render()),
-        Err(e) => solver_error(path, e),
+        Err(e) => analysis_error(path, e),
     }
 }
 
 fn modes(
     path: &str,
-    speed: Option<&str>,
-    count: Option<usize>,
-    undamped: bool,
+    flags: &gear::analysis::ModesSettings,
     json: bool,
     set: &[String],
 ) -> ExitCode {
-    let speed = match speed.map(|s| gear::quantity_arg(s, gear::units::Dim::SPEED)) {
-        Some(Err(e)) => {
-            eprintln!("error: --speed {e}");
-            return ExitCode::from(2);
-        }
-        Some(Ok(w)) => Some(w),
-        None => None,
-    };
     let (model, sys) = match compiled_model(path, set, None) {
         Ok(x) => x,
         Err(c) => return c,
     };
     // The command line over the file's `modes` analysis block.
-    let args = gear::run::ModesArgs {
-        speed,
-        count,
-        undamped,
+    let block = match gear::lower::analysis::first_of(&model, "modes") {
+        Some(gear::analysis::Analysis::Modes(s)) => s,
+        _ => Default::default(),
     };
-    let (speed, opts) =
-        gear::run::modes_settings(gear::run::analysis_block(&model, "modes"), &args);
-    let sys = match speed {
-        Some(w) => sys.at_speed(w),
-        None => sys,
-    };
-    match gear::solve::modes::modes(&sys, &opts) {
+    match gear::run::modes_analysis(&sys, &flags.over(&block)) {
         Ok(r) if json => print_json(&r.to_json()),
         Ok(r) => print_out(&r.render()),
-        Err(e) => solver_error(path, e),
+        Err(e) => analysis_error(path, e),
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The files `gear campbell` writes besides its report.
+struct CampbellFiles<'a> {
+    plot: Option<&'a str>,
+    csv: Option<&'a str>,
+}
+
 fn campbell(
     path: &str,
-    from: &str,
-    to: &str,
-    steps: usize,
-    count: usize,
-    harmonics: usize,
-    plot: Option<&str>,
-    csv: Option<&str>,
+    flags: &gear::analysis::CampbellSettings,
+    files: &CampbellFiles,
     json: bool,
     set: &[String],
 ) -> ExitCode {
-    let rpm = |s: &str, what: &str| {
-        gear::quantity_arg(s, gear::units::Dim::SPEED)
-            .map(|w| w * 60.0 / (2.0 * std::f64::consts::PI))
-            .map_err(|e| {
-                eprintln!("error: --{what} {e}");
-                ExitCode::from(2)
-            })
-    };
-    let (from_rpm, to_rpm) = match (rpm(from, "from"), rpm(to, "to")) {
-        (Ok(a), Ok(b)) => (a, b),
-        (Err(c), _) | (_, Err(c)) => return c,
-    };
-    if steps < 2 {
-        eprintln!("error: --steps must be at least 2 (both ends are included)");
-        return ExitCode::from(2);
-    }
-    if count == 0 {
-        return usage_error("--count 0: give the number of tracked frequencies, at least 1");
-    }
-    if !(1..=gear::limits::MAX_HARMONICS).contains(&harmonics) {
-        return usage_error(&format!(
-            "--harmonics {harmonics}: give 1 to {} mesh-frequency harmonics",
-            gear::limits::MAX_HARMONICS
-        ));
-    }
-    let sys = match compiled(path, set, None) {
-        Ok(s) => s,
-        Err(c) => return c,
-    };
-    if let Err(m) = gear::limits::check_campbell(sys.n(), steps, count) {
+    // The ranges of the flags are usage errors before the model is read.
+    if let Err(m) = flags.resolve(0.0) {
         return usage_error(&m);
     }
-    let opts = gear::solve::campbell::CampbellOptions {
-        from_rpm,
-        to_rpm,
-        steps,
-        count,
-        harmonics,
-        threads: 0,
+    let (model, sys) = match compiled_model(path, set, None) {
+        Ok(x) => x,
+        Err(c) => return c,
     };
-    let r = match gear::solve::campbell::campbell(&sys, &opts) {
+    let block = match gear::lower::analysis::first_of(&model, "campbell") {
+        Some(gear::analysis::Analysis::Campbell(s)) => s,
+        _ => Default::default(),
+    };
+    let r = match gear::run::campbell_analysis(&sys, &flags.over(&block)) {
         Ok(r) => r,
-        Err(e) => return solver_error(path, e),
+        Err(e) => return analysis_error(path, e),
     };
-    if let Some(p) = plot {
+    if let Some(p) = files.plot {
         match r.to_svg() {
             Ok(svg) => {
                 if let Err(e) = gear::post::write_atomic(std::path::Path::new(p), svg.as_bytes()) {
@@ -908,7 +860,7 @@ fn campbell(
             }
         }
     }
-    if let Some(p) = csv {
+    if let Some(p) = files.csv {
         if let Err(e) = gear::post::write_atomic(std::path::Path::new(p), r.to_csv().as_bytes()) {
             eprintln!("error: cannot write `{p}`: {e}");
             return ExitCode::from(2);
@@ -920,104 +872,41 @@ fn campbell(
     print_out(&r.render())
 }
 
-#[allow(clippy::too_many_arguments)]
 fn simulate(
     path: &str,
-    speed: Option<&str>,
-    opts: &gear::simulate::SimulateOptions,
-    discard_auto: bool,
-    dimensionless: bool,
+    flags: &gear::analysis::SimulateSettings,
     out: Option<&str>,
     json: bool,
     set: &[String],
 ) -> ExitCode {
-    let sys = match compiled(path, set, speed) {
-        Ok(s) => s,
+    let (model, sys) = match compiled_model(path, set, None) {
+        Ok(x) => x,
         Err(c) => return c,
     };
-    // The model is needed for the mesh laws; it was checked already.
-    let model = match gear::check_path(
-        std::path::Path::new(path),
-        &gear::Options {
-            overrides: parse_overrides(set).unwrap_or_default(),
-        },
-    ) {
-        Ok((_, o)) => match o.model {
-            Some(m) => m,
-            None => return ExitCode::from(1),
-        },
-        Err(_) => return ExitCode::from(2),
+    let block = match gear::lower::analysis::first_of(&model, "simulate") {
+        Some(gear::analysis::Analysis::Simulate(s)) => s,
+        _ => Default::default(),
     };
-    let dm = match gear::simulate::dynamic_model(&sys, &model, sys.speed) {
-        Ok(d) => d,
-        Err(d) => {
-            if let Ok(text) = std::fs::read_to_string(path) {
-                emit(path, &text, &d, DiagFormat::Text);
-            }
-            return ExitCode::from(1);
+    let settings = flags.over(&block);
+    // The dimensionless scales come from the dynamic system (and the model's spans for
+    // their diagnostics), before the run.
+    let scales = std::cell::Cell::new(None);
+    let dynamic = |w: f64| {
+        let dm = gear::simulate::dynamic_model(&sys, &model, w)?;
+        if settings.dimensionless {
+            scales.set(Some(
+                gear::simulate::dimensionless_scales(&dm, &model).map_err(|d| vec![d])?,
+            ));
         }
+        Ok(dm)
     };
-    let scales = match dimensionless.then(|| gear::simulate::dimensionless_scales(&dm, &model)) {
-        Some(Err(d)) => {
-            if let Ok(text) = std::fs::read_to_string(path) {
-                emit(path, &text, &[d], DiagFormat::Text);
-            }
-            return ExitCode::from(1);
-        }
-        Some(Ok(s)) => Some(s),
-        None => None,
+    let (mut r, warnings) = match gear::run::simulate_analysis(&sys, &dynamic, &settings) {
+        Ok(x) => x,
+        Err(e) => return analysis_error(path, e),
     };
-    // The slowest mode of the linearised system sets the discard of `--discard auto`
-    // and the warning W1015 (one eigenproblem).
-    let slowest = gear::simulate::slowest_mode(&sys);
-    let mesh_frequency = dm.meshes.first().map_or(0.0, |m| m.mesh_frequency);
-    let mut opts = opts.clone();
-    if discard_auto && mesh_frequency > 0.0 {
-        let at = format!(
-            "at {} rpm",
-            gear::render::number(dm.speed * 60.0 / (2.0 * std::f64::consts::PI))
-        );
-        match gear::simulate::auto_discard(
-            slowest,
-            mesh_frequency,
-            opts.keep_cycles,
-            opts.points_per_cycle,
-            1,
-            &at,
-        ) {
-            Ok(n) => opts.cycles = n + opts.keep_cycles,
-            Err(e) => {
-                print_solver_error(&e);
-                return ExitCode::from(1);
-            }
-        }
-    }
-    let opts = &opts;
-    let size = gear::limits::Integration {
-        ndof: dm.system.ndof(),
-        meshes: dm.meshes.len(),
-        cycles: opts.cycles,
-        points_per_cycle: opts.points_per_cycle,
-        keep_cycles: opts.keep_cycles,
-    };
-    if let Err(m) = gear::limits::check_integration("the simulation", &size) {
-        return usage_error(&m);
-    }
-    let mut r = match gear::simulate::simulate(&dm, None, opts) {
-        Ok(r) => r,
-        Err(e) => {
-            print_solver_error(&e);
-            return ExitCode::from(1);
-        }
-    };
-    if mesh_frequency > 0.0 {
-        let discarded = opts.cycles.saturating_sub(opts.keep_cycles);
-        if let Some(w) = gear::simulate::unsettled_warning(slowest, mesh_frequency, discarded) {
-            eprintln!("warning[{}]: {w}", gear::diagnostics::codes::UNSETTLED);
-        }
-    }
-    if let Some(s) = &scales {
-        r.make_dimensionless(s);
+    print_diagnostics(path, &warnings);
+    if let Some(s) = scales.get() {
+        r.make_dimensionless(&s);
     }
     if let Some(dir) = out {
         if let Err(e) = gear::results::write_simulation(std::path::Path::new(dir), &r) {
@@ -1031,20 +920,33 @@ fn simulate(
     print_out(&r.render())
 }
 
-/// `--discard`: a count of cycles or `auto`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum DiscardArg {
-    Cycles(usize),
-    Auto,
+/// Prints the diagnostics of an analysis that failed; its exit code.
+fn analysis_error(path: &str, e: gear::run::RunError) -> ExitCode {
+    let code = e.exit_code();
+    print_diagnostics(path, &e.into_diagnostics());
+    ExitCode::from(code)
 }
 
-fn discard_arg(s: &str) -> Result<DiscardArg, String> {
-    match s.trim() {
-        "auto" => Ok(DiscardArg::Auto),
-        t => t
-            .parse()
-            .map(DiscardArg::Cycles)
-            .map_err(|_| format!("give a number of mesh cycles or `auto`, found `{s}`")),
+/// Prints diagnostics as `gear check` does: with the source lines they point at, or, for
+/// one that points at nothing (a solver's error in words), as `error[CODE]: message`
+/// (`error: message` for a usage or I/O error).
+fn print_diagnostics(path: &str, diags: &[Diagnostic]) {
+    let (plain, placed): (Vec<&Diagnostic>, Vec<&Diagnostic>) = diags
+        .iter()
+        .partition(|d| d.labels.is_empty() && d.notes.is_empty() && d.help.is_none());
+    if !placed.is_empty() {
+        if let Ok(text) = std::fs::read_to_string(path) {
+            let placed: Vec<Diagnostic> = placed.into_iter().cloned().collect();
+            emit(path, &text, &placed, DiagFormat::Text);
+        }
+    }
+    for d in plain {
+        let severity = if d.is_error() { "error" } else { "warning" };
+        if d.code == gear::diagnostics::codes::UNCODED {
+            eprintln!("{severity}: {}", d.message);
+        } else {
+            eprintln!("{severity}[{}]: {}", d.code, d.message);
+        }
     }
 }
 
@@ -1065,17 +967,10 @@ fn tolerance_arg(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Prints a solver error as the diagnostics are printed: `error[CODE]: message`.
-fn print_solver_error(e: &gear::solve::SolverError) {
-    eprintln!("error[{}]: {}", e.code, e.message);
-}
-
-fn integrator_of(i: IntegratorArg) -> gear::simulate::Integrator {
-    match i {
-        IntegratorArg::Newmark => gear::simulate::Integrator::Newmark,
-        IntegratorArg::Rk4 => gear::simulate::Integrator::Rk4,
-        IntegratorArg::Rk45 => gear::simulate::Integrator::Rk45,
-    }
+/// `--integrator`: `newmark`, `rk4` or `rk45`.
+fn integrator_arg(s: &str) -> Result<gear::analysis::Integrator, String> {
+    gear::analysis::Integrator::parse(s.trim())
+        .ok_or_else(|| format!("give newmark, rk4 or rk45, found `{s}`"))
 }
 
 /// The `--set` overrides and the model checked with them (diagnostics printed on failure).
@@ -1111,7 +1006,8 @@ fn checked_model(path: &str, overrides: &[(String, String)]) -> Result<gear::Mod
 
 fn sweep_cmd(
     path: &str,
-    a: &gear::sweep::SweepArgs,
+    mut flags: gear::analysis::SweepSettings,
+    range: &[Option<String>; 2],
     out: Option<&str>,
     resume: bool,
     json: bool,
@@ -1121,9 +1017,30 @@ fn sweep_cmd(
         Ok(x) => x,
         Err(c) => return c,
     };
-    let block = gear::run::analysis_block(&model, "sweep");
-    let p = std::path::Path::new(path);
-    let spec = match gear::sweep::sweep_spec(p, a, block, &overrides) {
+    let block = match gear::lower::analysis::first_of(&model, "sweep") {
+        Some(gear::analysis::Analysis::Sweep(s)) => Some(s),
+        _ => None,
+    };
+    // `--from` and `--to` are in the unit of what is swept.
+    let param = flags
+        .param
+        .clone()
+        .or_else(|| block.as_ref().map(|b| b.param_or_speed()))
+        .unwrap_or(gear::analysis::SweepParam::Speed);
+    let dim = match gear::lower::analysis::param_dim(&model, &param) {
+        Ok(d) => d,
+        Err(m) => return usage_error(&m),
+    };
+    let ends = [("from", &mut flags.from), ("to", &mut flags.to)];
+    for (text, (key, value)) in range.iter().zip(ends) {
+        if let Some(t) = text {
+            match gear::quantity_arg(t, dim) {
+                Ok(v) => *value = Some(v),
+                Err(e) => return usage_error(&format!("--{key} {e}")),
+            }
+        }
+    }
+    let spec = match gear::sweep::sweep_spec(&flags, block.as_ref()) {
         Ok(s) => s,
         Err(e) => return sweep_error(path, e, false),
     };
@@ -1135,6 +1052,7 @@ fn sweep_cmd(
         return ExitCode::from(2);
     }
     let bar = Bar::new();
+    let p = std::path::Path::new(path);
     match gear::results::sweep_to(
         p,
         &spec,
@@ -1225,27 +1143,37 @@ fn run_all(path: &str, out: Option<&str>, json: bool, set: &[String]) -> ExitCod
         Ok(s) => s,
         Err(c) => return c,
     };
+    let analyses = gear::lower::analysis::analyses(&model);
     let mut worst = 0u8;
     // Set when stdout fails: nothing more is printed (the analyses still write --out).
     let mut stdout_error = None;
-    let mut print = |a: &gear::run::Analysis| match &a.result {
-        Ok((text, _)) => {
+    // An analysis's report on stdout, its diagnostics (warnings, or why it failed) on
+    // stderr exactly as the single command prints them.
+    let mut print = |a: &gear::run::Finished| match &a.result {
+        Ok(o) => {
+            print_diagnostics(path, &o.warnings);
             if !json && stdout_error.is_none() {
-                let report = format!("== analysis {} ({}) ==\n{text}\n", a.name, a.kind);
+                let report = format!("== analysis {} ({}) ==\n{}\n", a.name, a.kind, o.text);
                 stdout_error = write_stdout(&report).err();
             }
         }
         Err(e) => {
-            eprintln!("error: analysis `{}` ({}): {e}", a.name, a.kind);
-            worst = 1;
+            eprintln!("== analysis {} ({}) failed ==", a.name, a.kind);
+            print_diagnostics(path, &e.diagnostics());
+            worst = worst.max(e.exit_code());
         }
+    };
+    let dynamic = |w: f64| gear::simulate::dynamic_model(&sys, &model, w);
+    let input = gear::run::RunInput {
+        path: std::path::Path::new(path),
+        system: &sys,
+        dynamic: &dynamic,
+        overrides: &overrides,
     };
     let bar = Bar::new();
     let all = gear::run::run_analyses(
-        std::path::Path::new(path),
-        &model,
-        &sys,
-        &overrides,
+        &input,
+        &analyses,
         out.map(std::path::Path::new),
         &bar,
         &mut print,
@@ -1267,9 +1195,6 @@ fn run_all(path: &str, out: Option<&str>, json: bool, set: &[String]) -> ExitCod
             ExitCode::from(2)
         }
         Err(gear::run::RunError::Sweep(e)) => sweep_error(path, e, out.is_some()),
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
+        Err(e) => analysis_error(path, e),
     }
 }

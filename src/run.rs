@@ -1,30 +1,52 @@
 //! `gear run`: every `analysis` block of a model, in source order, each with its
 //! settings, results in one subdirectory per analysis (`result.json` and the files of
 //! the analysis: Campbell diagram, simulation CSV and figures, sweep files).
+//!
+//! The analyses are the typed values lowering made of the blocks
+//! ([`crate::analysis::Analysis`]); the single commands run the same functions
+//! ([`static_analysis`], [`modes_analysis`], [`campbell_analysis`],
+//! [`simulate_analysis`]) with their flags laid over the same settings, so an analysis
+//! fails with the same diagnostics in both.
 
+use crate::analysis::{
+    Analysis, CampbellSettings, ModesSettings, NamedAnalysis, SimulateSettings, StaticSettings,
+};
 use crate::assemble::System;
-use crate::model::{Model, ModelItem};
+use crate::diagnostics::{codes, Diagnostic, IntoDiagnostics};
 use crate::results::{sanitize, sweep_to, write_simulation, Progress};
-use crate::sweep::{block_int, sweep_spec, SweepArgs, SweepError};
+use crate::simulate::{DynamicModel, SimulateResult};
+use crate::solve::campbell::CampbellResult;
+use crate::sweep::{sweep_spec, SweepError, SweepSettings};
 use std::path::{Path, PathBuf};
 
-/// One analysis and what it gave: its text report and JSON document, or an error.
+/// What an analysis gave: its text report, its JSON document and the warnings of the run.
 #[derive(Debug, Clone)]
-pub struct Analysis {
-    pub name: String,
-    /// The block's `type`.
-    pub kind: String,
-    pub result: Result<(String, String), String>,
+pub struct Outcome {
+    pub text: String,
+    pub json: String,
+    pub warnings: Vec<Diagnostic>,
 }
 
-/// What stops `gear run` as a whole (an analysis that fails on its own is an
-/// [`Analysis`] with an error, and the others still run).
+/// One analysis of `gear run` and what it gave.
+#[derive(Debug)]
+pub struct Finished {
+    pub name: String,
+    /// The block's `type`.
+    pub kind: &'static str,
+    pub result: Result<Outcome, RunError>,
+}
+
+/// Why an analysis, or `gear run` as a whole, gave no result.
 #[derive(Debug)]
 pub enum RunError {
     NoAnalysis,
     CreateDir(PathBuf, std::io::Error),
     Write(PathBuf, std::io::Error),
-    /// A sweep's settings or its files (exit codes as `gear sweep`).
+    /// A setting out of its range, or a run beyond the limits (exit 2).
+    Usage(String),
+    /// The model or its solution failed: diagnostics (exit 1).
+    Failed(Vec<Diagnostic>),
+    /// A sweep's settings, steps or files (exit codes as `gear sweep`).
     Sweep(SweepError),
 }
 
@@ -34,206 +56,261 @@ impl std::fmt::Display for RunError {
             RunError::NoAnalysis => f.write_str("the model has no `analysis` block"),
             RunError::CreateDir(p, e) => write!(f, "cannot create `{}`: {e}", p.display()),
             RunError::Write(p, e) => write!(f, "cannot write `{}`: {e}", p.display()),
+            RunError::Usage(m) => f.write_str(m),
+            RunError::Failed(d) => {
+                let msgs: Vec<String> = d
+                    .iter()
+                    .map(|d| format!("{}: {}", d.code, d.message))
+                    .collect();
+                f.write_str(&msgs.join("; "))
+            }
             RunError::Sweep(e) => write!(f, "{e}"),
         }
     }
 }
 
-/// `gear modes` settings as given on the command line (all optional).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct ModesArgs {
-    /// Reference speed (rad/s).
-    pub speed: Option<f64>,
-    pub count: Option<usize>,
-    /// `--undamped` (a switch: it can only ask for the undamped problem).
-    pub undamped: bool,
+/// The errors of the solvers and of the time response are diagnostics of the analysis.
+macro_rules! failed_from {
+    ($($t:ty),*) => {$(
+        impl From<$t> for RunError {
+            fn from(e: $t) -> RunError {
+                RunError::Failed(e.into_diagnostics())
+            }
+        }
+    )*};
+}
+failed_from!(
+    Vec<Diagnostic>,
+    crate::solve::SolveError,
+    crate::solve::SolverError,
+    crate::simulate::SimulateError
+);
+
+impl IntoDiagnostics for RunError {
+    fn into_diagnostics(self) -> Vec<Diagnostic> {
+        match self {
+            RunError::Failed(d) => d,
+            RunError::Sweep(e) => e.into_diagnostics(),
+            e => vec![Diagnostic::error(codes::UNCODED, e.to_string())],
+        }
+    }
 }
 
-/// The speed (rad/s; `None`: the model's) and options of a modal analysis: each setting
-/// given in `args` wins, else the `modes` analysis block's (`block`), else the default
-/// (the model's speed, every mode, damped).
-pub fn modes_settings(
-    block: Option<&ModelItem>,
-    args: &ModesArgs,
-) -> (Option<f64>, crate::solve::modes::ModesOptions) {
-    let speed = args.speed.or_else(|| block.and_then(|b| b.si("speed")));
-    let opts = crate::solve::modes::ModesOptions {
-        count: args.count.or_else(|| block_int(block, "count")),
-        undamped: args.undamped || block.and_then(|b| b.word("undamped")) == Some("true"),
-    };
-    (speed, opts)
+impl RunError {
+    /// The diagnostics of the error, which stays where it is (a [`Finished`] keeps it).
+    pub fn diagnostics(&self) -> Vec<Diagnostic> {
+        match self {
+            RunError::Failed(d) | RunError::Sweep(SweepError::Model(_, d)) => d.clone(),
+            e => vec![Diagnostic::error(codes::UNCODED, e.to_string())],
+        }
+    }
+    /// The exit code: 1 when the model or its solution failed, 2 for a usage or I/O error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            RunError::Failed(_) => 1,
+            RunError::Sweep(e) => e.exit_code(),
+            _ => 2,
+        }
+    }
 }
 
-/// The first `analysis` block of `model` of type `kind` (`modes`, `sweep`, ...).
-pub fn analysis_block<'a>(model: &'a Model, kind: &str) -> Option<&'a ModelItem> {
-    model
-        .items_of("analysis")
-        .find(|b| b.word("type") == Some(kind))
+/// How `gear run` builds the dynamic system at a speed (rad/s) from the compiled model.
+pub type DynamicBuilder<'a> = dyn Fn(f64) -> Result<DynamicModel, Vec<Diagnostic>> + 'a;
+
+/// `sys` at `speed` (rad/s), or `sys` itself at the model's speed.
+fn at_speed(sys: &System, speed: Option<f64>) -> std::borrow::Cow<'_, System> {
+    match speed {
+        Some(w) => std::borrow::Cow::Owned(sys.at_speed(w)),
+        None => std::borrow::Cow::Borrowed(sys),
+    }
 }
 
-/// Run every analysis block of `model` (checked and assembled from `path` with
-/// `overrides` as `sys`), writing into `out/<analysis>` when given. `done` is called
-/// after each analysis, in order.
-pub fn run_analyses(
-    path: &Path,
-    model: &Model,
+/// The static analysis of `sys` with `settings`.
+pub fn static_analysis(
     sys: &System,
-    overrides: &[(String, String)],
+    settings: &StaticSettings,
+) -> Result<crate::solve::static_::StaticResult, RunError> {
+    Ok(crate::solve::static_::static_solve(&at_speed(
+        sys,
+        settings.speed,
+    ))?)
+}
+
+/// The modal analysis of `sys` with `settings`.
+pub fn modes_analysis(
+    sys: &System,
+    settings: &ModesSettings,
+) -> Result<crate::solve::modes::ModesResult, RunError> {
+    let (speed, opts) = settings.resolve();
+    Ok(crate::solve::modes::modes(&at_speed(sys, speed), &opts)?)
+}
+
+/// The Campbell diagram of `sys` with `settings` (the range ends at the model's speed
+/// when not given).
+pub fn campbell_analysis(
+    sys: &System,
+    settings: &CampbellSettings,
+) -> Result<CampbellResult, RunError> {
+    let opts = settings.resolve(sys.speed).map_err(RunError::Usage)?;
+    crate::limits::check_campbell(sys.n(), opts.steps, opts.count).map_err(RunError::Usage)?;
+    Ok(crate::solve::campbell::campbell(sys, &opts)?)
+}
+
+/// A time response of `sys` (its dynamic system from `dynamic`) with `settings`, and the
+/// warning W1015 when the response has not settled.
+pub fn simulate_analysis(
+    sys: &System,
+    dynamic: &DynamicBuilder,
+    settings: &SimulateSettings,
+) -> Result<(SimulateResult, Vec<Diagnostic>), RunError> {
+    let run = settings.resolve().map_err(RunError::Usage)?;
+    let sys = at_speed(sys, run.speed);
+    let dm = dynamic(sys.speed)?;
+    // The slowest mode of the linearised system sets the discard of `--discard auto`
+    // and the warning W1015 (one eigenproblem).
+    let slowest = crate::simulate::slowest_mode(&sys);
+    let mesh_frequency = dm.meshes.first().map_or(0.0, |m| m.mesh_frequency);
+    let mut opts = run.options;
+    if run.auto_discard && mesh_frequency > 0.0 {
+        let at = format!(
+            "at {} rpm",
+            crate::render::number(dm.speed * 60.0 / (2.0 * std::f64::consts::PI))
+        );
+        let n = crate::simulate::auto_discard(
+            slowest,
+            mesh_frequency,
+            opts.keep_cycles,
+            opts.points_per_cycle,
+            1,
+            &at,
+        )?;
+        opts.cycles = n + opts.keep_cycles;
+    }
+    let size = crate::limits::Integration {
+        ndof: dm.system.ndof(),
+        meshes: dm.meshes.len(),
+        cycles: opts.cycles,
+        points_per_cycle: opts.points_per_cycle,
+        keep_cycles: opts.keep_cycles,
+    };
+    crate::limits::check_integration("the simulation", &size).map_err(RunError::Usage)?;
+    let r = crate::simulate::simulate(&dm, None, &opts)?;
+    let discarded = opts.cycles.saturating_sub(opts.keep_cycles);
+    let warnings = (mesh_frequency > 0.0)
+        .then(|| crate::simulate::unsettled_warning(slowest, mesh_frequency, discarded))
+        .flatten()
+        .map(|w| Diagnostic::warning(codes::UNSETTLED, w));
+    Ok((r, warnings.into_iter().collect()))
+}
+
+/// What `gear run` runs each analysis on: the compiled system, its dynamic system, and
+/// the file and overrides a sweep rebuilds its steps from.
+pub struct RunInput<'a> {
+    pub path: &'a Path,
+    pub system: &'a System,
+    pub dynamic: &'a DynamicBuilder<'a>,
+    pub overrides: &'a [(String, String)],
+}
+
+/// One analysis, its files written into `dir` when given.
+fn run_one(
+    input: &RunInput,
+    analysis: &Analysis,
+    dir: Option<&Path>,
+    progress: &dyn Progress,
+) -> Result<Outcome, RunError> {
+    let sys = input.system;
+    let plain = |text: String, json: String| Outcome {
+        text,
+        json,
+        warnings: Vec::new(),
+    };
+    match analysis {
+        Analysis::Static(s) => static_analysis(sys, s).map(|r| plain(r.render(), r.to_json())),
+        Analysis::Modes(s) => modes_analysis(sys, s).map(|r| plain(r.render(), r.to_json())),
+        Analysis::Campbell(s) => {
+            let r = campbell_analysis(sys, s)?;
+            if let Some(d) = dir {
+                if let Ok(svg) = r.to_svg() {
+                    write(&d.join("campbell.svg"), svg.as_bytes())?;
+                }
+                write(&d.join("campbell.csv"), r.to_csv().as_bytes())?;
+            }
+            Ok(plain(r.render(), r.to_json()))
+        }
+        Analysis::Simulate(s) => {
+            let (r, warnings) = simulate_analysis(sys, input.dynamic, s)?;
+            if let Some(d) = dir {
+                write_simulation(d, &r).map_err(|e| RunError::Write(d.to_path_buf(), e))?;
+            }
+            Ok(Outcome {
+                text: r.render(),
+                json: serde_json::to_string_pretty(&r).unwrap_or_default(),
+                warnings,
+            })
+        }
+        Analysis::Sweep(s) => {
+            let spec = sweep_spec(&SweepSettings::default(), Some(s)).map_err(RunError::Sweep)?;
+            let r = sweep_to(input.path, &spec, input.overrides, dir, false, progress)
+                .map_err(RunError::Sweep)?;
+            Ok(plain(r.render(), r.to_json()))
+        }
+    }
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+    crate::post::write_atomic(path, bytes).map_err(|e| RunError::Write(path.to_path_buf(), e))
+}
+
+/// Run every analysis of `analyses` on `input`, writing into `out/<analysis>` when given.
+/// `done` is called after each analysis, in order. An analysis that fails is a
+/// [`Finished`] with its error and the others still run; a sweep's error or a file that
+/// cannot be written stops the run.
+pub fn run_analyses(
+    input: &RunInput,
+    analyses: &[NamedAnalysis],
     out: Option<&Path>,
     progress: &dyn Progress,
-    done: &mut dyn FnMut(&Analysis),
-) -> Result<Vec<Analysis>, RunError> {
-    let blocks: Vec<&ModelItem> = model.items_of("analysis").collect();
-    if blocks.is_empty() {
+    done: &mut dyn FnMut(&Finished),
+) -> Result<Vec<Finished>, RunError> {
+    if analyses.is_empty() {
         return Err(RunError::NoAnalysis);
     }
     let mut all = Vec::new();
-    for b in blocks {
-        let ty = b.word("type").unwrap_or("");
-        let dir = out.map(|o| o.join(sanitize(&b.name)));
+    for a in analyses {
+        let dir = out.map(|o| o.join(sanitize(&a.name)));
         if let Some(d) = &dir {
             std::fs::create_dir_all(d).map_err(|e| RunError::CreateDir(d.clone(), e))?;
         }
-        let speed = b.si("speed");
-        let at_speed = |s: Option<f64>| match s {
-            Some(w) => sys.at_speed(w),
-            None => sys.clone(),
+        let result = match run_one(input, &a.analysis, dir.as_deref(), progress) {
+            Err(e @ (RunError::Sweep(_) | RunError::Write(..))) => return Err(e),
+            r => r,
         };
-        let res: Result<(String, String), String> = match ty {
-            "static" => crate::solve::static_::static_solve(&at_speed(speed))
-                .map(|r| (r.render(), r.to_json()))
-                .map_err(|e| e.to_string()),
-            "modes" => {
-                let (speed, opts) = modes_settings(Some(b), &ModesArgs::default());
-                crate::solve::modes::modes(&at_speed(speed), &opts)
-                    .map(|r| (r.render(), r.to_json()))
-                    .map_err(|e| e.to_string())
-            }
-            "campbell" => {
-                let rpm = |k: &str| b.si(k).map(|w| w * 60.0 / (2.0 * std::f64::consts::PI));
-                let opts = crate::solve::campbell::CampbellOptions {
-                    from_rpm: rpm("from").unwrap_or(0.0),
-                    to_rpm: rpm("to").unwrap_or(sys.speed * 60.0 / std::f64::consts::TAU),
-                    steps: block_int(Some(b), "steps").unwrap_or(51).max(2),
-                    count: block_int(Some(b), "count").unwrap_or(12),
-                    harmonics: 3,
-                    threads: 0,
-                };
-                crate::limits::check_campbell(sys.n(), opts.steps, opts.count)
-                    .and_then(|()| {
-                        crate::solve::campbell::campbell(sys, &opts).map_err(|e| e.to_string())
-                    })
-                    .and_then(|r| {
-                        if let Some(d) = &dir {
-                            if let Ok(svg) = r.to_svg() {
-                                crate::post::write_atomic(&d.join("campbell.svg"), svg.as_bytes())
-                                    .map_err(|e| e.to_string())?;
-                            }
-                            crate::post::write_atomic(
-                                &d.join("campbell.csv"),
-                                r.to_csv().as_bytes(),
-                            )
-                            .map_err(|e| e.to_string())?;
-                        }
-                        Ok((r.render(), r.to_json()))
-                    })
-            }
-            "simulate" => {
-                let cycles = block_int(Some(b), "cycles").unwrap_or(200);
-                let discard_auto = b.word("transient_cycles") == Some("auto");
-                let mut opts = crate::simulate::SimulateOptions {
-                    integrator: match b.word("integrator") {
-                        Some("rk4") => crate::simulate::Integrator::Rk4,
-                        Some("rk45") => crate::simulate::Integrator::Rk45,
-                        _ => crate::simulate::Integrator::Newmark,
-                    },
-                    cycles,
-                    points_per_cycle: block_int(Some(b), "points_per_cycle").unwrap_or(100),
-                    keep_cycles: block_int(Some(b), "transient_cycles")
-                        .map_or(50, |t| cycles.saturating_sub(t).max(1)),
-                    from_rest: false,
-                    tolerance: b.si("tolerance").unwrap_or(1e-6),
-                };
-                let w = speed.unwrap_or(sys.speed);
-                crate::simulate::dynamic_model(sys, model, w)
-                    .map_err(|d| d.first().map(|d| d.message.clone()).unwrap_or_default())
-                    .and_then(|dm| {
-                        // `transient_cycles = auto`: as `gear simulate --discard auto`, the
-                        // kept cycles stay and the discard follows the slowest mode.
-                        let mesh_frequency = dm.meshes.first().map_or(0.0, |m| m.mesh_frequency);
-                        if discard_auto && mesh_frequency > 0.0 {
-                            let at = format!(
-                                "at {} rpm",
-                                crate::render::number(w * 60.0 / (2.0 * std::f64::consts::PI))
-                            );
-                            let n = crate::simulate::auto_discard(
-                                crate::simulate::slowest_mode(&sys.at_speed(w)),
-                                mesh_frequency,
-                                opts.keep_cycles,
-                                opts.points_per_cycle,
-                                1,
-                                &at,
-                            )
-                            .map_err(|e| e.to_string())?;
-                            opts.cycles = n + opts.keep_cycles;
-                        }
-                        let size = crate::limits::Integration {
-                            ndof: dm.system.ndof(),
-                            meshes: dm.meshes.len(),
-                            cycles: opts.cycles,
-                            points_per_cycle: opts.points_per_cycle,
-                            keep_cycles: opts.keep_cycles,
-                        };
-                        crate::limits::check_integration("the simulation", &size)?;
-                        crate::simulate::simulate(&dm, None, &opts).map_err(|e| e.to_string())
-                    })
-                    .and_then(|r| {
-                        if let Some(d) = &dir {
-                            write_simulation(d, &r).map_err(|e| e.to_string())?;
-                        }
-                        Ok((
-                            r.render(),
-                            serde_json::to_string_pretty(&r).unwrap_or_default(),
-                        ))
-                    })
-            }
-            "sweep" => {
-                let spec = sweep_spec(path, &SweepArgs::default(), Some(b), overrides)
-                    .map_err(RunError::Sweep)?;
-                let r = sweep_to(path, &spec, overrides, dir.as_deref(), false, progress)
-                    .map_err(RunError::Sweep)?;
-                Ok((r.render(), r.to_json()))
-            }
-            other => Err(format!(
-                "analysis type `{other}` is not supported by `gear run`"
-            )),
-        };
-        if let (Ok((_, j)), Some(d)) = (&res, &dir) {
-            let p = d.join("result.json");
-            crate::post::write_atomic(&p, j.as_bytes()).map_err(|e| RunError::Write(p, e))?;
+        if let (Ok(o), Some(d)) = (&result, &dir) {
+            write(&d.join("result.json"), o.json.as_bytes())?;
         }
-        let a = Analysis {
-            name: b.name.clone(),
-            kind: ty.to_string(),
-            result: res,
+        let f = Finished {
+            name: a.name.clone(),
+            kind: a.analysis.kind(),
+            result,
         };
-        done(&a);
-        all.push(a);
+        done(&f);
+        all.push(f);
     }
     Ok(all)
 }
 
 /// The JSON document of `gear run --json`: `{"analyses": [{"name", "type", "result"
 /// | "error"}]}`.
-pub fn analyses_json(all: &[Analysis]) -> String {
+pub fn analyses_json(all: &[Finished]) -> String {
     let docs: Vec<serde_json::Value> = all
         .iter()
         .map(|a| match &a.result {
-            Ok((_, j)) => {
-                let v: serde_json::Value = serde_json::from_str(j).unwrap_or_default();
+            Ok(o) => {
+                let v: serde_json::Value = serde_json::from_str(&o.json).unwrap_or_default();
                 serde_json::json!({"name": a.name, "type": a.kind, "result": v})
             }
-            Err(e) => serde_json::json!({"name": a.name, "type": a.kind, "error": e}),
+            Err(e) => serde_json::json!({"name": a.name, "type": a.kind, "error": e.to_string()}),
         })
         .collect();
     serde_json::to_string_pretty(&serde_json::json!({ "analyses": docs })).unwrap_or_default()

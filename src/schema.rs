@@ -926,16 +926,16 @@ const ANALYSIS: &[Prop] = &[
         "Time steps per mesh cycle (simulate, sweep).",
     ),
     opt(
-        "transient_cycles",
+        "discard",
         Ty::Either(&[Ty::Int, Ty::Word(&["auto"])]),
         Range::NonNegative,
-        "Cycles discarded before statistics (simulate, sweep); `auto`: enough for the slowest lightly damped mode to decay to 1e-6 (`--discard auto`).",
+        "Cycles discarded before the statistics (simulate, sweep; `--discard`); `auto`: enough for the slowest lightly damped mode to decay to 1e-6. Formerly `transient_cycles`.",
     ),
     opt(
-        "rms_cycles",
+        "keep",
         Ty::Int,
         Range::AtLeast(1.0),
-        "Cycles over which RMS is taken (sweep).",
+        "Last cycles the statistics (RMS, Poincare points) are taken over (simulate, sweep; `--keep`). Formerly `rms_cycles`.",
     ),
     opt(
         "tolerance",
@@ -957,6 +957,21 @@ const ANALYSIS: &[Prop] = &[
     ),
 ];
 
+/// A property's old name, still read with a warning (W0770): `(kind, old, new)`. One name
+/// per idea across flags, block properties and JSON keys: the blocks follow the flags.
+pub const RENAMED: &[(&str, &str, &str)] = &[
+    ("analysis", "transient_cycles", "discard"),
+    ("analysis", "rms_cycles", "keep"),
+];
+
+/// The current name of property `prop` of item kind `kind` when `prop` is an old one.
+pub fn renamed(kind: &str, prop: &str) -> Option<&'static str> {
+    RENAMED
+        .iter()
+        .find(|(k, old, _)| *k == kind && *old == prop)
+        .map(|(_, _, new)| *new)
+}
+
 /// What a sweep can vary besides a `param`: the reference speed and the frequency ratio
 /// `omega_m / omega_n` of the first mesh.
 pub const SWEEP_VARIABLES: &[&str] = &["speed", "frequency_ratio"];
@@ -973,7 +988,8 @@ pub fn analysis_accepts(ty: &str, prop: &str) -> bool {
             "integrator",
             "cycles",
             "points_per_cycle",
-            "transient_cycles",
+            "discard",
+            "keep",
             "tolerance",
         ],
         "sweep" => &[
@@ -986,8 +1002,8 @@ pub fn analysis_accepts(ty: &str, prop: &str) -> bool {
             "integrator",
             "cycles",
             "points_per_cycle",
-            "transient_cycles",
-            "rms_cycles",
+            "discard",
+            "keep",
             "tolerance",
             "speed",
             "lyapunov",
@@ -1192,5 +1208,10 @@ pub fn reference_markdown() -> String {
         }
         out.push('\n');
     }
+    out.push_str("### Renamed properties\n\nThe old names are still read, with warning W0770; write the new ones.\n\n| item | old name | new name |\n|---|---|---|\n");
+    for (kind, old, new) in RENAMED {
+        out.push_str(&format!("| `{kind}` | `{old}` | `{new}` |\n"));
+    }
+    out.push('\n');
     out
 }

@@ -31,6 +31,7 @@
 //! for paper 001's model this is not its eq. 15's rotational `m_e`), and
 //! `lambda = delta / b`.
 
+pub use crate::analysis::{Integrator, SimulateOptions};
 use crate::assemble::{System, SystemMesh};
 use crate::diagnostics::{codes, Diagnostic};
 use crate::dynamics::{
@@ -573,51 +574,6 @@ fn auto_phase(model: &Model, mesh: &crate::model::ModelItem) -> f64 {
     2.0 * PI * (cycles - cycles.floor())
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Integrator {
-    Newmark,
-    Rk4,
-    Rk45,
-}
-
-impl Integrator {
-    pub fn name(self) -> &'static str {
-        match self {
-            Integrator::Newmark => "newmark",
-            Integrator::Rk4 => "rk4",
-            Integrator::Rk45 => "rk45",
-        }
-    }
-}
-
-#[derive(Debug, Clone)]
-pub struct SimulateOptions {
-    pub integrator: Integrator,
-    /// Mesh cycles integrated (of the first mesh).
-    pub cycles: usize,
-    pub points_per_cycle: usize,
-    /// Last cycles kept for the statistics and the records.
-    pub keep_cycles: usize,
-    /// Start at rest instead of the static equilibrium.
-    pub from_rest: bool,
-    /// Relative tolerance of rk45.
-    pub tolerance: f64,
-}
-
-impl Default for SimulateOptions {
-    fn default() -> Self {
-        SimulateOptions {
-            integrator: Integrator::Newmark,
-            cycles: 200,
-            points_per_cycle: 100,
-            keep_cycles: 50,
-            from_rest: false,
-            tolerance: 1e-6,
-        }
-    }
-}
-
 #[derive(Debug, Clone, Serialize)]
 pub struct ContactShare {
     pub drive: f64,
@@ -923,25 +879,139 @@ pub fn unsettled_warning(
     ))
 }
 
-/// Integrate `dm` from `start` (the static equilibrium, or rest, when `None`).
-pub fn simulate(
-    dm: &DynamicModel,
-    start: Option<(&[f64], &[f64])>,
-    opts: &SimulateOptions,
-) -> Result<SimulateResult, SolverError> {
-    let n = dm.system.ndof();
-    let first = dm.meshes.first().filter(|m| m.mesh_frequency > 0.0);
-    let Some(first) = first else {
-        return Err(SolverError::new(
-            codes::TIME_SPAN,
-            "the model has no mesh turning at a nonzero speed: give a reference speed (model `speed`, or --speed)",
-        ));
-    };
-    let wm = first.mesh_frequency;
-    let rpm = dm.speed * 60.0 / (2.0 * PI);
-    // `render::number` prints magnitudes below its floor as 0; a speed that small is what
-    // the message is about, so it keeps its exponent.
-    let rpm_text = match crate::render::number(rpm) {
+/// Why [`simulate`] gave no result. Every variant is a solver error in words (`Deref`
+/// gives its code and message).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimulateError {
+    /// The response grew without bound (the integrators' divergence, or a sample or a
+    /// statistic that overflowed): a property of the model at this speed, which a sweep
+    /// reports as an `unbounded` step.
+    Diverged(SolverError),
+    /// The run could not be made: the time span, a setting or the integrator failed.
+    Failed(SolverError),
+}
+
+impl SimulateError {
+    /// The dynamics error `e` in the words `words`: a divergence is
+    /// [`SimulateError::Diverged`], everything else [`SimulateError::Failed`].
+    fn of(e: &crate::dynamics::DynamicsError, words: SolverError) -> SimulateError {
+        match e {
+            crate::dynamics::DynamicsError::Diverged { .. } => SimulateError::Diverged(words),
+            _ => SimulateError::Failed(words),
+        }
+    }
+    /// The solver error in words.
+    pub fn solver_error(&self) -> &SolverError {
+        match self {
+            SimulateError::Diverged(e) | SimulateError::Failed(e) => e,
+        }
+    }
+}
+
+impl std::ops::Deref for SimulateError {
+    type Target = SolverError;
+    fn deref(&self) -> &SolverError {
+        self.solver_error()
+    }
+}
+
+impl std::fmt::Display for SimulateError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.solver_error().fmt(f)
+    }
+}
+
+impl std::error::Error for SimulateError {}
+
+impl From<SimulateError> for SolverError {
+    fn from(e: SimulateError) -> SolverError {
+        match e {
+            SimulateError::Diverged(e) | SimulateError::Failed(e) => e,
+        }
+    }
+}
+
+impl crate::diagnostics::IntoDiagnostics for SimulateError {
+    fn into_diagnostics(self) -> Vec<Diagnostic> {
+        SolverError::from(self).into_diagnostics()
+    }
+}
+
+impl crate::diagnostics::IntoDiagnostics for crate::dynamics::DynamicsError {
+    fn into_diagnostics(self) -> Vec<Diagnostic> {
+        vec![Diagnostic::error(self.code(), self.to_string())]
+    }
+}
+
+/// The time grid of a run: the mesh period, the step, the cycles integrated and kept,
+/// and the speed in words (`at N rpm`).
+struct Grid {
+    period: f64,
+    points_per_cycle: usize,
+    dt: f64,
+    cycles: usize,
+    keep: usize,
+    at: String,
+}
+
+impl Grid {
+    /// The grid of `opts` at the first mesh's frequency of `dm`, or why there is none.
+    fn of(dm: &DynamicModel, opts: &SimulateOptions) -> Result<Grid, SolverError> {
+        let first = dm.meshes.first().filter(|m| m.mesh_frequency > 0.0);
+        let Some(first) = first else {
+            return Err(SolverError::new(
+                codes::TIME_SPAN,
+                "the model has no mesh turning at a nonzero speed: give a reference speed (model `speed`, or --speed)",
+            ));
+        };
+        let rpm_text = rpm_words(dm.speed * 60.0 / (2.0 * PI));
+        let period = 2.0 * PI / first.mesh_frequency;
+        let points_per_cycle = opts.points_per_cycle.max(4);
+        let dt = period / points_per_cycle as f64;
+        let cycles = opts.cycles.max(1);
+        let t_end = cycles as f64 * period;
+        if !(period <= LONGEST_PERIOD_S && dt.is_normal() && t_end.is_finite()) {
+            return Err(SolverError::new(
+                codes::TIME_SPAN,
+                format!(
+                    "the speed {rpm_text} rpm gives mesh `{}` a period of {} s, beyond the longest period integrated ({} s) or too short for a time step; give a speed of a machine (--speed, or the model's `speed`)",
+                    first.name,
+                    crate::render::number(period),
+                    crate::render::number(LONGEST_PERIOD_S)
+                ),
+            )
+            .at_speed(dm.speed));
+        }
+        let (lo, hi) = TOLERANCE_RANGE;
+        if opts.integrator == Integrator::Rk45 && !(opts.tolerance >= lo && opts.tolerance < hi) {
+            return Err(SolverError::new(
+                codes::INTEGRATOR_SETUP,
+                format!(
+                    "the rk45 tolerance {} must be at least {} and less than {}",
+                    crate::render::number(opts.tolerance),
+                    crate::render::number(lo),
+                    crate::render::number(hi)
+                ),
+            ));
+        }
+        Ok(Grid {
+            period,
+            points_per_cycle,
+            dt,
+            cycles,
+            keep: opts.keep_cycles.clamp(1, cycles),
+            at: format!("at {rpm_text} rpm"),
+        })
+    }
+    fn t_end(&self) -> f64 {
+        self.cycles as f64 * self.period
+    }
+}
+
+/// A speed in rpm in words: `render::number` prints magnitudes below its floor as 0; a
+/// speed that small is what a message is about, so it keeps its exponent.
+fn rpm_words(rpm: f64) -> String {
+    match crate::render::number(rpm) {
         z if z == "0" && rpm != 0.0 => {
             let e = format!("{rpm:.5e}");
             let (mantissa, exp) = e.split_once('e').unwrap_or((&e, "0"));
@@ -951,37 +1021,17 @@ pub fn simulate(
             )
         }
         t => t,
-    };
-    let at = format!("at {rpm_text} rpm");
-    let period = 2.0 * PI / wm;
-    let ppc = opts.points_per_cycle.max(4);
-    let dt = period / ppc as f64;
-    let cycles = opts.cycles.max(1);
-    let keep = opts.keep_cycles.clamp(1, cycles);
-    let t_end = cycles as f64 * period;
-    if !(period <= LONGEST_PERIOD_S && dt.is_normal() && t_end.is_finite()) {
-        return Err(SolverError::new(
-            codes::TIME_SPAN,
-            format!(
-                "the speed {rpm_text} rpm gives mesh `{}` a period of {} s, beyond the longest period integrated ({} s) or too short for a time step; give a speed of a machine (--speed, or the model's `speed`)",
-                first.name,
-                crate::render::number(period),
-                crate::render::number(LONGEST_PERIOD_S)
-            ),
-        ));
     }
-    let (lo, hi) = TOLERANCE_RANGE;
-    if opts.integrator == Integrator::Rk45 && !(opts.tolerance >= lo && opts.tolerance < hi) {
-        return Err(SolverError::new(
-            codes::INTEGRATOR_SETUP,
-            format!(
-                "the rk45 tolerance {} must be at least {} and less than {}",
-                crate::render::number(opts.tolerance),
-                crate::render::number(lo),
-                crate::render::number(hi)
-            ),
-        ));
-    }
+}
+
+/// Integrate `dm` from `start` (the static equilibrium, or rest, when `None`).
+pub fn simulate(
+    dm: &DynamicModel,
+    start: Option<(&[f64], &[f64])>,
+    opts: &SimulateOptions,
+) -> Result<SimulateResult, SimulateError> {
+    let n = dm.system.ndof();
+    let grid = Grid::of(dm, opts).map_err(SimulateError::Failed)?;
     let (q0, v0) = match start {
         Some((q, v)) => (q.to_vec(), v.to_vec()),
         None if opts.from_rest => (vec![0.0; n], vec![0.0; n]),
@@ -991,7 +1041,8 @@ pub fn simulate(
         ),
     };
     let mut state = State::new(0.0, DVector::from_vec(q0), DVector::from_vec(v0));
-    let t_keep = (cycles - keep) as f64 * period;
+    let (keep, ppc, dt) = (grid.keep, grid.points_per_cycle, grid.dt);
+    let t_keep = (grid.cycles - keep) as f64 * grid.period;
     // The window is half open, [t_keep, t_end): `keep` cycles of `ppc` samples, each phase
     // once (the closed window counted the boundary phase twice). The times are those of
     // `Sampling::Uniform`, bit for bit.
@@ -1008,26 +1059,64 @@ pub fn simulate(
         clear_states: vec![[0; 3]; dm.clearances.len()],
         clear_sums: vec![[0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY]; dm.clearances.len()],
     };
-    let res = match opts.integrator {
-        Integrator::Newmark => Newmark::new(&dm.system, dt, NewmarkParams::default())
-            .and_then(|mut i| i.run(&mut state, t_end, &sampling, &mut rec)),
-        Integrator::Rk4 => Rk4::new(&dm.system, dt, Rk4Options::default())
-            .and_then(|mut i| i.run(&mut state, t_end, &sampling, &mut rec)),
+    let stats = integrate(dm, opts, &grid, &mut state, &sampling, &mut rec)
+        .map_err(|e| in_words(&e, dm, opts, &grid.at, grid.period))?;
+    let meshes = mesh_summaries(dm, &rec);
+    if let Some(e) = overflow(&meshes, &rec, opts, &grid.at) {
+        return Err(SimulateError::Diverged(e.at_speed(dm.speed)));
+    }
+    Ok(SimulateResult {
+        speed_rpm: dm.speed * 60.0 / (2.0 * PI),
+        integrator: opts.integrator,
+        cycles: grid.cycles,
+        points_per_cycle: ppc,
+        keep_cycles: keep,
+        step_s: dt,
+        subdivided_steps: stats.subdivided_steps,
+        smallest_step_s: dt / 2f64.powi(stats.max_halvings as i32),
+        steps: stats.steps,
+        meshes,
+        clearances: clearance_summaries(dm, &rec),
+        dimensionless: None,
+        time: rec.time,
+        dte: rec.dte,
+        dte_rate: rec.rate,
+        force: rec.force,
+        end_state: Some((state.q.as_slice().to_vec(), state.v.as_slice().to_vec())),
+    })
+}
+
+/// The run of `opts.integrator` over `grid` from `state`, recorded by `rec`.
+fn integrate(
+    dm: &DynamicModel,
+    opts: &SimulateOptions,
+    grid: &Grid,
+    state: &mut State,
+    sampling: &Sampling,
+    rec: &mut Recorder,
+) -> Result<crate::dynamics::RunStats, crate::dynamics::DynamicsError> {
+    let t_end = grid.t_end();
+    match opts.integrator {
+        Integrator::Newmark => Newmark::new(&dm.system, grid.dt, NewmarkParams::default())
+            .and_then(|mut i| i.run(state, t_end, sampling, rec)),
+        Integrator::Rk4 => Rk4::new(&dm.system, grid.dt, Rk4Options::default())
+            .and_then(|mut i| i.run(state, t_end, sampling, rec)),
         Integrator::Rk45 => {
             let o = Rk45Options {
                 rtol: opts.tolerance,
                 atol: opts.tolerance * 1e-6,
-                max_steps: RK45_STEPS_PER_CYCLE.saturating_mul(cycles as u64),
-                min_step: RK45_MIN_STEP_PER_PERIOD * period,
+                max_steps: RK45_STEPS_PER_CYCLE.saturating_mul(grid.cycles as u64),
+                min_step: RK45_MIN_STEP_PER_PERIOD * grid.period,
                 ..Rk45Options::default()
             };
-            DormandPrince::new(&dm.system, o)
-                .and_then(|mut i| i.run(&mut state, t_end, &sampling, &mut rec))
+            DormandPrince::new(&dm.system, o).and_then(|mut i| i.run(state, t_end, sampling, rec))
         }
-    };
-    let stats = res.map_err(|e| in_words(&e, dm, opts, &at, period))?;
-    let meshes = dm
-        .meshes
+    }
+}
+
+/// The statistics of every mesh over the kept window.
+fn mesh_summaries(dm: &DynamicModel, rec: &Recorder) -> Vec<MeshSummary> {
+    dm.meshes
         .iter()
         .enumerate()
         .map(|(i, info)| {
@@ -1066,11 +1155,22 @@ pub fn simulate(
                 mean_dte: None,
             }
         })
-        .collect::<Vec<MeshSummary>>();
-    // An overflow is never a result: a sample or a statistic that is not finite is a
-    // divergence (the samples may be finite and their squares not).
-    for (i, m) in meshes.iter().enumerate() {
-        let samples = rec.dte[i].iter().chain(&rec.force[i]).chain(&rec.rate[i]);
+        .collect()
+}
+
+/// An overflow is never a result: the divergence (E1012) of the first mesh with a sample
+/// or a statistic that is not finite (the samples may be finite and their squares not).
+fn overflow(
+    meshes: &[MeshSummary],
+    rec: &Recorder,
+    opts: &SimulateOptions,
+    at: &str,
+) -> Option<SolverError> {
+    let (_, m) = meshes.iter().enumerate().find(|(i, m)| {
+        let samples = rec.dte[*i]
+            .iter()
+            .chain(&rec.force[*i])
+            .chain(&rec.rate[*i]);
         let stats = [
             m.rms_dte_m,
             m.p2p_dte_m,
@@ -1078,19 +1178,22 @@ pub fn simulate(
             m.mean_force_n,
             m.max_force_n,
         ];
-        if samples.chain(&stats).any(|v| !v.is_finite()) {
-            return Err(SolverError::new(
-                codes::DIVERGED,
-                format!(
-                    "{} {at}: {DIVERGED}: mesh `{}` overflowed (its deflection, force or their statistics are not finite in the kept cycles); the system is unstable at this speed or a value (error amplitude, stiffness, load) is far outside any machine",
-                    opts.integrator.name(),
-                    m.name
-                ),
-            ));
-        }
-    }
-    let clearances = dm
-        .clearances
+        samples.chain(&stats).any(|v| !v.is_finite())
+    })?;
+    Some(SolverError::new(
+        codes::DIVERGED,
+        format!(
+            "{} {at}: {DIVERGED}: mesh `{}` overflowed (its deflection, force or their statistics are not finite in the kept cycles); the system is unstable at this speed or a value (error amplitude, stiffness, load) is far outside any machine",
+            opts.integrator.name(),
+            m.name
+        ),
+    ))
+}
+
+/// The contact fractions and deflection statistics of every clearance over the kept
+/// window.
+fn clearance_summaries(dm: &DynamicModel, rec: &Recorder) -> Vec<ClearanceSummary> {
+    dm.clearances
         .iter()
         .zip(rec.clear_states.iter().zip(&rec.clear_sums))
         .map(|(info, (st, sums))| {
@@ -1115,37 +1218,18 @@ pub fn simulate(
                 },
             }
         })
-        .collect();
-    Ok(SimulateResult {
-        speed_rpm: dm.speed * 60.0 / (2.0 * PI),
-        integrator: opts.integrator,
-        cycles,
-        points_per_cycle: ppc,
-        keep_cycles: keep,
-        step_s: dt,
-        subdivided_steps: stats.subdivided_steps,
-        smallest_step_s: dt / 2f64.powi(stats.max_halvings as i32),
-        steps: stats.steps,
-        meshes,
-        clearances,
-        dimensionless: None,
-        time: rec.time,
-        dte: rec.dte,
-        dte_rate: rec.rate,
-        force: rec.force,
-        end_state: Some((state.q.as_slice().to_vec(), state.v.as_slice().to_vec())),
-    })
+        .collect()
 }
 
 /// A dynamics error in the words of the model: its code, the speed, the integrator and
-/// the setting to change.
+/// the setting to change; a divergence is [`SimulateError::Diverged`].
 fn in_words(
     e: &crate::dynamics::DynamicsError,
     dm: &DynamicModel,
     opts: &SimulateOptions,
     at: &str,
     period: f64,
-) -> SolverError {
+) -> SimulateError {
     use crate::dynamics::DynamicsError as E;
     let integ = opts.integrator.name();
     let msg = match e {
@@ -1175,7 +1259,7 @@ fn in_words(
         ),
         _ => format!("{integ} {at}: {e}"),
     };
-    SolverError::new(e.code(), msg)
+    SimulateError::of(e, SolverError::new(e.code(), msg).at_speed(dm.speed))
 }
 
 /// `" (largest mesh stiffness: mesh `m`, k N/m)"`, or nothing without meshes.
@@ -1389,6 +1473,33 @@ impl SimulateResult {
 #[cfg(test)]
 mod settle_tests {
     use super::*;
+
+    /// A diverged run is the variant `Diverged` (a sweep marks its step `unbounded`); a
+    /// failed Newton iteration is a failure of the run.
+    #[test]
+    fn divergence_is_a_variant() {
+        let diverged = crate::dynamics::DynamicsError::Diverged {
+            time: 0.1,
+            mesh: "m".into(),
+            deflection: 60.0,
+            limit: 50.0,
+        };
+        let words = SolverError::new(diverged.code(), diverged.to_string());
+        assert!(matches!(
+            SimulateError::of(&diverged, words),
+            SimulateError::Diverged(_)
+        ));
+        let newton = crate::dynamics::DynamicsError::NewtonFailed {
+            time: 0.1,
+            mesh: "m".into(),
+            iterations: 50,
+        };
+        let words = SolverError::new(newton.code(), newton.to_string());
+        assert!(matches!(
+            SimulateError::of(&newton, words),
+            SimulateError::Failed(_)
+        ));
+    }
 
     /// A single-DOF oscillator with zeta = 0.05, omega_n = 1 rad/s decays as
     /// exp(-0.05 t): to 1e-6 after ln(1e6) / 0.05 = 276.3 s, 43.97 -> 44 cycles of a

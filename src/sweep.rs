@@ -28,7 +28,7 @@ use crate::assemble::System;
 use crate::model::Model;
 use crate::pipeline::build_path;
 use crate::post::{self, ClassifyOptions, JumpGroup, JumpOptions, MeshCurve, Motion, MotionInput};
-use crate::simulate::{self, Integrator, SimulateOptions};
+use crate::simulate::{self, SimulateOptions};
 use crate::units::Dim;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -38,51 +38,7 @@ use std::sync::OnceLock;
 mod lyapunov;
 pub use lyapunov::{rigid_modes, step_lyapunov, LyapunovInput, StepLyapunov};
 
-/// What a sweep varies.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SweepParam {
-    /// The reference speed (rad/s inside, rpm in the output).
-    Speed,
-    /// Mesh frequency over mesh natural frequency of the first mesh (module docs).
-    FrequencyRatio,
-    /// A `param` of the model (SI value).
-    Param(String),
-}
-
-impl SweepParam {
-    pub fn parse(s: &str) -> SweepParam {
-        match s {
-            "speed" => SweepParam::Speed,
-            "frequency_ratio" => SweepParam::FrequencyRatio,
-            n => SweepParam::Param(n.to_string()),
-        }
-    }
-    pub fn name(&self) -> &str {
-        match self {
-            SweepParam::Speed => "speed",
-            SweepParam::FrequencyRatio => "frequency_ratio",
-            SweepParam::Param(n) => n,
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Direction {
-    Up,
-    Down,
-    Both,
-}
-
-impl Direction {
-    pub fn parse(s: &str) -> Option<Direction> {
-        match s {
-            "up" => Some(Direction::Up),
-            "down" => Some(Direction::Down),
-            "both" => Some(Direction::Both),
-            _ => None,
-        }
-    }
-}
+pub use crate::analysis::{Direction, Discard, SweepParam, SweepSettings, SweepSpec};
 
 /// One direction of a sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -97,63 +53,6 @@ impl RunDirection {
         match self {
             RunDirection::Up => "up",
             RunDirection::Down => "down",
-        }
-    }
-}
-
-/// Settings of a sweep. `from` and `to` are SI (rad/s for speed, the parameter's SI
-/// unit for a param, plain for frequency_ratio); `steps` values, both ends included.
-#[derive(Debug, Clone)]
-pub struct SweepSpec {
-    pub param: SweepParam,
-    pub from: f64,
-    pub to: f64,
-    pub steps: usize,
-    pub direction: Direction,
-    /// Mesh cycles integrated per step.
-    pub cycles: usize,
-    /// Cycles discarded as transient; the rest are kept.
-    pub discard: usize,
-    /// `--discard auto`: `run_sweep` replaces `discard` by the cycles the slowest
-    /// lightly damped mode needs to decay to 1e-6 over the sweep's values
-    /// ([`simulate::auto_discard`]) and `cycles` by that plus the kept `cycles - discard`.
-    pub auto_discard: bool,
-    pub points_per_cycle: usize,
-    pub integrator: Integrator,
-    pub continuation: bool,
-    /// Relative tolerance of rk45.
-    pub tolerance: f64,
-    /// Parameter values (in output units: rpm for speed) whose records are kept for
-    /// detail plots; the nearest step of each run.
-    pub detail: Vec<f64>,
-    /// Dominant spectral lines per step and mesh.
-    pub spectrum: bool,
-    /// Largest Lyapunov exponent per step (`sweep::lyapunov`), used in the motion class.
-    pub lyapunov: bool,
-    /// Dimensionless DTE (module docs): divided by the half backlash `b` of the only
-    /// mesh (its rate by `b omega_n`), keys without the unit.
-    pub dimensionless: bool,
-}
-
-impl Default for SweepSpec {
-    fn default() -> Self {
-        SweepSpec {
-            param: SweepParam::Speed,
-            from: 0.0,
-            to: 0.0,
-            steps: 2,
-            direction: Direction::Up,
-            cycles: 200,
-            discard: 150,
-            auto_discard: false,
-            points_per_cycle: 100,
-            integrator: Integrator::Newmark,
-            continuation: true,
-            tolerance: 1e-6,
-            detail: Vec::new(),
-            spectrum: false,
-            lyapunov: false,
-            dimensionless: false,
         }
     }
 }
@@ -292,6 +191,26 @@ pub enum SweepError {
     Resume(String),
 }
 
+impl SweepError {
+    /// The exit code: 1 when the model or a step failed, 2 for a usage or I/O error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            SweepError::Model(..) | SweepError::Step(_) => 1,
+            _ => 2,
+        }
+    }
+}
+
+impl crate::diagnostics::IntoDiagnostics for SweepError {
+    fn into_diagnostics(self) -> Vec<crate::Diagnostic> {
+        use crate::diagnostics::{codes, Diagnostic};
+        match self {
+            SweepError::Model(_, d) => d,
+            e => vec![Diagnostic::error(codes::UNCODED, e.to_string())],
+        }
+    }
+}
+
 impl std::fmt::Display for SweepError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -302,44 +221,6 @@ impl std::fmt::Display for SweepError {
             SweepError::StepFiles(e) => write!(f, "cannot write the sweep files: {e}"),
             SweepError::Resume(e) => write!(f, "--resume: {e}"),
         }
-    }
-}
-
-impl SweepSpec {
-    /// A parameter value (SI) in output units: rpm for speed, SI otherwise.
-    pub fn output_value(&self, si: f64) -> f64 {
-        match self.param {
-            SweepParam::Speed => si * 60.0 / (2.0 * PI),
-            _ => si,
-        }
-    }
-
-    /// A warning for every `--detail` value outside the swept range (its nearest
-    /// step, an end of the range, is plotted instead).
-    pub fn detail_warnings(&self) -> Vec<String> {
-        let (a, b) = (self.output_value(self.from), self.output_value(self.to));
-        let (lo, hi) = (a.min(b), a.max(b));
-        // Half a step of slack: a value written with fewer digits than an end is in.
-        let slack = (hi - lo) / (2.0 * self.steps.max(2) as f64 - 2.0);
-        let unit = match self.param {
-            SweepParam::Speed => " rpm",
-            _ => "",
-        };
-        let number = crate::render::number;
-        self.detail
-            .iter()
-            .filter(|&&x| !(x >= lo - slack && x <= hi + slack))
-            .map(|&x| {
-                let nearest = if (x - lo).abs() <= (x - hi).abs() { lo } else { hi };
-                format!(
-                    "--detail {}{unit} is outside the swept range {} to {}{unit}; the step at {}{unit} is plotted",
-                    number(x),
-                    number(lo),
-                    number(hi),
-                    number(nearest)
-                )
-            })
-            .collect()
     }
 }
 
@@ -529,125 +410,41 @@ pub fn param_dim(
     })
 }
 
-/// `--discard`: a count of cycles, or enough for the transient to decay.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Discard {
-    Cycles(usize),
-    Auto,
-}
+/// `gear sweep`'s flags: the settings of a sweep analysis block (`from` and `to` SI).
+pub type SweepArgs = SweepSettings;
 
-/// `gear sweep` settings as given on the command line (all optional: the model's
-/// sweep block and the built-in defaults fill the rest).
-#[derive(Debug, Clone, Default)]
-pub struct SweepArgs {
-    pub param: Option<String>,
-    pub from: Option<String>,
-    pub to: Option<String>,
-    pub steps: Option<usize>,
-    pub direction: Option<Direction>,
-    pub cycles: Option<usize>,
-    pub discard: Option<Discard>,
-    pub points_per_cycle: Option<usize>,
-    pub integrator: Option<crate::simulate::Integrator>,
-    pub tolerance: Option<f64>,
-    pub no_continuation: bool,
-    pub spectrum: bool,
-    pub detail: Vec<f64>,
-    /// Largest Lyapunov exponent per step (or the block's `lyapunov = on`).
-    pub lyapunov: bool,
-    /// DTE over the half backlash (or the block's `dimensionless = on`).
-    pub dimensionless: bool,
-}
-
-/// An integer setting of an analysis block (negative values read as 0).
-pub fn block_int(b: Option<&crate::model::ModelItem>, k: &str) -> Option<usize> {
-    b.and_then(|b| b.si(k)).map(|v| v.max(0.0) as usize)
-}
-
-/// The sweep spec from the caller's settings `a` over the `sweep` analysis block
-/// `block` (its range applies when it sweeps the same parameter) and the defaults.
+/// The sweep spec from the caller's settings `a` over the `sweep` analysis block's
+/// `block` (which applies only when it sweeps the same parameter) and the defaults
+/// ([`SweepSpec::default`]).
 pub fn sweep_spec(
-    path: &Path,
-    a: &SweepArgs,
-    block: Option<&crate::model::ModelItem>,
-    overrides: &[(String, String)],
+    a: &SweepSettings,
+    block: Option<&SweepSettings>,
 ) -> Result<SweepSpec, SweepError> {
     let usage = SweepError::Usage;
-    let block_param = block.map(|b| b.word("param").unwrap_or("speed").to_string());
-    let param_name = a
+    let param = a
         .param
         .clone()
-        .or(block_param.clone())
-        .unwrap_or_else(|| "speed".into());
-    // The block's range applies only when it sweeps the same parameter.
-    let block = block.filter(|_| block_param.as_deref() == Some(param_name.as_str()));
-    let param = SweepParam::parse(&param_name);
-    let dim = match &param {
-        SweepParam::Speed => crate::units::Dim::SPEED,
-        SweepParam::FrequencyRatio => crate::units::Dim::NONE,
-        SweepParam::Param(n) => match param_dim(path, overrides, n) {
-            Ok(d) => d,
-            Err(e @ SweepError::Model(..)) => return Err(e),
-            Err(e) => return Err(usage(e.to_string())),
-        },
+        .or_else(|| block.map(SweepSettings::param_or_speed))
+        .unwrap_or(SweepParam::Speed);
+    let block = block.filter(|b| b.param_or_speed() == param);
+    let value = |given: Option<f64>, end: fn(&SweepSettings) -> Option<f64>, key: &str| {
+        given.or_else(|| block.and_then(end)).ok_or_else(|| {
+            usage(format!(
+                "--{key} is needed (the model has no sweep analysis of `{}` to take it from)",
+                param.name()
+            ))
+        })
     };
-    let value = |given: &Option<String>, key: &str| -> Result<f64, SweepError> {
-        match given {
-            Some(s) => crate::quantity_arg(s, dim).map_err(|e| usage(format!("--{key} {e}"))),
-            None => block.and_then(|b| b.si(key)).ok_or_else(|| {
-                usage(format!(
-                    "--{key} is needed (the model has no sweep analysis of `{param_name}` to take it from)"
-                ))
-            }),
-        }
-    };
-    let from = value(&a.from, "from")?;
-    let to = value(&a.to, "to")?;
+    let from = value(a.from, |b| b.from, "from")?;
+    let to = value(a.to, |b| b.to, "to")?;
     // The range is a set of values: `up` always runs from its smaller end to its
     // larger one, `down` back, and the steps are labelled so. A range written from
     // high to low without a direction runs down, in the order written.
     let written_down = from > to;
     let (from, to) = if written_down { (to, from) } else { (from, to) };
     let d = SweepSpec::default();
-    // `transient_cycles` and `rms_cycles` without `cycles` say how many cycles to run.
-    let block_total = block_int(block, "transient_cycles")
-        .zip(block_int(block, "rms_cycles"))
-        .map(|(t, r)| t + r);
-    let cycles = a
-        .cycles
-        .or(block_int(block, "cycles"))
-        .or(block_total)
-        .unwrap_or(d.cycles);
-    let points_per_cycle = a
-        .points_per_cycle
-        .or(block_int(block, "points_per_cycle"))
-        .unwrap_or(d.points_per_cycle);
-    let tolerance = a
-        .tolerance
-        .or(block.and_then(|b| b.si("tolerance")))
-        .unwrap_or(d.tolerance);
-    crate::limits::check_time_options(cycles, points_per_cycle, None, tolerance).map_err(usage)?;
-    let kept_default = || {
-        block_int(block, "rms_cycles")
-            .unwrap_or(cycles / 4)
-            .clamp(1, cycles)
-    };
-    let auto_discard = a.discard == Some(Discard::Auto)
-        || (a.discard.is_none() && block.and_then(|b| b.word("transient_cycles")) == Some("auto"));
-    let discard = match a.discard {
-        // Placeholder keeping the kept cycles; `run_sweep` sets the count.
-        _ if auto_discard => cycles - kept_default(),
-        Some(Discard::Cycles(n)) => n,
-        _ => block_int(block, "transient_cycles")
-            .or_else(|| block_int(block, "rms_cycles").map(|r| cycles.saturating_sub(r)))
-            .unwrap_or_else(|| cycles - cycles / 4),
-    };
-    if discard >= cycles {
-        return Err(usage(format!(
-            "--discard {discard} leaves no kept cycle of --cycles {cycles}"
-        )));
-    }
-    let steps = a.steps.or(block_int(block, "steps")).unwrap_or(51);
+    let time = TimeCounts::of(a, block, &d)?;
+    let steps = a.steps.or(block.and_then(|b| b.steps)).unwrap_or(d.steps);
     if steps < 2 {
         return Err(usage(
             "--steps must be at least 2 (both ends are included)".into(),
@@ -655,44 +452,101 @@ pub fn sweep_spec(
     }
     let direction = a
         .direction
-        .or_else(|| {
-            block
-                .and_then(|b| b.word("direction"))
-                .and_then(Direction::parse)
-        })
+        .or(block.and_then(|b| b.direction))
         .unwrap_or(if written_down {
             Direction::Down
         } else {
             Direction::Up
         });
-    let integrator = a
-        .integrator
-        .or_else(|| {
-            block.and_then(|b| b.word("integrator")).map(|w| match w {
-                "rk4" => crate::simulate::Integrator::Rk4,
-                "rk45" => crate::simulate::Integrator::Rk45,
-                _ => crate::simulate::Integrator::Newmark,
-            })
-        })
-        .unwrap_or(d.integrator);
+    let switch = |f: fn(&SweepSettings) -> bool| f(a) || block.is_some_and(f);
     Ok(SweepSpec {
         param,
         from,
         to,
         steps,
         direction,
-        cycles,
-        discard,
-        auto_discard,
-        points_per_cycle,
-        integrator,
+        cycles: time.cycles,
+        discard: time.discard,
+        auto_discard: time.auto_discard,
+        points_per_cycle: time.points_per_cycle,
+        integrator: a
+            .integrator
+            .or(block.and_then(|b| b.integrator))
+            .unwrap_or(d.integrator),
         continuation: !a.no_continuation,
-        tolerance,
+        tolerance: time.tolerance,
         detail: a.detail.clone(),
         spectrum: a.spectrum,
-        lyapunov: a.lyapunov || block.and_then(|b| b.word("lyapunov")) == Some("on"),
-        dimensionless: a.dimensionless || block.and_then(|b| b.word("dimensionless")) == Some("on"),
+        lyapunov: switch(|s| s.lyapunov),
+        dimensionless: switch(|s| s.dimensionless),
     })
+}
+
+/// The cycle counts, time steps and tolerance of a sweep's steps.
+struct TimeCounts {
+    cycles: usize,
+    discard: usize,
+    auto_discard: bool,
+    points_per_cycle: usize,
+    tolerance: f64,
+}
+
+impl TimeCounts {
+    /// From the flags `a` over the block `block` and the defaults `d`: the block's
+    /// `discard` and `keep` without `cycles` say how many cycles to run; without either,
+    /// a quarter of the cycles is kept.
+    fn of(
+        a: &SweepSettings,
+        block: Option<&SweepSettings>,
+        d: &SweepSpec,
+    ) -> Result<TimeCounts, SweepError> {
+        let usage = SweepError::Usage;
+        let block_discard = block.and_then(|b| b.discard);
+        let block_count = match block_discard {
+            Some(Discard::Cycles(n)) => Some(n),
+            _ => None,
+        };
+        let block_keep = block.and_then(|b| b.keep);
+        let block_total = block_count.zip(block_keep).map(|(t, r)| t + r);
+        let cycles = a
+            .cycles
+            .or(block.and_then(|b| b.cycles))
+            .or(block_total)
+            .unwrap_or(d.cycles);
+        let points_per_cycle = a
+            .points_per_cycle
+            .or(block.and_then(|b| b.points_per_cycle))
+            .unwrap_or(d.points_per_cycle);
+        let tolerance = a
+            .tolerance
+            .or(block.and_then(|b| b.tolerance))
+            .unwrap_or(d.tolerance);
+        crate::limits::check_time_options(cycles, points_per_cycle, None, tolerance)
+            .map_err(usage)?;
+        let kept_default = || block_keep.unwrap_or(cycles / 4).clamp(1, cycles);
+        let auto_discard = a.discard == Some(Discard::Auto)
+            || (a.discard.is_none() && block_discard == Some(Discard::Auto));
+        let discard = match a.discard {
+            // Placeholder keeping the kept cycles; `run_sweep` sets the count.
+            _ if auto_discard => cycles - kept_default(),
+            Some(Discard::Cycles(n)) => n,
+            _ => block_count
+                .or_else(|| block_keep.map(|r| cycles.saturating_sub(r)))
+                .unwrap_or_else(|| cycles - cycles / 4),
+        };
+        if discard >= cycles {
+            return Err(usage(format!(
+                "--discard {discard} leaves no kept cycle of --cycles {cycles}"
+            )));
+        }
+        Ok(TimeCounts {
+            cycles,
+            discard,
+            auto_discard,
+            points_per_cycle,
+            tolerance,
+        })
+    }
 }
 
 /// Run a sweep of the model at `path`.
@@ -930,7 +784,7 @@ fn run_direction(
             // The model's response grows without bound at this value (module docs): a
             // result, not a failure of the sweep. The next step starts again from the
             // static equilibrium.
-            Err(e) if is_divergence(&e) => {
+            Err(simulate::SimulateError::Diverged(e)) => {
                 return Ok((unbounded_step(i, out_value(v), &dm, e.message), None))
             }
             Err(e) => return Err(fail(e.to_string())),
@@ -1045,12 +899,6 @@ fn lyapunov_of(
         dte: r.dte.first().map_or(&[][..], |d| d.as_slice()),
     })
     .ok()
-}
-
-/// A divergence (the integrators' `Diverged`, or a statistic that overflowed), as
-/// `simulate` reports it: a result of the sweep (`unbounded`), not a failure.
-fn is_divergence(e: &simulate::SolverError) -> bool {
-    e.code == crate::diagnostics::codes::DIVERGED
 }
 
 /// A step's meshes whose class is other than period-1 although they are in contact
@@ -1575,33 +1423,4 @@ fn split_csv(line: &str) -> Vec<String> {
     }
     out.push(cur);
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A diverged step is recognised by its code, as `simulate` passes it on.
-    #[test]
-    fn divergence_is_recognised_by_its_code() {
-        let e = crate::dynamics::DynamicsError::Diverged {
-            time: 0.1,
-            mesh: "m".into(),
-            deflection: 60.0,
-            limit: 50.0,
-        };
-        assert!(is_divergence(&simulate::SolverError::new(
-            e.code(),
-            e.to_string()
-        )));
-        let newton = crate::dynamics::DynamicsError::NewtonFailed {
-            time: 0.1,
-            mesh: "m".into(),
-            iterations: 50,
-        };
-        assert!(!is_divergence(&simulate::SolverError::new(
-            newton.code(),
-            newton.to_string()
-        )));
-    }
 }

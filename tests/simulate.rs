@@ -877,12 +877,12 @@ fn simulate_warns_when_the_response_has_not_settled() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("error[E1015]"));
 }
 
-/// `transient_cycles = auto` in a simulate block (`gear run`) discards as `--discard auto`
+/// `discard = auto` in a simulate block (`gear run`) discards as `--discard auto`
 /// does: for the linear single-DOF mesh (zeta omega_n = 0.05 /s at Omega = 1 rad/s) the
 /// decay to 1e-6 takes ln(1e6) / 0.05 / (2 pi) = 43.98 -> 44 cycles, so with the 50 kept
 /// cycles of its default the run integrates 94.
 #[test]
-fn transient_cycles_auto_in_a_simulate_block() {
+fn discard_auto_in_a_simulate_block() {
     let base = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/sweep_models/sdof_linear.gear"),
     )
@@ -891,7 +891,7 @@ fn transient_cycles_auto_in_a_simulate_block() {
         .split_once("analysis sweep")
         .expect("the model's sweep block");
     let text = format!(
-        "{head}analysis response {{\n  type = simulate\n  integrator = rk4\n  points_per_cycle = 100\n  transient_cycles = auto\n}}\n"
+        "{head}analysis response {{\n  type = simulate\n  integrator = rk4\n  points_per_cycle = 100\n  discard = auto\n}}\n"
     );
     let dir = std::env::temp_dir().join(format!("gear-auto-block-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -165,12 +165,7 @@ fn every_analysis_of_every_shipped_model_runs() {
         }
         for item in model.items.values_mut().filter(|i| i.kind == "analysis") {
             let span = item.span;
-            for (k, v) in [
-                ("steps", 2),
-                ("cycles", 4),
-                ("transient_cycles", 2),
-                ("rms_cycles", 2),
-            ] {
+            for (k, v) in [("steps", 2), ("cycles", 4), ("discard", 2), ("keep", 2)] {
                 item.props.insert(
                     k.into(),
                     gear::model::Checked {
@@ -182,11 +177,16 @@ fn every_analysis_of_every_shipped_model_runs() {
             }
             item.props.remove("direction");
         }
+        let dynamic = |w: f64| gear::simulate::dynamic_model(&sys, &model, w);
+        let input = gear::run::RunInput {
+            path: &path,
+            system: &sys,
+            dynamic: &dynamic,
+            overrides: &[],
+        };
         let all = gear::run::run_analyses(
-            &path,
-            &model,
-            &sys,
-            &[],
+            &input,
+            &gear::lower::analysis::analyses(&model),
             None,
             &gear::results::NoProgress,
             &mut |_| {},
@@ -208,16 +208,16 @@ fn overflowing_sweep_step_is_unbounded() {
     let path = root().join("models/spiral_bevel_pte.gear");
     let overrides = vec![("pte".to_string(), "1e290m".to_string())];
     let a = gear::sweep::SweepArgs {
-        param: Some("Omega".into()),
-        from: Some("0.5".into()),
-        to: Some("0.6".into()),
+        param: Some(gear::sweep::SweepParam::parse("Omega")),
+        from: Some(0.5),
+        to: Some(0.6),
         steps: Some(2),
         direction: Some(gear::sweep::Direction::Up),
         cycles: Some(5),
         discard: Some(gear::sweep::Discard::Cycles(2)),
         ..Default::default()
     };
-    let spec = gear::sweep::sweep_spec(&path, &a, None, &overrides).unwrap();
+    let spec = gear::sweep::sweep_spec(&a, None).unwrap();
     let r = gear::results::sweep_to(
         &path,
         &spec,
@@ -234,4 +234,68 @@ fn overflowing_sweep_step_is_unbounded() {
         let why = s.diverged.as_deref().unwrap_or("");
         assert!(why.contains("mesh `bevel_mesh` overflowed"), "{why}");
     }
+}
+
+/// `gear run` prints a failing analysis's diagnostics exactly as the single command does:
+/// a simulate block of the rotor without gears (E1007, no mesh turning) and a modes block
+/// whose eigenproblem cannot converge (`k0 = 1e308 N/m`, E1005) give, after the line
+/// naming the analysis, the same bytes on stderr as `gear simulate` and `gear modes`
+/// (before, `gear run` printed `error: analysis ...: ` and the message).
+#[test]
+fn gear_run_prints_an_analysis_error_as_the_single_command() {
+    let dir = std::env::temp_dir().join(format!("gear-run-errors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gear = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_gear"))
+            .args(args)
+            .env("NO_COLOR", "1")
+            .output()
+            .expect("gear runs")
+    };
+    let cases = [
+        (
+            "models/ross_rotor.gear",
+            "simulate",
+            "analysis sim {\n  type = simulate\n  cycles = 4\n  keep = 2\n}\n",
+            vec![],
+        ),
+        (
+            "models/spiral_bevel_hte.gear",
+            "modes",
+            "",
+            vec!["--set", "k0=1e308N/m"],
+        ),
+    ];
+    for (model, command, block, set) in cases {
+        let base = std::fs::read_to_string(root().join(model)).unwrap();
+        // Only the one analysis block of the command.
+        let head = base
+            .split("\nanalysis ")
+            .next()
+            .unwrap_or(&base)
+            .to_string();
+        let text = match command {
+            "modes" => format!("{head}\nanalysis md {{\n  type = modes\n}}\n"),
+            _ => format!("{head}\n{block}"),
+        };
+        let file = dir.join(format!("{command}.gear"));
+        std::fs::write(&file, &text).unwrap();
+        let path = file.to_str().unwrap();
+        let mut single = vec![command, path];
+        single.extend(&set);
+        let mut run = vec!["run", path];
+        run.extend(&set);
+        let (one, all) = (gear(&single), gear(&run));
+        let (one_err, all_err) = (
+            String::from_utf8_lossy(&one.stderr),
+            String::from_utf8_lossy(&all.stderr),
+        );
+        assert_eq!(one.status.code(), Some(1), "{one_err}");
+        assert_eq!(all.status.code(), Some(1), "{all_err}");
+        assert!(one_err.contains("error["), "{one_err}");
+        let name = if command == "modes" { "md" } else { "sim" };
+        let header = format!("== analysis {name} ({command}) failed ==\n");
+        assert_eq!(all_err.replacen(&header, "", 1), one_err, "{command}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

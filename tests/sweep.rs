@@ -874,10 +874,10 @@ fn gear_run_writes_every_analysis() {
         .replace("from = 0.1", "from = 0.8")
         .replace("to = 2.5", "to = 1.0")
         .replace("cycles = 100", "cycles = 40")
-        .replace("transient_cycles = 50", "transient_cycles = 30")
+        .replace("discard = 50", "discard = 30")
         + "\nanalysis st {\n  type = static\n}\n\nanalysis md {\n  type = modes\n}\n\n\
            analysis sim {\n  type = simulate\n  integrator = rk4\n  cycles = 40\n  \
-           transient_cycles = 30\n}\n";
+           discard = 30\n}\n";
     let file = dir.join("m.gear");
     std::fs::write(&file, text).unwrap();
     let out = dir.join("out");
@@ -990,8 +990,8 @@ fn lyapunov_column_and_resume() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A sweep block can sweep the frequency ratio, and `transient_cycles` with `rms_cycles`
-/// (no `cycles`) run their sum and keep the RMS ones; the RMS count used to be ignored
+/// A sweep block can sweep the frequency ratio, and `discard` with `keep`
+/// (no `cycles`) run their sum and keep the kept ones; the kept count used to be ignored
 /// once a transient count was given. Counts that contradict are error E0722.
 #[test]
 fn sweep_block_frequency_ratio_and_cycle_counts() {
@@ -1018,26 +1018,21 @@ analysis s {{
             cycles.replace("  ", "\n  ")
         )
     };
-    let out = gear::check_source(
-        &text("transient_cycles = 30  rms_cycles = 10"),
-        &gear::Options::default(),
-    );
+    let out = gear::check_source(&text("discard = 30  keep = 10"), &gear::Options::default());
     let model = out.model.expect("checks");
-    let block = model.items.get("s");
-    let spec = gear::sweep::sweep_spec(
-        Path::new("unused.gear"),
-        &gear::sweep::SweepArgs::default(),
-        block,
-        &[],
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
+    let block = match gear::lower::analysis::first_of(&model, "sweep") {
+        Some(gear::analysis::Analysis::Sweep(s)) => s,
+        other => panic!("{other:?}"),
+    };
+    let spec = gear::sweep::sweep_spec(&gear::sweep::SweepArgs::default(), Some(&block))
+        .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(spec.param, SweepParam::FrequencyRatio);
     assert_eq!((spec.from, spec.to), (0.5, 1.5));
     assert_eq!((spec.cycles, spec.discard), (40, 30));
     for contradiction in [
-        "cycles = 200  transient_cycles = 150  rms_cycles = 100",
-        "cycles = 200  transient_cycles = 200",
-        "cycles = 200  rms_cycles = 300",
+        "cycles = 200  discard = 150  keep = 100",
+        "cycles = 200  discard = 200",
+        "cycles = 200  keep = 300",
     ] {
         let out = gear::check_source(&text(contradiction), &gear::Options::default());
         let codes: Vec<&str> = out.diagnostics.iter().map(|d| d.code.0).collect();

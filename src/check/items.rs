@@ -586,11 +586,10 @@ impl Checker {
         self.cycle_counts(it, &ty);
     }
 
-    /// `cycles`, `transient_cycles` and `rms_cycles` of a simulate or sweep block must
-    /// agree: the statistics are taken over the cycles after the transient, so
-    /// `transient_cycles + rms_cycles = cycles`. Without `cycles` the two others give it.
+    /// `cycles`, `discard` and `keep` of a simulate or sweep block must agree: the
+    /// statistics are taken over the cycles after the discarded ones, so
+    /// `discard + keep = cycles`. Without `cycles` the two others give it.
     fn cycle_counts(&mut self, it: &ModelItem, ty: &str) {
-        const DEFAULT_CYCLES: f64 = 200.0;
         if !matches!(ty, "simulate" | "sweep") {
             return;
         }
@@ -599,41 +598,38 @@ impl Checker {
                 .filter(|c| !c.defaulted)
                 .and_then(|c| Some((c.si()?, c.span)))
         };
-        let (cycles, transient, rms) = (
-            written("cycles"),
-            written("transient_cycles"),
-            written("rms_cycles"),
-        );
-        // Without `cycles` the run integrates the default of `--cycles`, 200.
-        let total = cycles.map_or(DEFAULT_CYCLES, |c| c.0);
+        let (cycles, transient, rms) = (written("cycles"), written("discard"), written("keep"));
+        // Without `cycles` the run integrates the default of `--cycles`.
+        let default_cycles = crate::analysis::SimulateOptions::default().cycles as f64;
+        let total = cycles.map_or(default_cycles, |c| c.0);
         let contradiction = match (cycles, transient, rms) {
             (Some((n, _)), Some((t, span)), Some((r, _))) if t + r != n => Some((
                 span,
                 format!(
-                    "{} transient and {} RMS cycles are not the {} `cycles`",
+                    "{} discarded and {} kept cycles are not the {} `cycles`",
                     number(t),
                     number(r),
                     number(n)
                 ),
-                "give two of `cycles`, `transient_cycles` and `rms_cycles` (cycles = transient + RMS)",
+                "give two of `cycles`, `discard` and `keep` (cycles = discard + keep)",
             )),
             (_, Some((t, span)), None) if t >= total => Some((
                 span,
                 format!(
-                    "{} transient cycles leave none of the {} `cycles` for the statistics",
+                    "{} discarded cycles leave none of the {} `cycles` for the statistics",
                     number(t),
                     number(total)
                 ),
-                "make `transient_cycles` less than `cycles`",
+                "make `discard` less than `cycles`",
             )),
             (_, None, Some((r, span))) if r > total => Some((
                 span,
                 format!(
-                    "{} RMS cycles are more than the {} `cycles`",
+                    "{} kept cycles are more than the {} `cycles`",
                     number(r),
                     number(total)
                 ),
-                "make `rms_cycles` at most `cycles`",
+                "make `keep` at most `cycles`",
             )),
             _ => None,
         };

@@ -491,6 +491,29 @@ impl Checker {
         }
     }
 
+    /// The name of property `p` of item `item`: a deprecated one
+    /// ([`schema::renamed`]) is read as its new name, with a warning.
+    fn current_name<'p>(
+        &mut self,
+        kind: &str,
+        item: &str,
+        p: &'p crate::syntax::ast::Property,
+    ) -> &'p str {
+        let written = p.key.text.as_str();
+        let Some(new) = schema::renamed(kind, written) else {
+            return written;
+        };
+        self.push(
+            Diagnostic::warning(
+                codes::RENAMED_PROPERTY,
+                format!("`{written}` of {kind} `{item}` is the old name of `{new}`"),
+            )
+            .primary(p.key.span, "old name")
+            .help(format!("write `{new}`")),
+        );
+        new
+    }
+
     fn check_item(&mut self, ex: &ExpandedItem) -> Option<ModelItem> {
         let it = &ex.item;
         let kind = schema::kind(&it.kind.text)?;
@@ -506,7 +529,7 @@ impl Checker {
             })
             .flatten();
         for p in &it.props {
-            let key = p.key.text.as_str();
+            let key = self.current_name(kind.name, &name, p);
             let Some(spec) = kind.prop(key) else {
                 let mut d = Diagnostic::error(
                     codes::UNKNOWN_PROPERTY,

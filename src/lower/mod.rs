@@ -21,6 +21,7 @@
 //! rotor and shaft element is scaled by its own node's signed speed ratio (`Model::node_ratios`),
 //! so `G(speed) = speed * G_unit`.
 
+pub mod analysis;
 pub mod helical;
 pub mod mesh;
 pub mod stiffness;

@@ -30,32 +30,7 @@ use crate::render::number;
 
 const RPM: f64 = 60.0 / (2.0 * std::f64::consts::PI);
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CampbellOptions {
-    pub from_rpm: f64,
-    pub to_rpm: f64,
-    /// Number of speeds (at least 2; both ends included).
-    pub steps: usize,
-    /// Number of tracked curves.
-    pub count: usize,
-    /// Mesh-frequency harmonics used as excitation orders.
-    pub harmonics: usize,
-    /// Worker threads (0: available parallelism, at most 2).
-    pub threads: usize,
-}
-
-impl Default for CampbellOptions {
-    fn default() -> Self {
-        CampbellOptions {
-            from_rpm: 0.0,
-            to_rpm: 10000.0,
-            steps: 21,
-            count: 12,
-            harmonics: 2,
-            threads: 0,
-        }
-    }
-}
+pub use crate::analysis::CampbellOptions;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Curve {

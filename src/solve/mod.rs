@@ -22,6 +22,8 @@ use crate::diagnostics::Diagnostic;
 pub struct SolverError {
     pub code: crate::diagnostics::Code,
     pub message: String,
+    /// The reference speed (rad/s) the message names, when it names one.
+    pub speed: Option<f64>,
 }
 
 impl SolverError {
@@ -29,10 +31,33 @@ impl SolverError {
         SolverError {
             code,
             message: message.into(),
+            speed: None,
+        }
+    }
+    /// The error with the reference speed (rad/s) its message names.
+    pub fn at_speed(self, speed: f64) -> Self {
+        SolverError {
+            speed: Some(speed),
+            ..self
         }
     }
     pub fn code(&self) -> crate::diagnostics::Code {
         self.code
+    }
+}
+
+impl crate::diagnostics::IntoDiagnostics for SolverError {
+    fn into_diagnostics(self) -> Vec<Diagnostic> {
+        vec![Diagnostic::error(self.code, self.message)]
+    }
+}
+
+impl crate::diagnostics::IntoDiagnostics for SolveError {
+    fn into_diagnostics(self) -> Vec<Diagnostic> {
+        match self {
+            SolveError::Model(d) => d,
+            SolveError::Numerical(e) => e.into_diagnostics(),
+        }
     }
 }
 
@@ -108,13 +133,18 @@ pub(crate) fn not_positive_mass() -> SolveError {
     ))
 }
 
-/// `SolveError` for an eigensolver that gave up (`what`: the solver and faer's reason);
-/// [`in_context`] adds the speed and the stiffest item.
-pub(crate) fn no_convergence(what: &str) -> SolveError {
-    SolveError::Numerical(SolverError::new(
+/// `SolveError` for an eigensolver that gave up (`what`: the solver and faer's reason, and
+/// the speed, rad/s, when `what` names it); [`in_context`] adds the speed when it is not
+/// named, and the stiffest item.
+pub(crate) fn no_convergence(what: &str, speed: Option<f64>) -> SolveError {
+    let e = SolverError::new(
         crate::diagnostics::codes::EIGEN_NO_CONVERGENCE,
         format!("the eigenvalue problem did not converge ({what})"),
-    ))
+    );
+    SolveError::Numerical(match speed {
+        Some(w) => e.at_speed(w),
+        None => e,
+    })
 }
 
 /// A numerical failure of a linear solver on `sys`, with the speed and the item that
@@ -125,7 +155,7 @@ pub(crate) fn in_context(e: SolveError, sys: &System) -> SolveError {
             if s.code == crate::diagnostics::codes::EIGEN_NO_CONVERGENCE =>
         {
             // The state-space solve names its speed already; the symmetric one does not.
-            let at = if s.message.contains(" rpm") {
+            let at = if s.speed.is_some() {
                 String::new()
             } else {
                 format!(
@@ -133,6 +163,7 @@ pub(crate) fn in_context(e: SolveError, sys: &System) -> SolveError {
                     crate::render::number(sys.speed * 60.0 / (2.0 * std::f64::consts::PI))
                 )
             };
+            s.speed = Some(sys.speed);
             s.message = format!(
                 "{}{at}; the largest stiffness is {}: a stiffness, mass or inertia far outside any machine (see warning W1006) leaves too many orders of magnitude between the modes",
                 s.message,
@@ -209,7 +240,7 @@ pub fn undamped_of(m: &Mat<f64>, k: &Mat<f64>) -> Result<Undamped, SolveError> {
     let a = Mat::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
     let evd = a
         .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| no_convergence(&format!("symmetric eigensolver: {e:?}")))?;
+        .map_err(|e| no_convergence(&format!("symmetric eigensolver: {e:?}"), None))?;
     let s = evd.S().column_vector().to_owned();
     let mut shapes = evd.U().to_owned();
     faer::linalg::triangular_solve::solve_upper_triangular_in_place(

@@ -30,14 +30,7 @@ use super::{
 use crate::assemble::System;
 use crate::render::number;
 
-/// Options of the modal analysis.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ModesOptions {
-    /// Number of flexible modes to report (all when `None`); rigid-body modes are always reported.
-    pub count: Option<usize>,
-    /// Undamped symmetric problem instead of the damped gyroscopic one.
-    pub undamped: bool,
-}
+pub use crate::analysis::ModesOptions;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -307,10 +300,10 @@ fn no_convergence(speed: f64, trouble: &EigenTrouble) -> SolveError {
             format!("{unconverged} eigenvalues did not converge within the QR iteration limit")
         }
     };
-    super::no_convergence(&format!(
-        "{what}, at reference speed {} rpm",
-        number(speed * RPM)
-    ))
+    super::no_convergence(
+        &format!("{what}, at reference speed {} rpm", number(speed * RPM)),
+        Some(speed),
+    )
 }
 
 /// Scale to unit norm with the largest entry real and positive (a deterministic phase).

@@ -1,0 +1,587 @@
+//! The analyses of a model as typed values: one options struct per analysis kind, with the
+//! one `Default` of every setting, and the settings an `analysis` block or the command line
+//! gives ([`Analysis`], one `*Settings` struct per kind, every field optional).
+//!
+//! How a setting gets its value: the command line's flag when it is given, else the
+//! `analysis` block's property, else the options struct's `Default`. The block is read
+//! once, in lowering (`lower::analysis`), into the same settings struct the command line
+//! fills; [`SimulateSettings::over`] and the other `over`s lay one over the other, and
+//! `resolve` applies the defaults. Nothing here knows the model or the text.
+//!
+//! One name per idea: the kept cycles are `--keep` / `keep` / `keep_cycles` (JSON), the
+//! discarded ones `--discard` / `discard` / `discard` (JSON); `transient_cycles` and
+//! `rms_cycles` are the blocks' deprecated names of `discard` and `keep`.
+
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// rad/s to rpm, rounded as everywhere else (`w * 60 / (2 pi)`, not `w * (60 / (2 pi))`:
+/// the two differ in the last bit and the outputs print every bit).
+fn rpm(w: f64) -> f64 {
+    w * 60.0 / (2.0 * PI)
+}
+
+/// A time integrator of `simulate` and `sweep`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    Newmark,
+    Rk4,
+    Rk45,
+}
+
+impl Integrator {
+    /// The integrator's word (`newmark`, `rk4`, `rk45`), as flags, blocks and JSON write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Newmark => "newmark",
+            Integrator::Rk4 => "rk4",
+            Integrator::Rk45 => "rk45",
+        }
+    }
+    /// The integrator named `word` (the one place the word is read).
+    pub fn parse(word: &str) -> Option<Integrator> {
+        [Integrator::Newmark, Integrator::Rk4, Integrator::Rk45]
+            .into_iter()
+            .find(|i| i.name() == word)
+    }
+}
+
+/// Cycles discarded before the kept ones: a count, or enough for the slowest lightly
+/// damped mode of the linearised system to decay to 1e-6 of its start (`auto`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Discard {
+    Cycles(usize),
+    Auto,
+}
+
+impl Discard {
+    /// `--discard`'s text: a count of mesh cycles or `auto`.
+    pub fn parse(s: &str) -> Result<Discard, String> {
+        match s.trim() {
+            "auto" => Ok(Discard::Auto),
+            t => t
+                .parse()
+                .map(Discard::Cycles)
+                .map_err(|_| format!("give a number of mesh cycles or `auto`, found `{s}`")),
+        }
+    }
+}
+
+/// What `simulate::simulate` integrates.
+#[derive(Debug, Clone)]
+pub struct SimulateOptions {
+    pub integrator: Integrator,
+    /// Mesh cycles integrated (of the first mesh).
+    pub cycles: usize,
+    pub points_per_cycle: usize,
+    /// Last cycles kept for the statistics and the records.
+    pub keep_cycles: usize,
+    /// Start at rest instead of the static equilibrium.
+    pub from_rest: bool,
+    /// Relative tolerance of rk45.
+    pub tolerance: f64,
+}
+
+impl Default for SimulateOptions {
+    fn default() -> Self {
+        SimulateOptions {
+            integrator: Integrator::Newmark,
+            cycles: 200,
+            points_per_cycle: 100,
+            keep_cycles: 50,
+            from_rest: false,
+            tolerance: 1e-6,
+        }
+    }
+}
+
+/// Options of the modal analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ModesOptions {
+    /// Number of flexible modes to report (all when `None`); rigid-body modes are always reported.
+    pub count: Option<usize>,
+    /// Undamped symmetric problem instead of the damped gyroscopic one.
+    pub undamped: bool,
+}
+
+/// Options of the Campbell diagram.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CampbellOptions {
+    pub from_rpm: f64,
+    /// End of the range; an analysis that does not give it runs to the model's speed.
+    pub to_rpm: f64,
+    /// Number of speeds (at least 2; both ends included).
+    pub steps: usize,
+    /// Number of tracked curves.
+    pub count: usize,
+    /// Mesh-frequency harmonics used as excitation orders.
+    pub harmonics: usize,
+    /// Worker threads (0: available parallelism, at most 2).
+    pub threads: usize,
+}
+
+impl Default for CampbellOptions {
+    fn default() -> Self {
+        CampbellOptions {
+            from_rpm: 0.0,
+            to_rpm: 10000.0,
+            steps: 51,
+            count: 12,
+            harmonics: 3,
+            threads: 0,
+        }
+    }
+}
+
+/// What a sweep varies.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SweepParam {
+    /// The reference speed (rad/s inside, rpm in the output).
+    Speed,
+    /// Mesh frequency over mesh natural frequency of the first mesh (module `sweep`).
+    FrequencyRatio,
+    /// A `param` of the model (SI value).
+    Param(String),
+}
+
+impl SweepParam {
+    pub fn parse(s: &str) -> SweepParam {
+        match s {
+            "speed" => SweepParam::Speed,
+            "frequency_ratio" => SweepParam::FrequencyRatio,
+            n => SweepParam::Param(n.to_string()),
+        }
+    }
+    pub fn name(&self) -> &str {
+        match self {
+            SweepParam::Speed => "speed",
+            SweepParam::FrequencyRatio => "frequency_ratio",
+            SweepParam::Param(n) => n,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    Up,
+    Down,
+    Both,
+}
+
+impl Direction {
+    pub fn parse(s: &str) -> Option<Direction> {
+        match s {
+            "up" => Some(Direction::Up),
+            "down" => Some(Direction::Down),
+            "both" => Some(Direction::Both),
+            _ => None,
+        }
+    }
+}
+
+/// Settings of a sweep. `from` and `to` are SI (rad/s for speed, the parameter's SI
+/// unit for a param, plain for frequency_ratio); `steps` values, both ends included.
+#[derive(Debug, Clone)]
+pub struct SweepSpec {
+    pub param: SweepParam,
+    pub from: f64,
+    pub to: f64,
+    pub steps: usize,
+    pub direction: Direction,
+    /// Mesh cycles integrated per step.
+    pub cycles: usize,
+    /// Cycles discarded as transient; the rest are kept.
+    pub discard: usize,
+    /// `--discard auto`: `run_sweep` replaces `discard` by the cycles the slowest
+    /// lightly damped mode needs to decay to 1e-6 over the sweep's values
+    /// (`simulate::auto_discard`) and `cycles` by that plus the kept `cycles - discard`.
+    pub auto_discard: bool,
+    pub points_per_cycle: usize,
+    pub integrator: Integrator,
+    pub continuation: bool,
+    /// Relative tolerance of rk45.
+    pub tolerance: f64,
+    /// Parameter values (in output units: rpm for speed) whose records are kept for
+    /// detail plots; the nearest step of each run.
+    pub detail: Vec<f64>,
+    /// Dominant spectral lines per step and mesh.
+    pub spectrum: bool,
+    /// Largest Lyapunov exponent per step (`sweep::lyapunov`), used in the motion class.
+    pub lyapunov: bool,
+    /// Dimensionless DTE (module `sweep`): divided by the half backlash `b` of the only
+    /// mesh (its rate by `b omega_n`), keys without the unit.
+    pub dimensionless: bool,
+}
+
+impl Default for SweepSpec {
+    fn default() -> Self {
+        let time = SimulateOptions::default();
+        SweepSpec {
+            param: SweepParam::Speed,
+            from: 0.0,
+            to: 0.0,
+            steps: 51,
+            direction: Direction::Up,
+            cycles: time.cycles,
+            // A quarter of the cycles is kept (`sweep_spec`).
+            discard: time.cycles - time.cycles / 4,
+            auto_discard: false,
+            points_per_cycle: time.points_per_cycle,
+            integrator: time.integrator,
+            continuation: true,
+            tolerance: time.tolerance,
+            detail: Vec::new(),
+            spectrum: false,
+            lyapunov: false,
+            dimensionless: false,
+        }
+    }
+}
+
+impl SweepSpec {
+    /// A parameter value (SI) in output units: rpm for speed, SI otherwise.
+    pub fn output_value(&self, si: f64) -> f64 {
+        match self.param {
+            SweepParam::Speed => rpm(si),
+            _ => si,
+        }
+    }
+
+    /// A warning for every `--detail` value outside the swept range (its nearest
+    /// step, an end of the range, is plotted instead).
+    pub fn detail_warnings(&self) -> Vec<String> {
+        let (a, b) = (self.output_value(self.from), self.output_value(self.to));
+        let (lo, hi) = (a.min(b), a.max(b));
+        // Half a step of slack: a value written with fewer digits than an end is in.
+        let slack = (hi - lo) / (2.0 * self.steps.max(2) as f64 - 2.0);
+        let unit = match self.param {
+            SweepParam::Speed => " rpm",
+            _ => "",
+        };
+        let number = crate::render::number;
+        self.detail
+            .iter()
+            .filter(|&&x| !(x >= lo - slack && x <= hi + slack))
+            .map(|&x| {
+                let nearest = if (x - lo).abs() <= (x - hi).abs() { lo } else { hi };
+                format!(
+                    "--detail {}{unit} is outside the swept range {} to {}{unit}; the step at {}{unit} is plotted",
+                    number(x),
+                    number(lo),
+                    number(hi),
+                    number(nearest)
+                )
+            })
+            .collect()
+    }
+}
+
+/// One `analysis` block: its name and what it computes.
+#[derive(Debug, Clone)]
+pub struct NamedAnalysis {
+    pub name: String,
+    pub analysis: Analysis,
+}
+
+/// An analysis and the settings its block gives (every kind the schema has,
+/// `schema::ANALYSIS_TYPES`).
+#[derive(Debug, Clone)]
+pub enum Analysis {
+    Static(StaticSettings),
+    Modes(ModesSettings),
+    Campbell(CampbellSettings),
+    Simulate(SimulateSettings),
+    Sweep(SweepSettings),
+}
+
+impl Analysis {
+    /// The kind's word, as the block's `type` writes it.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Analysis::Static(_) => "static",
+            Analysis::Modes(_) => "modes",
+            Analysis::Campbell(_) => "campbell",
+            Analysis::Simulate(_) => "simulate",
+            Analysis::Sweep(_) => "sweep",
+        }
+    }
+}
+
+/// The static analysis.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StaticSettings {
+    /// Reference speed (rad/s; the model's when `None`).
+    pub speed: Option<f64>,
+}
+
+impl StaticSettings {
+    /// `self` (the command line) over `below` (the block).
+    pub fn over(self, below: &StaticSettings) -> StaticSettings {
+        StaticSettings {
+            speed: self.speed.or(below.speed),
+        }
+    }
+}
+
+/// The modal analysis.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ModesSettings {
+    /// Reference speed (rad/s; the model's when `None`).
+    pub speed: Option<f64>,
+    pub count: Option<usize>,
+    /// A switch: it can only ask for the undamped problem.
+    pub undamped: bool,
+}
+
+impl ModesSettings {
+    /// `self` (the command line) over `below` (the block).
+    pub fn over(self, below: &ModesSettings) -> ModesSettings {
+        ModesSettings {
+            speed: self.speed.or(below.speed),
+            count: self.count.or(below.count),
+            undamped: self.undamped || below.undamped,
+        }
+    }
+    /// The speed and the options of the modal analysis.
+    pub fn resolve(&self) -> (Option<f64>, ModesOptions) {
+        (
+            self.speed,
+            ModesOptions {
+                count: self.count,
+                undamped: self.undamped,
+            },
+        )
+    }
+}
+
+/// The Campbell diagram.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CampbellSettings {
+    /// Range of the reference speed (rad/s).
+    pub from: Option<f64>,
+    pub to: Option<f64>,
+    pub steps: Option<usize>,
+    pub count: Option<usize>,
+    pub harmonics: Option<usize>,
+}
+
+impl CampbellSettings {
+    /// `self` (the command line) over `below` (the block).
+    pub fn over(self, below: &CampbellSettings) -> CampbellSettings {
+        CampbellSettings {
+            from: self.from.or(below.from),
+            to: self.to.or(below.to),
+            steps: self.steps.or(below.steps),
+            count: self.count.or(below.count),
+            harmonics: self.harmonics.or(below.harmonics),
+        }
+    }
+    /// The options (the range ends, when not given, at `reference_speed`, rad/s), or the
+    /// setting out of its range in words.
+    pub fn resolve(&self, reference_speed: f64) -> Result<CampbellOptions, String> {
+        let d = CampbellOptions::default();
+        let o = CampbellOptions {
+            from_rpm: self.from.map_or(d.from_rpm, rpm),
+            to_rpm: rpm(self.to.unwrap_or(reference_speed)),
+            steps: self.steps.unwrap_or(d.steps),
+            count: self.count.unwrap_or(d.count),
+            harmonics: self.harmonics.unwrap_or(d.harmonics),
+            threads: d.threads,
+        };
+        if o.steps < 2 {
+            return Err("--steps must be at least 2 (both ends are included)".into());
+        }
+        if o.count == 0 {
+            return Err("--count 0: give the number of tracked frequencies, at least 1".into());
+        }
+        if !(1..=crate::limits::MAX_HARMONICS).contains(&o.harmonics) {
+            return Err(format!(
+                "--harmonics {}: give 1 to {} mesh-frequency harmonics",
+                o.harmonics,
+                crate::limits::MAX_HARMONICS
+            ));
+        }
+        Ok(o)
+    }
+}
+
+/// The time response.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SimulateSettings {
+    /// Reference speed (rad/s; the model's when `None`).
+    pub speed: Option<f64>,
+    pub integrator: Option<Integrator>,
+    /// Mesh cycles integrated.
+    pub cycles: Option<usize>,
+    /// Last cycles kept for the statistics.
+    pub keep: Option<usize>,
+    /// Cycles discarded before the kept ones: without `cycles`, `cycles` is `discard +
+    /// keep`; with it, `keep` is `cycles - discard`.
+    pub discard: Option<Discard>,
+    pub points_per_cycle: Option<usize>,
+    pub tolerance: Option<f64>,
+    pub from_rest: bool,
+    /// Single-mesh models: time in 1/omega_n, DTE in half backlashes.
+    pub dimensionless: bool,
+}
+
+/// A time response to run: the speed (rad/s, the model's when `None`), what to integrate,
+/// and what is decided at the speed.
+#[derive(Debug, Clone)]
+pub struct SimulateAnalysis {
+    pub speed: Option<f64>,
+    pub options: SimulateOptions,
+    /// `--discard auto`: the discarded cycles follow the slowest mode (the kept stay).
+    pub auto_discard: bool,
+    pub dimensionless: bool,
+}
+
+impl SimulateSettings {
+    /// `self` (the command line) over `below` (the block).
+    pub fn over(self, below: &SimulateSettings) -> SimulateSettings {
+        SimulateSettings {
+            speed: self.speed.or(below.speed),
+            integrator: self.integrator.or(below.integrator),
+            cycles: self.cycles.or(below.cycles),
+            keep: self.keep.or(below.keep),
+            discard: self.discard.or(below.discard),
+            points_per_cycle: self.points_per_cycle.or(below.points_per_cycle),
+            tolerance: self.tolerance.or(below.tolerance),
+            from_rest: self.from_rest || below.from_rest,
+            dimensionless: self.dimensionless || below.dimensionless,
+        }
+    }
+    /// The run, defaults applied, or the setting out of its range in words.
+    pub fn resolve(&self) -> Result<SimulateAnalysis, String> {
+        let d = SimulateOptions::default();
+        let counted = match self.discard {
+            Some(Discard::Cycles(n)) => Some(n),
+            _ => None,
+        };
+        let keep = self.keep.unwrap_or_else(|| match (self.cycles, counted) {
+            (Some(c), Some(n)) => c.saturating_sub(n).max(1),
+            _ => d.keep_cycles,
+        });
+        let cycles = match (self.cycles, counted) {
+            (Some(c), _) => c,
+            (None, Some(n)) => n.saturating_add(keep),
+            (None, None) => d.cycles,
+        };
+        let options = SimulateOptions {
+            integrator: self.integrator.unwrap_or(d.integrator),
+            cycles,
+            points_per_cycle: self.points_per_cycle.unwrap_or(d.points_per_cycle),
+            keep_cycles: keep,
+            from_rest: self.from_rest,
+            tolerance: self.tolerance.unwrap_or(d.tolerance),
+        };
+        crate::limits::check_time_options(
+            options.cycles,
+            options.points_per_cycle,
+            Some(options.keep_cycles),
+            options.tolerance,
+        )?;
+        Ok(SimulateAnalysis {
+            speed: self.speed,
+            options,
+            auto_discard: self.discard == Some(Discard::Auto),
+            dimensionless: self.dimensionless,
+        })
+    }
+}
+
+/// A sweep. `from` and `to` are SI in the swept parameter's unit.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SweepSettings {
+    pub param: Option<SweepParam>,
+    pub from: Option<f64>,
+    pub to: Option<f64>,
+    pub steps: Option<usize>,
+    pub direction: Option<Direction>,
+    pub cycles: Option<usize>,
+    /// Cycles kept for the statistics (the rest are discarded).
+    pub keep: Option<usize>,
+    pub discard: Option<Discard>,
+    pub points_per_cycle: Option<usize>,
+    pub integrator: Option<Integrator>,
+    pub tolerance: Option<f64>,
+    pub no_continuation: bool,
+    pub spectrum: bool,
+    pub detail: Vec<f64>,
+    pub lyapunov: bool,
+    pub dimensionless: bool,
+}
+
+impl SweepSettings {
+    /// The parameter swept: the given one, else the reference speed.
+    pub fn param_or_speed(&self) -> SweepParam {
+        self.param.clone().unwrap_or(SweepParam::Speed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `gear simulate`'s flags: `--discard N` without `--cycles` integrates N more than
+    /// the kept cycles (50 by default); laid over a block's `cycles = 300, discard = 200`,
+    /// a flag not given keeps the block's value and `--keep` wins.
+    #[test]
+    fn simulate_flags_over_a_block() {
+        let flags = SimulateSettings {
+            discard: Some(Discard::Cycles(30)),
+            ..Default::default()
+        };
+        let run = flags.resolve().unwrap();
+        assert_eq!((run.options.cycles, run.options.keep_cycles), (80, 50));
+        let block = SimulateSettings {
+            integrator: Some(Integrator::Rk45),
+            tolerance: Some(1e-8),
+            cycles: Some(300),
+            discard: Some(Discard::Cycles(200)),
+            ..Default::default()
+        };
+        let run = SimulateSettings::default().over(&block).resolve().unwrap();
+        assert_eq!((run.options.cycles, run.options.keep_cycles), (300, 100));
+        assert_eq!(run.options.integrator, Integrator::Rk45);
+        let flags = SimulateSettings {
+            cycles: Some(6),
+            keep: Some(2),
+            integrator: Some(Integrator::Newmark),
+            ..Default::default()
+        };
+        let run = flags.over(&block).resolve().unwrap();
+        assert_eq!((run.options.cycles, run.options.keep_cycles), (6, 2));
+        assert_eq!(run.options.integrator, Integrator::Newmark);
+        assert_eq!(run.options.tolerance, 1e-8);
+    }
+
+    /// A setting out of range is the flag's usage error, whoever gave it.
+    #[test]
+    fn out_of_range_settings_name_the_flag() {
+        let flags = SimulateSettings {
+            cycles: Some(10),
+            keep: Some(11),
+            ..Default::default()
+        };
+        assert_eq!(
+            flags.resolve().unwrap_err(),
+            "--keep 11: give 1 to 10 kept cycles (at most --cycles)"
+        );
+        let campbell = CampbellSettings {
+            steps: Some(1),
+            ..Default::default()
+        };
+        assert!(campbell.resolve(0.0).unwrap_err().starts_with("--steps"));
+    }
+
+    /// The integrator's word is read in one place, and every integrator reads back.
+    #[test]
+    fn integrator_words_round_trip() {
+        for i in [Integrator::Newmark, Integrator::Rk4, Integrator::Rk45] {
+            assert_eq!(Integrator::parse(i.name()), Some(i));
+        }
+        assert_eq!(Integrator::parse("euler"), None);
+    }
+}

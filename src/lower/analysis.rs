@@ -1,0 +1,202 @@
+//! The model's `analysis` blocks as typed values ([`crate::analysis::Analysis`]): the only
+//! code that reads a block's properties. Each block becomes the settings struct the
+//! command line fills too, so that `gear run` and the single commands resolve the same
+//! settings with the same defaults.
+
+use crate::analysis::{
+    Analysis, CampbellSettings, Discard, Integrator, ModesSettings, NamedAnalysis, SimulateOptions,
+    SimulateSettings, StaticSettings, SweepParam, SweepSettings,
+};
+use crate::model::{Model, ModelItem};
+use crate::units::Dim;
+
+/// Every `analysis` block of `model`, in source order (a block of an unknown type, which
+/// the checker refuses, is left out).
+pub fn analyses(model: &Model) -> Vec<NamedAnalysis> {
+    model
+        .items_of("analysis")
+        .filter_map(|b| {
+            Some(NamedAnalysis {
+                name: b.name.clone(),
+                analysis: analysis(b)?,
+            })
+        })
+        .collect()
+}
+
+/// The settings of the first `analysis` block of `model` of kind `kind` (`modes`,
+/// `sweep`, ...), over which a single command lays its flags.
+pub fn first_of(model: &Model, kind: &str) -> Option<Analysis> {
+    model
+        .items_of("analysis")
+        .filter(|b| b.word("type") == Some(kind))
+        .find_map(analysis)
+}
+
+/// The typed value of one `analysis` block.
+fn analysis(b: &ModelItem) -> Option<Analysis> {
+    let count = |k: &str| b.si(k).map(|v| v.max(0.0) as usize);
+    let on = |k: &str| matches!(b.word(k), Some("on" | "true"));
+    let integrator = b.word("integrator").and_then(Integrator::parse);
+    let discard = match b.word("discard") {
+        Some("auto") => Some(Discard::Auto),
+        _ => count("discard").map(Discard::Cycles),
+    };
+    Some(match b.word("type")? {
+        "static" => Analysis::Static(StaticSettings {
+            speed: b.si("speed"),
+        }),
+        "modes" => Analysis::Modes(ModesSettings {
+            speed: b.si("speed"),
+            count: count("count"),
+            undamped: on("undamped"),
+        }),
+        "campbell" => Analysis::Campbell(CampbellSettings {
+            from: b.si("from"),
+            to: b.si("to"),
+            steps: count("steps"),
+            count: count("count"),
+            harmonics: count("harmonics"),
+        }),
+        "simulate" => {
+            let (cycles, keep) = (count("cycles"), count("keep"));
+            // A block's discarded cycles come out of its `cycles`, 200 when not written
+            // (the checker's E0722 counts them so).
+            let cycles = match discard {
+                Some(Discard::Cycles(_)) if cycles.is_none() && keep.is_none() => {
+                    Some(SimulateOptions::default().cycles)
+                }
+                _ => cycles,
+            };
+            Analysis::Simulate(SimulateSettings {
+                speed: b.si("speed"),
+                integrator,
+                cycles,
+                keep,
+                discard,
+                points_per_cycle: count("points_per_cycle"),
+                tolerance: b.si("tolerance"),
+                from_rest: false,
+                dimensionless: false,
+            })
+        }
+        "sweep" => Analysis::Sweep(SweepSettings {
+            param: Some(SweepParam::parse(b.word("param").unwrap_or("speed"))),
+            from: b.si("from"),
+            to: b.si("to"),
+            steps: count("steps"),
+            direction: b
+                .word("direction")
+                .and_then(crate::analysis::Direction::parse),
+            cycles: count("cycles"),
+            keep: count("keep"),
+            discard,
+            points_per_cycle: count("points_per_cycle"),
+            integrator,
+            tolerance: b.si("tolerance"),
+            lyapunov: on("lyapunov"),
+            dimensionless: on("dimensionless"),
+            ..SweepSettings::default()
+        }),
+        _ => return None,
+    })
+}
+
+/// The dimension of what a sweep of `param` varies, or why the model has no such
+/// parameter.
+pub fn param_dim(model: &Model, param: &SweepParam) -> Result<Dim, String> {
+    let name = match param {
+        SweepParam::Speed => return Ok(Dim::SPEED),
+        SweepParam::FrequencyRatio => return Ok(Dim::NONE),
+        SweepParam::Param(n) => n,
+    };
+    model.params.get(name).map(|p| p.value.dim).ok_or_else(|| {
+        let names: Vec<&str> = model.params.keys().map(String::as_str).collect();
+        format!(
+            "`{name}` is not a param of the model (params: {}; or use speed, frequency_ratio)",
+            if names.is_empty() {
+                "none".to_string()
+            } else {
+                names.join(", ")
+            }
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnostics::codes;
+
+    const MODEL: &str = "material steel { E = 206 GPa  nu = 0.3  rho = 7850 kg/m^3 }
+node a { }
+node b { }
+gear p { at = a  teeth = 20  module = 2 mm  face_width = 20 mm  material = steel }
+gear w { at = b  teeth = 40  module = 2 mm  face_width = 20 mm  material = steel }
+mesh m { pinion = p  gear = w  stiffness = 3e8 N/m }
+model t { dofs = torsional  reference = p  speed = 1000 rpm  reference_frame = relative }
+";
+
+    fn blocks(analyses: &str) -> (Vec<NamedAnalysis>, Vec<crate::Diagnostic>) {
+        let out = crate::check_source(&format!("{MODEL}{analyses}"), &Default::default());
+        let model = out.model.unwrap_or_else(|| panic!("{:?}", out.diagnostics));
+        (super::analyses(&model), out.diagnostics)
+    }
+
+    /// Each block becomes its kind's settings, in source order, with only what it
+    /// writes; a block's `discard` comes out of its `cycles` (40 - 30 = 10 kept), and
+    /// without `cycles` out of the default 200.
+    #[test]
+    fn blocks_become_typed_settings() {
+        let (a, _) = blocks(
+            "analysis st { type = static }
+analysis md { type = modes  count = 3  undamped = true }
+analysis sim { type = simulate  integrator = rk4  cycles = 40  discard = 30 }
+analysis sim2 { type = simulate  discard = 150 }
+analysis sw { type = sweep  from = 500 rpm  to = 900 rpm  discard = auto  lyapunov = on }
+",
+        );
+        let kinds: Vec<&str> = a.iter().map(|n| n.analysis.kind()).collect();
+        assert_eq!(kinds, ["static", "modes", "simulate", "simulate", "sweep"]);
+        let Analysis::Modes(m) = &a[1].analysis else {
+            panic!("{:?}", a[1])
+        };
+        assert_eq!((m.count, m.undamped, m.speed), (Some(3), true, None));
+        let Analysis::Simulate(s) = &a[2].analysis else {
+            panic!("{:?}", a[2])
+        };
+        let run = s.resolve().unwrap();
+        assert_eq!(run.options.integrator, Integrator::Rk4);
+        assert_eq!((run.options.cycles, run.options.keep_cycles), (40, 10));
+        let Analysis::Simulate(s) = &a[3].analysis else {
+            panic!("{:?}", a[3])
+        };
+        let run = s.resolve().unwrap();
+        assert_eq!((run.options.cycles, run.options.keep_cycles), (200, 50));
+        let Analysis::Sweep(w) = &a[4].analysis else {
+            panic!("{:?}", a[4])
+        };
+        assert_eq!(w.discard, Some(Discard::Auto));
+        assert!(w.lyapunov);
+        assert_eq!(w.from, Some(500.0 * 2.0 * std::f64::consts::PI / 60.0));
+    }
+
+    /// The old names `transient_cycles` and `rms_cycles` read as `discard` and `keep`,
+    /// each with warning W0770 whose help gives the new name.
+    #[test]
+    fn old_property_names_read_as_the_new_ones_with_a_warning() {
+        let (a, d) = blocks(
+            "analysis sw { type = sweep  from = 500 rpm  to = 900 rpm  transient_cycles = 30  rms_cycles = 10 }\n",
+        );
+        let Analysis::Sweep(w) = &a[0].analysis else {
+            panic!("{:?}", a[0])
+        };
+        assert_eq!((w.discard, w.keep), (Some(Discard::Cycles(30)), Some(10)));
+        let renamed: Vec<Option<&str>> = d
+            .iter()
+            .filter(|d| d.code == codes::RENAMED_PROPERTY)
+            .map(|d| d.help.as_deref())
+            .collect();
+        assert_eq!(renamed, [Some("write `discard`"), Some("write `keep`")]);
+    }
+}
