@@ -150,10 +150,29 @@ model t { dofs = torsional  reference = p  speed = 1000 rpm  reference_frame = r
     fn blocks_become_typed_settings() {
         let (a, _) = blocks(
             "analysis st { type = static }
-analysis md { type = modes  count = 3  undamped = true }
-analysis sim { type = simulate  integrator = rk4  cycles = 40  discard = 30 }
-analysis sim2 { type = simulate  discard = 150 }
-analysis sw { type = sweep  from = 500 rpm  to = 900 rpm  discard = auto  lyapunov = on }
+analysis md {
+  type = modes
+  count = 3
+  undamped = true
+}
+analysis sim {
+  type = simulate
+  integrator = rk4
+  cycles = 40
+  discard = 30
+}
+analysis sim2 {
+  type = simulate
+  discard = 150
+}
+analysis sw {
+  type = sweep
+  from = 500 rpm
+  to = 900 rpm
+  steps = 3
+  discard = auto
+  lyapunov = on
+}
 ",
         );
         let kinds: Vec<&str> = a.iter().map(|n| n.analysis.kind()).collect();
@@ -186,7 +205,7 @@ analysis sw { type = sweep  from = 500 rpm  to = 900 rpm  discard = auto  lyapun
     #[test]
     fn old_property_names_read_as_the_new_ones_with_a_warning() {
         let (a, d) = blocks(
-            "analysis sw { type = sweep  from = 500 rpm  to = 900 rpm  transient_cycles = 30  rms_cycles = 10 }\n",
+            "analysis sw {\n  type = sweep\n  from = 500 rpm\n  to = 900 rpm\n  steps = 3\n  transient_cycles = 30\n  rms_cycles = 10\n}\n",
         );
         let Analysis::Sweep(w) = &a[0].analysis else {
             panic!("{:?}", a[0])
