@@ -1,8 +1,59 @@
 //! `gear`: a compiler and solver suite for gear-transmission dynamics.
 //!
-//! The pipeline (see `ARCHITECTURE.md`): `syntax` (text to AST) -> `expand`
-//! (templates) -> `check` (typed [`model::Model`] in SI units, or diagnostics) ->
-//! lowering and solvers. `fmt` and `diff` work on the AST and the checked model.
+//! The pipeline (see `ARCHITECTURE.md`): [`syntax`] (text to AST) -> [`expand`]
+//! (templates) -> [`check`] (typed [`model::Model`] in SI units, or every diagnostic) ->
+//! [`lower`] (the element graph: elements, meshes with their laws, clearances) ->
+//! [`assemble`] (M, C, G, K) -> the analyses ([`analysis`] holds their settings):
+//! [`solve`] (static, modes, Campbell), [`simulate`] (time response), [`sweep`]
+//! (continuation sweeps), [`run`] (every `analysis` block). [`pipeline::Compiled`] takes a
+//! model from text (or a file) to its assembled system in one call, and keeps what a
+//! parameter sweep needs to compile it again from memory.
+//!
+//! A model compiled from a string, its modes and a short time response. The pair is
+//! torsional with pinion and gear free to turn, so its one vibration mode is the mesh
+//! mode, `omega^2 = k (r_b1^2 / J_1 + r_b2^2 / J_2)` with base radii `r_b = r cos 20 deg`
+//! (a closed form), and a harmonic transmission error `e(t)` leaves a deflection of amplitude
+//! `|delta| = e r^2 / sqrt((1 - r^2)^2 + (2 zeta r)^2)` once the start has decayed, with `r`
+//! the mesh over the natural frequency (the single-DOF response to base excitation; Newmark
+//! at 64 points per mesh cycle gives it to 0.2 %):
+//!
+//! ```
+//! use gear::pipeline::Compiled;
+//! use gear::solve::modes::{modes, ModesOptions};
+//! use gear::simulate::{dynamic_model, simulate, SimulateOptions};
+//!
+//! let text = "
+//! node a { }
+//! node b { }
+//! gear p { at = a  teeth = 20  module = 2 mm  face_width = 20 mm  mass = 0.5 kg  polar_inertia = 1e-4 kg*m^2 }
+//! gear w { at = b  teeth = 40  module = 2 mm  face_width = 20 mm  mass = 2 kg  polar_inertia = 1.6e-3 kg*m^2 }
+//! mesh m { pinion = p  gear = w  stiffness = 3e8 N/m  damping = ratio(zeta = 0.1)  error = harmonic(amplitude = 5 um) }
+//! model pair { dofs = torsional  reference = p  speed = 1000 rpm }
+//! ";
+//! let model = Compiled::from_source("pair.gear", text, &gear::Options::default())
+//!     .map_err(|f| format!("{:?}", f.diagnostics))?;
+//! let sys = &model.system;
+//!
+//! // Modes: one rigid-body rotation and the mesh mode.
+//! let opts = ModesOptions { count: None, undamped: true };
+//! let r = modes(sys, &opts).map_err(|e| e.to_string())?;
+//! let flexible: Vec<_> = r.modes.iter().filter(|m| !m.rigid_body).collect();
+//! let (rb1, rb2) = (0.020 * 20f64.to_radians().cos(), 0.040 * 20f64.to_radians().cos());
+//! let omega_n = (3e8 * (rb1 * rb1 / 1e-4 + rb2 * rb2 / 1.6e-3)).sqrt();
+//! let f_n = omega_n / (2.0 * std::f64::consts::PI);
+//! assert!((flexible[0].frequency_hz - f_n).abs() < 1e-6 * f_n);
+//!
+//! // A short time response at the model's speed: 20 mesh cycles, the last 10 kept.
+//! let dm = dynamic_model(sys, sys.speed).map_err(|d| format!("{d:?}"))?;
+//! let run = SimulateOptions { cycles: 20, keep_cycles: 10, points_per_cycle: 64, ..Default::default() };
+//! let result = simulate(&dm, None, &run).map_err(|e| e.to_string())?;
+//! let mesh = &result.meshes[0];
+//! let ratio = mesh.mesh_frequency_hz / f_n;
+//! let (r2, zr) = (ratio * ratio, 2.0 * 0.1 * ratio);
+//! let expected_rms = 5e-6 * r2 / ((1.0 - r2).powi(2) + zr * zr).sqrt() / 2f64.sqrt();
+//! assert!((mesh.rms_dte_m - expected_rms).abs() < 0.005 * expected_rms, "{}", mesh.rms_dte_m);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod analysis;
 pub mod assemble;

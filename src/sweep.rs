@@ -27,7 +27,6 @@
 
 use crate::assemble::System;
 use crate::check::Override;
-use crate::model::Model;
 use crate::pipeline::Compiled;
 use crate::post::{self, ClassifyOptions, JumpGroup, JumpOptions, MeshCurve, Motion, MotionInput};
 use crate::simulate::{self, SimulateOptions};
@@ -282,23 +281,23 @@ enum Source<'a> {
 }
 
 impl Source<'_> {
-    /// The system, model and reference speed (rad/s) at the sweep's value `v`; a param
-    /// sweep builds its model into `owned`, which holds it for the caller.
+    /// The system and reference speed (rad/s) at the sweep's value `v`; a param sweep
+    /// builds its system into `owned`, which holds it for the caller.
     fn at<'s>(
         &'s self,
         v: f64,
         to_speed: &(dyn Fn(f64) -> f64 + Sync),
-        owned: &'s mut Option<(System, Model)>,
-    ) -> Result<(&'s System, &'s Model, f64), SweepError> {
+        owned: &'s mut Option<System>,
+    ) -> Result<(&'s System, f64), SweepError> {
         match self {
-            Source::Fixed(c) => Ok((&c.system, &c.model, to_speed(v))),
+            Source::Fixed(c) => Ok((&c.system, to_speed(v))),
             Source::Param { model, name, dim } => {
-                let at_v = model
+                let (sys, _) = model
                     .with_overrides(&[Override::si(name, v, *dim)])
                     .map_err(|d| SweepError::Model(model.text.clone(), d))?;
-                let (sys, model) = owned.insert(at_v);
+                let sys = owned.insert(sys);
                 let speed = sys.speed;
-                Ok((sys, model, speed))
+                Ok((sys, speed))
             }
         }
     }
@@ -326,7 +325,7 @@ fn auto_discard_over(
     let mut most = 0;
     for &v in vals {
         let mut owned = None;
-        let (sys, _, speed) = source.at(v, to_speed, &mut owned)?;
+        let (sys, speed) = source.at(v, to_speed, &mut owned)?;
         let at = format!(
             "at {} = {}",
             spec.param.name(),
@@ -806,7 +805,7 @@ impl Sweeper<'_> {
         let spec = self.spec;
         let out_value = |v: f64| spec.output_value(v);
         let mut owned = None;
-        let (sys, _, speed) = self.source.at(v, self.to_speed, &mut owned)?;
+        let (sys, speed) = self.source.at(v, self.to_speed, &mut owned)?;
         let fail = |m: String| {
             SweepError::Step(format!(
                 "{} sweep, step {} ({} = {}): {m}",

@@ -788,7 +788,7 @@ fn check_mesh(mesh: &Mesh, n: usize) -> Result<()> {
     Ok(())
 }
 
-/// State entries below this magnitude are set to zero after every step ([`flush_tiny`]).
+/// State entries below this magnitude are set to zero after every step (`flush_tiny`).
 /// Far below anything physical in SI units (a displacement of 1e-150 m, a velocity of
 /// 1e-150 m/s), far above the subnormal range (below 2.2e-308).
 pub const FLUSH_BELOW: f64 = 1e-150;

@@ -18,7 +18,7 @@
 //!
 //! Speeds are solved in parallel on scoped threads; the result does not depend on the number of
 //! threads. `M^-1 K`, `M^-1 C` and `M^-1 G_unit` are solved once for all speeds
-//! ([`super::modes::MassSolved`]); each speed then only fills and solves its state matrix.
+//! (`modes::MassSolved`); each speed then only fills and solves its state matrix.
 
 use faer::prelude::*;
 use serde::Serialize;

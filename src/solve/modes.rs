@@ -5,7 +5,7 @@
 //! faer's general eigensolver. A pair `lambda = sigma +- i w_d` is one mode: frequency
 //! `w_d / 2 pi` (damped), damping ratio `-sigma / |lambda|`; a real eigenvalue is an overdamped
 //! mode at 0 Hz, and so is each eigenvalue of a pair critically damped to round-off
-//! ([`CRITICAL_DAMPING_ROUNDOFF`]). The eigensolver has a bounded cost ([`bounded_real_eigen`]);
+//! (`CRITICAL_DAMPING_ROUNDOFF`). The eigensolver has a bounded cost (`bounded_real_eigen`);
 //! when it cannot converge the error (`E1005`) names the speed. Rigid-body modes are the zero eigenvalues of the undamped problem (threshold
 //! in [`super::Undamped`]); they are reported once each with `rigid_body: true` and their
 //! near-zero state-space eigenvalues (`|lambda| < sqrt(threshold)`) are dropped.

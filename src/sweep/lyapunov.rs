@@ -82,7 +82,7 @@ pub struct LyapunovInput<'a> {
     pub t0: f64,
     pub q: &'a [f64],
     pub v: &'a [f64],
-    /// Periods measured (at least [`MIN_PERIODS`] are).
+    /// Periods measured (at least `MIN_PERIODS` are).
     pub periods: usize,
     /// Rigid-body motions ([`rigid_modes`]).
     pub rigid: &'a [(Vec<f64>, Vec<f64>)],

@@ -2,7 +2,7 @@
 //!
 //! Architecture invariant: parsing never panics; a syntax error becomes one
 //! diagnostic (pest stops at the first), and comments are collected by
-//! [`comments::collect`] for the formatter.
+//! `comments::collect` for the formatter.
 
 pub mod ast;
 mod comments;
