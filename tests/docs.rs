@@ -93,3 +93,95 @@ fn nothing_names_a_path_outside_the_repository() {
         found.join("\n")
     );
 }
+
+/// Every `.rs` file under `dir` (or `dir` itself when it is a file).
+fn rust_files(dir: &Path) -> Vec<std::path::PathBuf> {
+    if dir.is_file() {
+        return vec![dir.to_path_buf()];
+    }
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Issue 11's boundary, kept true by a test rather than by a sentence in ARCHITECTURE.md:
+/// lowering is the only back-end reader of the checked `Model`; the time response, the
+/// sweeps, `gear run`, the result files and the linear solvers work on the `System`, its
+/// element graph, `pipeline::Compiled` and the typed analyses.
+#[test]
+fn the_back_end_does_not_read_the_model() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut found = Vec::new();
+    for part in [
+        "simulate.rs",
+        "simulate",
+        "sweep.rs",
+        "sweep",
+        "run.rs",
+        "results.rs",
+        "solve",
+    ] {
+        for file in rust_files(&root.join(part)) {
+            let text = std::fs::read_to_string(&file).unwrap();
+            for (n, line) in text.lines().enumerate() {
+                if line.contains(concat!("crate::", "model")) {
+                    found.push(format!("{}:{}: {}", file.display(), n + 1, line.trim()));
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "the back end reads the model:\n{}",
+        found.join("\n")
+    );
+}
+
+/// A gear kind's word appears as a string only in the schema and in `GearKind::parse`
+/// (`src/gear_kind.rs`): the checker and lowering compare enums, not words.
+#[test]
+fn gear_kind_words_live_in_the_schema_and_one_parse_function() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let words = [
+        "\"spur\"",
+        "\"helical\"",
+        "\"internal\"",
+        "\"face\"",
+        "\"bevel\"",
+        "\"spiral_bevel\"",
+    ];
+    let mut found = Vec::new();
+    for file in rust_files(&root) {
+        let name = file.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if matches!(name, "schema.rs" | "gear_kind.rs" | "tests.rs") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&file).unwrap();
+        // Unit tests at the end of a file write models, where the words are data.
+        let code = text.split("#[cfg(test)]").next().unwrap_or("");
+        for (n, line) in code.lines().enumerate() {
+            if words.iter().any(|w| line.contains(w)) {
+                found.push(format!("{}:{}: {}", file.display(), n + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "gear kind words outside the schema:\n{}",
+        found.join("\n")
+    );
+}
