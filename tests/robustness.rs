@@ -28,13 +28,7 @@ fn edit_strategy() -> impl Strategy<Value = Edit> {
     ]
 }
 
-fn boundary(s: &str, i: usize) -> usize {
-    let mut i = if s.is_empty() { 0 } else { i % (s.len() + 1) };
-    while !s.is_char_boundary(i) {
-        i -= 1;
-    }
-    i
-}
+use common::char_boundary as boundary;
 
 fn apply(text: &str, edits: &[Edit]) -> String {
     let mut s = text.to_string();

@@ -45,3 +45,14 @@ pub fn read(p: &Path) -> String {
     let bytes = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     gear::syntax::decode(bytes).0
 }
+
+/// The char boundary at or before `i % (len + 1)` of `s`: where a text mutation may cut a
+/// model without splitting a UTF-8 character.
+#[allow(dead_code)]
+pub fn char_boundary(s: &str, i: usize) -> usize {
+    let mut i = if s.is_empty() { 0 } else { i % (s.len() + 1) };
+    while !s.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
