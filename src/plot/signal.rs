@@ -186,6 +186,9 @@ pub fn spectrum_plot(
         let mut chart = ChartBuilder::on(&root)
             .caption(&fig.title, (FONT, TITLE_SIZE))
             .margin(px(14))
+            // The frequency axis ends on a tick (`fmax`): room for half of a five-digit
+            // label right of the frame ("10000" was cut at the figure's edge).
+            .margin_right(px(30))
             .x_label_area_size(px(56))
             .y_label_area_size(px(80))
             .build_cartesian_2d(0.0..fmax, (ylo..yhi).log_scale())
