@@ -152,7 +152,13 @@ impl PairKind {
             (G::Spur | G::Helical, G::Internal) | (G::Internal, G::Spur | G::Helical) => {
                 PairKind::Internal
             }
-            (G::Spur | G::Helical, G::Face) | (G::Face, G::Spur | G::Helical) => PairKind::Face,
+            (G::Spur | G::Helical, G::Face) => PairKind::Face,
+            // The placement rules (contact point at the pinion's pitch radius off the face
+            // gear's axis, the pinion at the face gear's pitch radius) read the face gear
+            // as the mesh's `gear`; the other order was checked against the wrong radius.
+            (G::Face, G::Spur | G::Helical) => {
+                return Err("the face gear is given as the pinion")
+            }
             (a, b) if bevel(a) && bevel(b) => {
                 if a != b {
                     return Err("a straight bevel gear cannot mesh with a spiral bevel gear");
@@ -181,6 +187,9 @@ impl PairKind {
                 "a ring gear meshes with an external spur or helical pinion"
             }
             (G::Face, G::Face) => "mesh each face gear with a spur or helical pinion",
+            (G::Face, G::Spur | G::Helical) => {
+                "swap `pinion` and `gear`: the pinion is the spur or helical gear, the `gear` the face gear"
+            }
             (G::Spur, G::Helical) | (G::Helical, G::Spur) => {
                 "make both gears `kind = helical` (with a `helix_angle` on the mesh), or both spur"
             }
@@ -314,7 +323,9 @@ mod tests {
             PairKind::of(G::Internal, G::Helical),
             Ok(PairKind::Internal)
         );
-        assert_eq!(PairKind::of(G::Face, G::Spur), Ok(PairKind::Face));
+        assert_eq!(PairKind::of(G::Spur, G::Face), Ok(PairKind::Face));
+        // The face gear as the pinion was placed against the spur pinion's pitch radius.
+        assert!(PairKind::of(G::Face, G::Spur).is_err());
         assert_eq!(
             PairKind::of(G::SpiralBevel, G::SpiralBevel),
             Ok(PairKind::SpiralBevel)
