@@ -306,6 +306,49 @@ impl Analysis {
             Analysis::Sweep(_) => "sweep",
         }
     }
+
+    /// The analysis a block describes: its `type` word picks the kind, whose settings
+    /// read the rest (`None` for a block of no known type, which the checker refuses).
+    pub fn from_block(block: &dyn AnalysisBlock) -> Option<Analysis> {
+        Some(match block.word("type")? {
+            "static" => Analysis::Static(StaticSettings::from_block(block)),
+            "modes" => Analysis::Modes(ModesSettings::from_block(block)),
+            "campbell" => Analysis::Campbell(CampbellSettings::from_block(block)),
+            "simulate" => Analysis::Simulate(SimulateSettings::from_block(block)),
+            "sweep" => Analysis::Sweep(SweepSettings::from_block(block)),
+            _ => return None,
+        })
+    }
+}
+
+/// An `analysis` block as the settings read it: its checked properties by name (lowering
+/// adapts the model's item to it, `lower::analysis`, so that this module needs neither
+/// the model nor the text). A property the block does not write is `None`.
+pub trait AnalysisBlock {
+    /// The property's number in SI units (an integer as a number too).
+    fn number(&self, prop: &str) -> Option<f64>;
+    /// The property's word (`rk4`, `auto`, `on`, a param's name).
+    fn word(&self, prop: &str) -> Option<&str>;
+
+    /// A count: the property's number, truncated, a negative one as 0.
+    fn count(&self, prop: &str) -> Option<usize> {
+        self.number(prop).map(|v| v.max(0.0) as usize)
+    }
+    /// A switch: on when the block writes `on` or `true`.
+    fn switch(&self, prop: &str) -> bool {
+        matches!(self.word(prop), Some("on" | "true"))
+    }
+    /// The `integrator` property.
+    fn integrator(&self) -> Option<Integrator> {
+        self.word("integrator").and_then(Integrator::parse)
+    }
+    /// The `discard` property: `auto` or a count of cycles.
+    fn discard(&self) -> Option<Discard> {
+        match self.word("discard") {
+            Some("auto") => Some(Discard::Auto),
+            _ => self.count("discard").map(Discard::Cycles),
+        }
+    }
 }
 
 /// The static analysis.
@@ -316,6 +359,12 @@ pub struct StaticSettings {
 }
 
 impl StaticSettings {
+    /// The settings a `static` block writes.
+    pub fn from_block(block: &dyn AnalysisBlock) -> StaticSettings {
+        StaticSettings {
+            speed: block.number("speed"),
+        }
+    }
     /// `self` (the command line) over `below` (the block).
     pub fn over(self, below: &StaticSettings) -> StaticSettings {
         StaticSettings {
@@ -335,6 +384,14 @@ pub struct ModesSettings {
 }
 
 impl ModesSettings {
+    /// The settings a `modes` block writes.
+    pub fn from_block(block: &dyn AnalysisBlock) -> ModesSettings {
+        ModesSettings {
+            speed: block.number("speed"),
+            count: block.count("count"),
+            undamped: block.switch("undamped"),
+        }
+    }
     /// `self` (the command line) over `below` (the block).
     pub fn over(self, below: &ModesSettings) -> ModesSettings {
         ModesSettings {
@@ -367,6 +424,16 @@ pub struct CampbellSettings {
 }
 
 impl CampbellSettings {
+    /// The settings a `campbell` block writes.
+    pub fn from_block(block: &dyn AnalysisBlock) -> CampbellSettings {
+        CampbellSettings {
+            from: block.number("from"),
+            to: block.number("to"),
+            steps: block.count("steps"),
+            count: block.count("count"),
+            harmonics: block.count("harmonics"),
+        }
+    }
     /// `self` (the command line) over `below` (the block).
     pub fn over(self, below: &CampbellSettings) -> CampbellSettings {
         CampbellSettings {
@@ -438,6 +505,28 @@ pub struct SimulateAnalysis {
 }
 
 impl SimulateSettings {
+    /// The settings a `simulate` block writes. A block's discarded cycles come out of
+    /// its `cycles`, 200 when not written (the checker's E0722 counts them so).
+    pub fn from_block(block: &dyn AnalysisBlock) -> SimulateSettings {
+        let (cycles, keep, discard) = (block.count("cycles"), block.count("keep"), block.discard());
+        let cycles = match discard {
+            Some(Discard::Cycles(_)) if cycles.is_none() && keep.is_none() => {
+                Some(SimulateOptions::default().cycles)
+            }
+            _ => cycles,
+        };
+        SimulateSettings {
+            speed: block.number("speed"),
+            integrator: block.integrator(),
+            cycles,
+            keep,
+            discard,
+            points_per_cycle: block.count("points_per_cycle"),
+            tolerance: block.number("tolerance"),
+            from_rest: false,
+            dimensionless: false,
+        }
+    }
     /// `self` (the command line) over `below` (the block).
     pub fn over(self, below: &SimulateSettings) -> SimulateSettings {
         SimulateSettings {
@@ -514,6 +603,25 @@ pub struct SweepSettings {
 }
 
 impl SweepSettings {
+    /// The settings a `sweep` block writes (the reference speed when it names no `param`).
+    pub fn from_block(block: &dyn AnalysisBlock) -> SweepSettings {
+        SweepSettings {
+            param: Some(SweepParam::parse(block.word("param").unwrap_or("speed"))),
+            from: block.number("from"),
+            to: block.number("to"),
+            steps: block.count("steps"),
+            direction: block.word("direction").and_then(Direction::parse),
+            cycles: block.count("cycles"),
+            keep: block.count("keep"),
+            discard: block.discard(),
+            points_per_cycle: block.count("points_per_cycle"),
+            integrator: block.integrator(),
+            tolerance: block.number("tolerance"),
+            lyapunov: block.switch("lyapunov"),
+            dimensionless: block.switch("dimensionless"),
+            ..SweepSettings::default()
+        }
+    }
     /// The parameter swept: the given one, else the reference speed.
     pub fn param_or_speed(&self) -> SweepParam {
         self.param.clone().unwrap_or(SweepParam::Speed)
@@ -574,6 +682,59 @@ mod tests {
             ..Default::default()
         };
         assert!(campbell.resolve(0.0).unwrap_err().starts_with("--steps"));
+    }
+
+    /// A block written as property and text pairs, without a model: a text that reads
+    /// as a number is a number, any other a word (as a checked item gives them).
+    struct Props<'a>(&'a [(&'a str, &'a str)]);
+
+    impl AnalysisBlock for Props<'_> {
+        fn number(&self, prop: &str) -> Option<f64> {
+            let (_, text) = self.0.iter().find(|(k, _)| *k == prop)?;
+            text.parse().ok()
+        }
+        fn word(&self, prop: &str) -> Option<&str> {
+            let (_, text) = self.0.iter().find(|(k, _)| *k == prop)?;
+            text.parse::<f64>().is_err().then_some(*text)
+        }
+    }
+
+    /// Every analysis type of the schema is a kind whose word reads back, and a block of
+    /// another type is none.
+    #[test]
+    fn every_schema_type_is_an_analysis() {
+        for &word in crate::schema::ANALYSIS_TYPES {
+            let block = Props(&[("type", word)]);
+            assert_eq!(Analysis::from_block(&block).map(|a| a.kind()), Some(word));
+        }
+        assert!(Analysis::from_block(&Props(&[("type", "transient")])).is_none());
+        assert!(Analysis::from_block(&Props(&[("speed", "100")])).is_none());
+    }
+
+    /// A block's settings read from its properties alone: counts, switches, words.
+    #[test]
+    fn settings_read_a_block() {
+        let block = Props(&[
+            ("type", "sweep"),
+            ("steps", "3"),
+            ("discard", "auto"),
+            ("integrator", "rk45"),
+            ("lyapunov", "on"),
+            ("direction", "both"),
+        ]);
+        let Some(Analysis::Sweep(s)) = Analysis::from_block(&block) else {
+            panic!("not a sweep")
+        };
+        assert_eq!(s.param, Some(SweepParam::Speed));
+        assert_eq!((s.steps, s.discard), (Some(3), Some(Discard::Auto)));
+        assert_eq!(s.integrator, Some(Integrator::Rk45));
+        assert_eq!(s.direction, Some(Direction::Both));
+        assert!(s.lyapunov && !s.dimensionless);
+        let modes = ModesSettings::from_block(&Props(&[("count", "4"), ("undamped", "true")]));
+        assert_eq!(
+            (modes.count, modes.undamped, modes.speed),
+            (Some(4), true, None)
+        );
     }
 
     /// The integrator's word is read in one place, and every integrator reads back.

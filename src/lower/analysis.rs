@@ -1,14 +1,22 @@
-//! The model's `analysis` blocks as typed values ([`crate::analysis::Analysis`]): the only
-//! code that reads a block's properties. Each block becomes the settings struct the
-//! command line fills too, so that `gear run` and the single commands resolve the same
-//! settings with the same defaults.
+//! The model's `analysis` blocks as typed values ([`crate::analysis::Analysis`]): the one
+//! adapter from a checked item to [`AnalysisBlock`], through which each settings struct
+//! reads its block (`from_block`, in `crate::analysis`). Each block becomes the settings
+//! struct the command line fills too, so that `gear run` and the single commands resolve
+//! the same settings with the same defaults.
 
-use crate::analysis::{
-    Analysis, CampbellSettings, Discard, Integrator, ModesSettings, NamedAnalysis, SimulateOptions,
-    SimulateSettings, StaticSettings, SweepParam, SweepSettings,
-};
+use crate::analysis::{Analysis, AnalysisBlock, NamedAnalysis, SweepParam};
 use crate::model::{Model, ModelItem};
 use crate::units::Dim;
+
+/// A checked `analysis` item's properties, by name.
+impl AnalysisBlock for ModelItem {
+    fn number(&self, prop: &str) -> Option<f64> {
+        self.si(prop)
+    }
+    fn word(&self, prop: &str) -> Option<&str> {
+        ModelItem::word(self, prop)
+    }
+}
 
 /// Every `analysis` block of `model`, in source order (a block of an unknown type, which
 /// the checker refuses, is left out).
@@ -18,7 +26,7 @@ pub fn analyses(model: &Model) -> Vec<NamedAnalysis> {
         .filter_map(|b| {
             Some(NamedAnalysis {
                 name: b.name.clone(),
-                analysis: analysis(b)?,
+                analysis: Analysis::from_block(b)?,
             })
         })
         .collect()
@@ -29,77 +37,8 @@ pub fn analyses(model: &Model) -> Vec<NamedAnalysis> {
 pub fn first_of(model: &Model, kind: &str) -> Option<Analysis> {
     model
         .items_of("analysis")
-        .filter(|b| b.word("type") == Some(kind))
-        .find_map(analysis)
-}
-
-/// The typed value of one `analysis` block.
-fn analysis(b: &ModelItem) -> Option<Analysis> {
-    let count = |k: &str| b.si(k).map(|v| v.max(0.0) as usize);
-    let on = |k: &str| matches!(b.word(k), Some("on" | "true"));
-    let integrator = b.word("integrator").and_then(Integrator::parse);
-    let discard = match b.word("discard") {
-        Some("auto") => Some(Discard::Auto),
-        _ => count("discard").map(Discard::Cycles),
-    };
-    Some(match b.word("type")? {
-        "static" => Analysis::Static(StaticSettings {
-            speed: b.si("speed"),
-        }),
-        "modes" => Analysis::Modes(ModesSettings {
-            speed: b.si("speed"),
-            count: count("count"),
-            undamped: on("undamped"),
-        }),
-        "campbell" => Analysis::Campbell(CampbellSettings {
-            from: b.si("from"),
-            to: b.si("to"),
-            steps: count("steps"),
-            count: count("count"),
-            harmonics: count("harmonics"),
-        }),
-        "simulate" => {
-            let (cycles, keep) = (count("cycles"), count("keep"));
-            // A block's discarded cycles come out of its `cycles`, 200 when not written
-            // (the checker's E0722 counts them so).
-            let cycles = match discard {
-                Some(Discard::Cycles(_)) if cycles.is_none() && keep.is_none() => {
-                    Some(SimulateOptions::default().cycles)
-                }
-                _ => cycles,
-            };
-            Analysis::Simulate(SimulateSettings {
-                speed: b.si("speed"),
-                integrator,
-                cycles,
-                keep,
-                discard,
-                points_per_cycle: count("points_per_cycle"),
-                tolerance: b.si("tolerance"),
-                from_rest: false,
-                dimensionless: false,
-            })
-        }
-        "sweep" => Analysis::Sweep(SweepSettings {
-            param: Some(SweepParam::parse(b.word("param").unwrap_or("speed"))),
-            from: b.si("from"),
-            to: b.si("to"),
-            steps: count("steps"),
-            direction: b
-                .word("direction")
-                .and_then(crate::analysis::Direction::parse),
-            cycles: count("cycles"),
-            keep: count("keep"),
-            discard,
-            points_per_cycle: count("points_per_cycle"),
-            integrator,
-            tolerance: b.si("tolerance"),
-            lyapunov: on("lyapunov"),
-            dimensionless: on("dimensionless"),
-            ..SweepSettings::default()
-        }),
-        _ => return None,
-    })
+        .filter(|b| ModelItem::word(b, "type") == Some(kind))
+        .find_map(|b| Analysis::from_block(b))
 }
 
 /// The dimension of what a sweep of `param` varies, or why the model has no such
@@ -126,6 +65,7 @@ pub fn param_dim(model: &Model, param: &SweepParam) -> Result<Dim, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::{Discard, Integrator};
     use crate::diagnostics::codes;
 
     const MODEL: &str = "material steel { E = 206 GPa  nu = 0.3  rho = 7850 kg/m^3 }
