@@ -43,6 +43,7 @@ use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 use super::clearance::projection;
+use super::stiffness::StiffnessLaw;
 use super::{v3, HelicalParts, Lowerer, MeshElement};
 use crate::diagnostics::{codes, Diagnostic};
 use crate::dynamics::{
@@ -109,11 +110,11 @@ impl MeshFriction {
     }
 }
 
-fn arg(args: &Args, k: &str) -> Option<f64> {
+pub(super) fn arg(args: &Args, k: &str) -> Option<f64> {
     args.get(k).and_then(Checked::si)
 }
 
-fn list(args: &Args, k: &str) -> Vec<f64> {
+pub(super) fn list(args: &Args, k: &str) -> Vec<f64> {
     match args.get(k).map(|c| &c.value) {
         Some(Value::List(l)) => l.iter().filter_map(Checked::si).collect(),
         _ => Vec::new(),
@@ -121,7 +122,7 @@ fn list(args: &Args, k: &str) -> Vec<f64> {
 }
 
 /// The model's table named by `file = ...`, as a periodic table.
-fn table(model: &Model, args: &Args) -> Option<PeriodicTable> {
+pub(super) fn table(model: &Model, args: &Args) -> Option<PeriodicTable> {
     let file = match args.get("file").map(|c| &c.value) {
         Some(Value::Str(f)) => f,
         _ => return None,
@@ -142,66 +143,14 @@ fn helical_table(
     PeriodicTable::uniform(&v).ok().map(Stiffness::Table)
 }
 
-/// The drive-side stiffness model of mesh `me` from its item (missing means fall back to
-/// the lowering's `k_mean`, which the lowering derived from the same arguments).
-fn stiffness(model: &Model, it: &ModelItem, me: &MeshElement) -> Result<Stiffness, Diagnostic> {
-    let k_mean = me.k_mean;
-    let (name, args) = match it.get("stiffness").map(|c| &c.value) {
-        Some(Value::Num(x)) => return Ok(Stiffness::Constant(x.si)),
-        Some(Value::Call { name, args }) => (name.as_str(), args),
-        _ => return Ok(Stiffness::Constant(k_mean)),
-    };
-    Ok(match name {
-        "constant" => Stiffness::Constant(arg(args, "k").unwrap_or(k_mean)),
-        "harmonic" => {
-            let mut a = list(args, "amplitudes");
-            if let Some(a1) = arg(args, "amplitude") {
-                a.insert(0, a1);
-            }
-            Stiffness::Harmonic {
-                mean: arg(args, "mean").unwrap_or(k_mean),
-                amplitudes: a,
-                phases: list(args, "phases"),
-            }
-        }
-        "fourier" => Stiffness::Fourier {
-            k0: arg(args, "mean").unwrap_or(k_mean),
-            a: list(args, "a"),
-            b: list(args, "b"),
-        },
-        "rectangular" => {
-            let (max, min) = (
-                arg(args, "max").unwrap_or(k_mean),
-                arg(args, "min").unwrap_or(k_mean),
-            );
-            // The contact ratio the lowering used for the mean (given or from geometry),
-            // clamped to [1, 2] as the mean was. It is not rebuilt from the mean: with
-            // `max = min` that is 0 / 0, and the wave is constant whatever its contact ratio.
-            let eps = arg(args, "contact_ratio")
-                .or(me.contact_ratio)
-                .map(|e| 1.0 + (e - 1.0).clamp(0.0, 1.0))
-                .filter(|e| e.is_finite())
-                .unwrap_or(1.0);
-            Stiffness::Rectangular {
-                max,
-                min,
-                contact_ratio: eps,
-            }
-        }
-        "iso6336" => Stiffness::Iso6336 {
-            mean: k_mean,
-            fluctuation: arg(args, "fluctuation").unwrap_or(0.0),
-        },
-        "table" => table(model, args).map(Stiffness::Table).ok_or_else(|| {
-            Diagnostic::error(
-                codes::UNSUPPORTED,
-                format!("mesh `{}`: its stiffness table was not loaded", me.name),
-            )
-            .primary(me.span, "in this mesh")
-        })?,
+/// The drive-side stiffness of mesh `me`: the law its stiffness model built, or the sampled
+/// `k_l(u)` of `helical_analytic`.
+fn stiffness(law: StiffnessLaw, me: &MeshElement) -> Result<Stiffness, Diagnostic> {
+    match law {
+        StiffnessLaw::Built(law) => law,
         // Paper 003's analytic helical model: k_l(u) sampled over one cycle (its moment and
         // tilt parts are the law's tilt part).
-        "helical_analytic" => {
+        StiffnessLaw::Sampled => {
             helical_table(me.helical.as_ref(), |hp| &hp.k_l, 1.0).ok_or_else(|| {
                 Diagnostic::error(
                     codes::ELEMENT,
@@ -211,10 +160,9 @@ fn stiffness(model: &Model, it: &ModelItem, me: &MeshElement) -> Result<Stiffnes
                     ),
                 )
                 .primary(me.span, "in this mesh")
-            })?
+            })
         }
-        _ => Stiffness::Constant(k_mean),
-    })
+    }
 }
 
 /// The static transmission error of a mesh item.
@@ -284,13 +232,14 @@ impl Lowerer<'_> {
         &self,
         it: &ModelItem,
         me: &MeshElement,
+        stiffness_law: StiffnessLaw,
     ) -> Result<MeshDynamics, Diagnostic> {
         let model = self.model;
         let phase = match it.get("phase").map(|c| &c.value) {
             Some(Value::Num(p)) => p.si,
             _ => auto_phase(model, it),
         };
-        let mut law = MeshLaw::new(0.0, stiffness(model, it, me)?)
+        let mut law = MeshLaw::new(0.0, stiffness(stiffness_law, me)?)
             .with_phase(phase)
             .with_error(transmission_error(model, it))
             .with_damping(me.damping);

@@ -228,7 +228,7 @@ fn half_backlash(it: &ModelItem) -> f64 {
 }
 
 impl Lowerer<'_> {
-    fn mesh_error(&mut self, it: &ModelItem, msg: String, help: &str) {
+    pub(super) fn mesh_error(&mut self, it: &ModelItem, msg: String, help: &str) {
         self.errors.push(
             Diagnostic::error(codes::ELEMENT, msg)
                 .primary(it.name_span, "in this mesh")
@@ -272,8 +272,8 @@ impl Lowerer<'_> {
             Some(c) => self.placed_coupling(&pair, v3(c))?,
             None => self.lumped_coupling(&pair),
         };
-        let (mut k_mean, mut how, eps) =
-            self.mean_stiffness(it, geom.kind, pg, gg, pitem, gitem)?;
+        let stiffness = self.stiffness_model(it, geom.kind, pg, gg, pitem, gitem)?;
+        let (mut k_mean, mut how, eps) = (stiffness.k_mean, stiffness.how, stiffness.contact_ratio);
         let helical = self.analytic_helical(&pair, n_out)?.map(|(parts, text)| {
             k_mean = parts.k_l_mean();
             how = text;
@@ -317,7 +317,7 @@ impl Lowerer<'_> {
             helical,
             law: Ok(Default::default()),
         };
-        me.law = self.mesh_law(it, &me);
+        me.law = self.mesh_law(it, &me, stiffness.law);
         Some(me)
     }
 
@@ -568,7 +568,7 @@ impl Lowerer<'_> {
     /// Geometry of the pair for the ISO and contact-ratio models. Bevel gears use their virtual
     /// (Tredgold) spur gears `z / cos(delta)`; face gears are approximated by the spur pair of
     /// the same tooth counts (documented in `stiffness_how`).
-    fn pair_geometry(
+    pub(super) fn pair_geometry(
         &self,
         it: &ModelItem,
         kind: PairKind,
@@ -631,113 +631,6 @@ impl Lowerer<'_> {
                 .and_then(|c| c.si()),
             internal: kind == PairKind::Internal,
         }
-    }
-
-    fn mean_stiffness(
-        &mut self,
-        it: &ModelItem,
-        kind: PairKind,
-        pg: &crate::model::GearGeometry,
-        gg: &crate::model::GearGeometry,
-        pitem: &ModelItem,
-        gitem: &ModelItem,
-    ) -> Option<(f64, String, Option<f64>)> {
-        let approx = if kind == PairKind::Face {
-            " (face gear approximated by the spur pair of the same tooth counts)"
-        } else {
-            ""
-        };
-        let Some(st) = it.get("stiffness") else {
-            self.mesh_error(
-                it,
-                format!("mesh `{}` has no stiffness", it.name),
-                "add `stiffness = 3e8 N/m`",
-            );
-            return None;
-        };
-        let arg = |args: &std::collections::BTreeMap<String, crate::model::Checked>, k: &str| {
-            args.get(k).and_then(|c| c.si())
-        };
-        let out = match &st.value {
-            Value::Num(n) => (n.si, "constant".to_string(), None),
-            Value::Call { name, args } => match name.as_str() {
-                "constant" => (arg(args, "k")?, "constant(k)".into(), None),
-                "harmonic" | "fourier" => (arg(args, "mean")?, format!("{name}: mean"), None),
-                "rectangular" => {
-                    let (kmax, kmin) = (arg(args, "max")?, arg(args, "min")?);
-                    let (eps, from) = match arg(args, "contact_ratio") {
-                        Some(e) => (e, "given"),
-                        None => (
-                            self.pair_geometry(it, kind, pg, gg, pitem, gitem)
-                                .contact()
-                                .eps_alpha,
-                            "from geometry",
-                        ),
-                    };
-                    let frac = (eps - 1.0).clamp(0.0, 1.0);
-                    (kmin + frac * (kmax - kmin), format!("rectangular: min + (eps_alpha - 1)(max - min), eps_alpha {} {from}{approx}", crate::render::number(eps)), Some(eps))
-                }
-                "iso6336" => {
-                    let g = self.pair_geometry(it, kind, pg, gg, pitem, gitem);
-                    let s = iso6336(
-                        &g,
-                        arg(args, "c_m").unwrap_or(defaults::ISO_C_M),
-                        arg(args, "c_r").unwrap_or(defaults::ISO_C_R),
-                        None,
-                    );
-                    (s.k_mean, format!("ISO 6336-1 method B: c' {} N/(mm um), eps_alpha {}, c_gamma_alpha {} N/(mm um) x b {} mm{approx}", crate::render::number(s.c_single), crate::render::number(s.eps_alpha), crate::render::number(s.c_gamma_alpha), crate::render::number(g.face_width * 1e3)), Some(s.eps_alpha))
-                }
-                "helical_analytic" => {
-                    // A first estimate; `mesh` replaces it by the mean of the sampled k_l(u)
-                    // (`helical_parts`).
-                    let g = self.pair_geometry(it, kind, pg, gg, pitem, gitem);
-                    let c = g.contact();
-                    let unit = arg(args, "unit_stiffness").unwrap_or_else(|| {
-                        let c_single =
-                            iso6336(&g, defaults::ISO_C_M, defaults::ISO_C_R, None).c_single;
-                        c_single * 1e9 * c.beta_b.cos()
-                    });
-                    (unit * c.l_mean, String::new(), Some(c.eps_alpha))
-                }
-                "table" => {
-                    let file = match args.get("file").map(|c| &c.value) {
-                        Some(Value::Str(f)) => f.clone(),
-                        _ => String::new(),
-                    };
-                    let Some(t) = self.model.tables.get(&file) else {
-                        self.errors.push(
-                            Diagnostic::error(codes::UNSUPPORTED, format!("mesh `{}`: the stiffness table `{file}` was not loaded", it.name))
-                                .primary(st.span, "this table")
-                                .help("check the model with its path (`gear check FILE`), so table files are read relative to it"),
-                        );
-                        return None;
-                    };
-                    (
-                        t.periodic_mean(),
-                        format!("mean of the periodic table `{file}` ({} rows)", t.x.len()),
-                        None,
-                    )
-                }
-                other => {
-                    self.errors.push(
-                        Diagnostic::error(codes::UNSUPPORTED, format!("mesh `{}`: stiffness model `{other}` is not supported by the linear analyses yet", it.name))
-                            .primary(st.span, "this stiffness model")
-                            .help("give the mean as `harmonic(mean = ...)` or a constant"),
-                    );
-                    return None;
-                }
-            },
-            _ => return None,
-        };
-        if !(out.0.is_finite() && out.0 > 0.0) {
-            self.mesh_error(
-                it,
-                format!("mesh `{}` has a mean stiffness of {} N/m", it.name, out.0),
-                "check the stiffness model and gear geometry",
-            );
-            return None;
-        }
-        Some(out)
     }
 }
 

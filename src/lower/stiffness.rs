@@ -1,10 +1,22 @@
-//! Mean mesh stiffness for the linear analyses, and the gear-geometry quantities it needs
-//! (transverse contact ratio, ISO 6336-1 method B single and mesh stiffness).
+//! The stiffness models of a mesh: each one's mean for the linear analyses and its law for
+//! the time response, matched once (`Lowerer::stiffness_model`), and the gear-geometry
+//! quantities they need (transverse contact ratio, ISO 6336-1 method B single and mesh
+//! stiffness).
 //!
 //! Every formula here is the one printed in `tests/data/mesh_geometry_refs.md`; the tests
 //! reproduce its NREL 5 MW table and its contact-ratio examples.
 
+use std::collections::BTreeMap;
 use std::f64::consts::PI;
+
+use super::law::{arg, list, table};
+use super::Lowerer;
+use crate::diagnostics::{codes, Diagnostic};
+use crate::dynamics::Stiffness;
+use crate::gear_kind::PairKind;
+use crate::model::{Checked, GearGeometry, ModelItem, Value};
+use crate::schema::defaults;
+use crate::syntax::ast::Span;
 
 /// ISO 6336-1 constants C1..C9 of the theoretical single stiffness `q'` (mm um / N).
 const ISO_C: [f64; 9] = [
@@ -210,6 +222,214 @@ pub fn iso6336(g: &PairGeometry, c_m: f64, c_r: f64, eps_alpha: Option<f64>) -> 
         eps_alpha: eps,
         // N/(mm um) * m = 1e9 N/m^2 * m.
         k_mean: c_gamma_alpha * 1e9 * g.face_width,
+    }
+}
+
+/// A mesh's stiffness model, matched once from its `stiffness` property: what the linear
+/// analyses assemble (`k_mean`), how it was obtained (`gear check --explain`), the contact
+/// ratio it used, and the drive-side law the time response runs.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct StiffnessModel {
+    pub law: StiffnessLaw,
+    /// Mean mesh stiffness (N/m); for `helical_analytic` a first estimate that the mesh
+    /// step replaces by the mean of the sampled `k_l(u)`.
+    pub k_mean: f64,
+    pub how: String,
+    pub contact_ratio: Option<f64>,
+}
+
+/// The drive-side law of a stiffness model.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum StiffnessLaw {
+    /// Built from the model's arguments, or the diagnostic the time response reports for it
+    /// (the linear analyses need only the mean).
+    Built(Result<Stiffness, Diagnostic>),
+    /// `helical_analytic`: paper 003's `k_l(u)`, sampled by the mesh step after the mean
+    /// (`HelicalParts::k_l`).
+    Sampled,
+}
+
+impl StiffnessModel {
+    fn built(law: Stiffness, k_mean: f64, how: String, contact_ratio: Option<f64>) -> Self {
+        StiffnessModel {
+            law: StiffnessLaw::Built(Ok(law)),
+            k_mean,
+            how,
+            contact_ratio,
+        }
+    }
+}
+
+impl Lowerer<'_> {
+    /// The stiffness model of mesh item `it` between gears `pg` (item `pitem`) and `gg`
+    /// (`gitem`): one arm per model gives both its law and its mean. The mean keeps each
+    /// model's own arithmetic (the law's cycle mean agrees with it to round-off, tested in
+    /// `law`). `None` after an error, which is reported.
+    pub(super) fn stiffness_model(
+        &mut self,
+        it: &ModelItem,
+        kind: PairKind,
+        pg: &GearGeometry,
+        gg: &GearGeometry,
+        pitem: &ModelItem,
+        gitem: &ModelItem,
+    ) -> Option<StiffnessModel> {
+        let approx = if kind == PairKind::Face {
+            " (face gear approximated by the spur pair of the same tooth counts)"
+        } else {
+            ""
+        };
+        let Some(st) = it.get("stiffness") else {
+            self.mesh_error(
+                it,
+                format!("mesh `{}` has no stiffness", it.name),
+                "add `stiffness = 3e8 N/m`",
+            );
+            return None;
+        };
+        let geometry = |lowerer: &Self| lowerer.pair_geometry(it, kind, pg, gg, pitem, gitem);
+        let out = match &st.value {
+            Value::Num(n) => {
+                StiffnessModel::built(Stiffness::Constant(n.si), n.si, "constant".into(), None)
+            }
+            Value::Call { name, args } => match name.as_str() {
+                "constant" => {
+                    let k = arg(args, "k")?;
+                    StiffnessModel::built(Stiffness::Constant(k), k, "constant(k)".into(), None)
+                }
+                "harmonic" => {
+                    let mean = arg(args, "mean")?;
+                    let mut amplitudes = list(args, "amplitudes");
+                    if let Some(a1) = arg(args, "amplitude") {
+                        amplitudes.insert(0, a1);
+                    }
+                    let law = Stiffness::Harmonic {
+                        mean,
+                        amplitudes,
+                        phases: list(args, "phases"),
+                    };
+                    StiffnessModel::built(law, mean, format!("{name}: mean"), None)
+                }
+                "fourier" => {
+                    let mean = arg(args, "mean")?;
+                    let law = Stiffness::Fourier {
+                        k0: mean,
+                        a: list(args, "a"),
+                        b: list(args, "b"),
+                    };
+                    StiffnessModel::built(law, mean, format!("{name}: mean"), None)
+                }
+                "rectangular" => {
+                    let (max, min) = (arg(args, "max")?, arg(args, "min")?);
+                    let (eps, from) = match arg(args, "contact_ratio") {
+                        Some(e) => (e, "given"),
+                        None => (geometry(self).contact().eps_alpha, "from geometry"),
+                    };
+                    let frac = (eps - 1.0).clamp(0.0, 1.0);
+                    // The law's contact ratio is the one of the mean, clamped to [1, 2] as
+                    // the mean was (not rebuilt from the mean: with `max = min` that is
+                    // 0 / 0, and the wave is constant whatever its contact ratio).
+                    let law = Stiffness::Rectangular {
+                        max,
+                        min,
+                        contact_ratio: 1.0 + frac,
+                    };
+                    let how = format!("rectangular: min + (eps_alpha - 1)(max - min), eps_alpha {} {from}{approx}", crate::render::number(eps));
+                    StiffnessModel::built(law, min + frac * (max - min), how, Some(eps))
+                }
+                "iso6336" => {
+                    let g = geometry(self);
+                    let s = iso6336(
+                        &g,
+                        arg(args, "c_m").unwrap_or(defaults::ISO_C_M),
+                        arg(args, "c_r").unwrap_or(defaults::ISO_C_R),
+                        None,
+                    );
+                    let law = Stiffness::Iso6336 {
+                        mean: s.k_mean,
+                        fluctuation: arg(args, "fluctuation").unwrap_or(0.0),
+                    };
+                    let how = format!("ISO 6336-1 method B: c' {} N/(mm um), eps_alpha {}, c_gamma_alpha {} N/(mm um) x b {} mm{approx}", crate::render::number(s.c_single), crate::render::number(s.eps_alpha), crate::render::number(s.c_gamma_alpha), crate::render::number(g.face_width * 1e3));
+                    StiffnessModel::built(law, s.k_mean, how, Some(s.eps_alpha))
+                }
+                "helical_analytic" => {
+                    // A first estimate; `mesh` replaces it by the mean of the sampled k_l(u)
+                    // (`helical_parts`), which is also the law.
+                    let g = geometry(self);
+                    let c = g.contact();
+                    let unit = arg(args, "unit_stiffness").unwrap_or_else(|| {
+                        let c_single =
+                            iso6336(&g, defaults::ISO_C_M, defaults::ISO_C_R, None).c_single;
+                        c_single * 1e9 * c.beta_b.cos()
+                    });
+                    StiffnessModel {
+                        law: StiffnessLaw::Sampled,
+                        k_mean: unit * c.l_mean,
+                        how: String::new(),
+                        contact_ratio: Some(c.eps_alpha),
+                    }
+                }
+                "table" => self.table_stiffness(it, st.span, args)?,
+                other => {
+                    self.errors.push(
+                        Diagnostic::error(codes::UNSUPPORTED, format!("mesh `{}`: stiffness model `{other}` is not supported by the linear analyses yet", it.name))
+                            .primary(st.span, "this stiffness model")
+                            .help("give the mean as `harmonic(mean = ...)` or a constant"),
+                    );
+                    return None;
+                }
+            },
+            _ => return None,
+        };
+        if !(out.k_mean.is_finite() && out.k_mean > 0.0) {
+            self.mesh_error(
+                it,
+                format!(
+                    "mesh `{}` has a mean stiffness of {} N/m",
+                    it.name, out.k_mean
+                ),
+                "check the stiffness model and gear geometry",
+            );
+            return None;
+        }
+        Some(out)
+    }
+
+    /// `table(file = ...)`: the mean of the model's table; its law is the periodic table,
+    /// or (a table that is not one) the diagnostic the time response reports.
+    fn table_stiffness(
+        &mut self,
+        it: &ModelItem,
+        span: Span,
+        args: &BTreeMap<String, Checked>,
+    ) -> Option<StiffnessModel> {
+        let file = match args.get("file").map(|c| &c.value) {
+            Some(Value::Str(f)) => f.clone(),
+            _ => String::new(),
+        };
+        let Some(t) = self.model.tables.get(&file) else {
+            self.errors.push(
+                Diagnostic::error(codes::UNSUPPORTED, format!("mesh `{}`: the stiffness table `{file}` was not loaded", it.name))
+                    .primary(span, "this table")
+                    .help("check the model with its path (`gear check FILE`), so table files are read relative to it"),
+            );
+            return None;
+        };
+        let law = table(self.model, args)
+            .map(Stiffness::Table)
+            .ok_or_else(|| {
+                Diagnostic::error(
+                    codes::UNSUPPORTED,
+                    format!("mesh `{}`: its stiffness table was not loaded", it.name),
+                )
+                .primary(it.name_span, "in this mesh")
+            });
+        Some(StiffnessModel {
+            law: StiffnessLaw::Built(law),
+            k_mean: t.periodic_mean(),
+            how: format!("mean of the periodic table `{file}` ({} rows)", t.x.len()),
+            contact_ratio: None,
+        })
     }
 }
 
