@@ -1,6 +1,6 @@
 //! The time-response law of each mesh, built once in lowering from the mesh item: the
-//! `dynamics` stiffness model (tables resolved from the model's tables, `helical_analytic`
-//! from the sampled [`HelicalParts`]), the transmission error, the resolved phase (`auto`
+//! `dynamics` stiffness law its stiffness model gave (`stiffness::StiffnessModel`, tables
+//! resolved from the model's tables; `helical_analytic`'s from the sampled [`HelicalParts`]), the transmission error, the resolved phase (`auto`
 //! included), backlash and the stiffness ratio inside it, the back side, the gap damping,
 //! the damping, paper 003's tilt parts and the friction with its geometry.
 //! `simulate::dynamic_model` only sets the mesh frequency of the speed it runs at and puts

@@ -1,5 +1,5 @@
-//! Mesh lowering: line of action and coupling vector `H` from the gear kinds and placement, mean
-//! stiffness and damping for the linear analyses.
+//! Mesh lowering: line of action and coupling vector `H` from the gear kinds and placement, the
+//! stiffness model (`stiffness.rs`), analytic helical parts and damping for the linear analyses.
 //!
 //! # Line of action
 //! `n` is the unit direction of the force the pinion (body 1) exerts on the gear (body 2) on the
