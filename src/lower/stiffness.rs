@@ -319,39 +319,8 @@ impl Lowerer<'_> {
                     };
                     StiffnessModel::built(law, mean, format!("{name}: mean"), None)
                 }
-                "rectangular" => {
-                    let (max, min) = (arg(args, "max")?, arg(args, "min")?);
-                    let (eps, from) = match arg(args, "contact_ratio") {
-                        Some(e) => (e, "given"),
-                        None => (geometry(self).contact().eps_alpha, "from geometry"),
-                    };
-                    let frac = (eps - 1.0).clamp(0.0, 1.0);
-                    // The law's contact ratio is the one of the mean, clamped to [1, 2] as
-                    // the mean was (not rebuilt from the mean: with `max = min` that is
-                    // 0 / 0, and the wave is constant whatever its contact ratio).
-                    let law = Stiffness::Rectangular {
-                        max,
-                        min,
-                        contact_ratio: 1.0 + frac,
-                    };
-                    let how = format!("rectangular: min + (eps_alpha - 1)(max - min), eps_alpha {} {from}{approx}", crate::render::number(eps));
-                    StiffnessModel::built(law, min + frac * (max - min), how, Some(eps))
-                }
-                "iso6336" => {
-                    let g = geometry(self);
-                    let s = iso6336(
-                        &g,
-                        arg(args, "c_m").unwrap_or(defaults::ISO_C_M),
-                        arg(args, "c_r").unwrap_or(defaults::ISO_C_R),
-                        None,
-                    );
-                    let law = Stiffness::Iso6336 {
-                        mean: s.k_mean,
-                        fluctuation: arg(args, "fluctuation").unwrap_or(0.0),
-                    };
-                    let how = format!("ISO 6336-1 method B: c' {} N/(mm um), eps_alpha {}, c_gamma_alpha {} N/(mm um) x b {} mm{approx}", crate::render::number(s.c_single), crate::render::number(s.eps_alpha), crate::render::number(s.c_gamma_alpha), crate::render::number(g.face_width * 1e3));
-                    StiffnessModel::built(law, s.k_mean, how, Some(s.eps_alpha))
-                }
+                "rectangular" => rectangular(args, || geometry(self).contact().eps_alpha, approx)?,
+                "iso6336" => iso6336_model(args, &geometry(self), approx),
                 "helical_analytic" => {
                     // A first estimate; `mesh` replaces it by the mean of the sampled k_l(u)
                     // (`helical_parts`), which is also the law.
@@ -431,6 +400,65 @@ impl Lowerer<'_> {
             contact_ratio: None,
         })
     }
+}
+
+/// `rectangular(max, min, contact_ratio)`: the mean `min + (eps - 1)(max - min)` with the
+/// contact ratio given or from the geometry (`eps_from_geometry`), clamped to [1, 2].
+fn rectangular(
+    args: &BTreeMap<String, Checked>,
+    eps_from_geometry: impl FnOnce() -> f64,
+    approx: &str,
+) -> Option<StiffnessModel> {
+    let (max, min) = (arg(args, "max")?, arg(args, "min")?);
+    let (eps, from) = match arg(args, "contact_ratio") {
+        Some(e) => (e, "given"),
+        None => (eps_from_geometry(), "from geometry"),
+    };
+    let frac = (eps - 1.0).clamp(0.0, 1.0);
+    // The law's contact ratio is the one of the mean, clamped to [1, 2] as the mean was
+    // (not rebuilt from the mean: with `max = min` that is 0 / 0, and the wave is constant
+    // whatever its contact ratio).
+    let law = Stiffness::Rectangular {
+        max,
+        min,
+        contact_ratio: 1.0 + frac,
+    };
+    let how = format!(
+        "rectangular: min + (eps_alpha - 1)(max - min), eps_alpha {} {from}{approx}",
+        crate::render::number(eps)
+    );
+    Some(StiffnessModel::built(
+        law,
+        min + frac * (max - min),
+        how,
+        Some(eps),
+    ))
+}
+
+/// `iso6336(c_m, c_r, fluctuation)` on the pair geometry `g`: ISO 6336-1 method B's mean.
+fn iso6336_model(
+    args: &BTreeMap<String, Checked>,
+    g: &PairGeometry,
+    approx: &str,
+) -> StiffnessModel {
+    let s = iso6336(
+        g,
+        arg(args, "c_m").unwrap_or(defaults::ISO_C_M),
+        arg(args, "c_r").unwrap_or(defaults::ISO_C_R),
+        None,
+    );
+    let law = Stiffness::Iso6336 {
+        mean: s.k_mean,
+        fluctuation: arg(args, "fluctuation").unwrap_or(0.0),
+    };
+    let how = format!(
+        "ISO 6336-1 method B: c' {} N/(mm um), eps_alpha {}, c_gamma_alpha {} N/(mm um) x b {} mm{approx}",
+        crate::render::number(s.c_single),
+        crate::render::number(s.eps_alpha),
+        crate::render::number(s.c_gamma_alpha),
+        crate::render::number(g.face_width * 1e3)
+    );
+    StiffnessModel::built(law, s.k_mean, how, Some(s.eps_alpha))
 }
 
 #[cfg(test)]
