@@ -663,4 +663,22 @@ mesh m1 { pinion = g1  gear = g2  stiffness = 3e8 N/m  MESH }
         assert_eq!(d.code, codes::UNSUPPORTED);
         assert!(d.message.contains("placed in space"), "{}", d.message);
     }
+
+    /// A stiffness table that is not a periodic table (its cycle fractions do not increase)
+    /// still has a mean for the linear analyses; its law is the diagnostic simulate reports.
+    #[test]
+    fn a_table_that_is_not_periodic_is_kept_as_a_diagnostic() {
+        let table = Table {
+            x: vec![0.0, 0.5, 0.5],
+            y: vec![2.5e8, 3.5e8, 3.0e8],
+        };
+        let src = spur_pair("table(file = \"k.csv\")", "");
+        let sys = system_with(&src, &[("k.csv", table.clone())]);
+        let me = &sys.graph.meshes[0];
+        assert_eq!(me.k_mean, table.periodic_mean());
+        assert_eq!(sys.meshes[0].k, me.k_mean);
+        let d = me.law.as_ref().unwrap_err();
+        assert_eq!(d.code, codes::UNSUPPORTED);
+        assert!(d.message.contains("stiffness table"), "{}", d.message);
+    }
 }
