@@ -156,9 +156,7 @@ impl PairKind {
             // The placement rules (contact point at the pinion's pitch radius off the face
             // gear's axis, the pinion at the face gear's pitch radius) read the face gear
             // as the mesh's `gear`; the other order was checked against the wrong radius.
-            (G::Face, G::Spur | G::Helical) => {
-                return Err("the face gear is given as the pinion")
-            }
+            (G::Face, G::Spur | G::Helical) => return Err("the face gear is given as the pinion"),
             (a, b) if bevel(a) && bevel(b) => {
                 if a != b {
                     return Err("a straight bevel gear cannot mesh with a spiral bevel gear");
