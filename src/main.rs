@@ -1140,12 +1140,9 @@ fn run_all(path: &str, out: Option<&str>, json: bool, set: &[String]) -> ExitCod
             worst = worst.max(e.exit_code());
         }
     };
-    let input = gear::run::RunInput {
-        compiled: &compiled,
-    };
     let bar = Bar::new();
     let all = gear::run::run_analyses(
-        &input,
+        &compiled,
         &analyses,
         out.map(std::path::Path::new),
         &bar,

@@ -247,11 +247,6 @@ impl Compiled {
         self.model.params.get(name).map(|p| p.value.dim)
     }
 
-    /// The model's parameters, by name.
-    pub fn param_names(&self) -> Vec<&str> {
-        self.model.params.keys().map(String::as_str).collect()
-    }
-
     /// The model's canonical text (as `gear fmt` writes it), from the AST in memory.
     pub fn canonical_text(&self) -> String {
         crate::fmt::format_file(&self.file, &crate::syntax::unix_line_ends(&self.text))

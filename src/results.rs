@@ -6,8 +6,7 @@
 
 use crate::pipeline::Compiled;
 use crate::sweep::{
-    Direction, Record, RunDirection, Step, StepEvent, SweepError, SweepParam, SweepResult,
-    SweepSpec,
+    Direction, Record, RunDirection, Step, StepEvent, SweepError, SweepResult, SweepSpec,
 };
 use std::path::{Path, PathBuf};
 
@@ -346,11 +345,7 @@ pub fn sweep_to(
     let mut previous = None;
     if let Some(f) = &files {
         std::fs::create_dir_all(&f.dir).map_err(|e| SweepError::Write(f.dir.clone(), e))?;
-        let unit = match &spec.param {
-            SweepParam::Speed => "rpm".to_string(),
-            SweepParam::FrequencyRatio => String::new(),
-            SweepParam::Param(n) => model.param_dim(n).map(|d| d.si_unit()).unwrap_or_default(),
-        };
+        let unit = crate::sweep::axis_unit(model, &spec.param);
         let identity = sweep_identity(model, spec);
         if resume {
             check_resume(&f.dir, &identity)?;

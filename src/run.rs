@@ -161,16 +161,17 @@ pub fn simulate_analysis(
     settings: &SimulateSettings,
 ) -> Result<(SimulateResult, Vec<Diagnostic>), RunError> {
     let run = settings.resolve().map_err(RunError::Usage)?;
-    let at = at_speed(sys, run.speed);
-    let dm = crate::simulate::dynamic_model(sys, at.speed)?;
-    let sys = at;
-    // The slowest mode of the linearised system sets the discard of `--discard auto`
-    // and the warning W1015 (one eigenproblem).
-    let slowest = crate::simulate::slowest_mode(&sys);
+    let at_run_speed = at_speed(sys, run.speed);
+    let dm = crate::simulate::dynamic_model(sys, at_run_speed.speed)?;
     let mesh_frequency = dm.meshes.first().map_or(0.0, |m| m.mesh_frequency);
+    // The slowest mode of the linearised system sets the discard of `--discard auto`
+    // and the warning W1015 (one eigenproblem, only where a mesh cycle counts the time).
+    let slowest = (mesh_frequency > 0.0)
+        .then(|| crate::simulate::slowest_mode(&at_run_speed))
+        .flatten();
     let mut opts = run.options;
     if run.auto_discard && mesh_frequency > 0.0 {
-        let at = format!(
+        let where_ = format!(
             "at {} rpm",
             crate::render::number(dm.speed * 60.0 / (2.0 * std::f64::consts::PI))
         );
@@ -180,7 +181,7 @@ pub fn simulate_analysis(
             opts.keep_cycles,
             opts.points_per_cycle,
             1,
-            &at,
+            &where_,
         )?;
         opts.cycles = n + opts.keep_cycles;
     }
@@ -211,20 +212,14 @@ pub fn simulate_analysis(
     Ok((r, warnings.into_iter().collect()))
 }
 
-/// What `gear run` runs each analysis on: the compiled model (its system, and the AST a
-/// param sweep compiles again from memory).
-pub struct RunInput<'a> {
-    pub compiled: &'a Compiled,
-}
-
 /// One analysis, its files written into `dir` when given.
 fn run_one(
-    input: &RunInput,
+    compiled: &Compiled,
     analysis: &Analysis,
     dir: Option<&Path>,
     progress: &dyn Progress,
 ) -> Result<Outcome, RunError> {
-    let sys = &input.compiled.system;
+    let sys = &compiled.system;
     let plain = |text: String, json: String| Outcome {
         text,
         json,
@@ -256,8 +251,7 @@ fn run_one(
         }
         Analysis::Sweep(s) => {
             let spec = sweep_spec(&SweepSettings::default(), Some(s)).map_err(RunError::Sweep)?;
-            let r =
-                sweep_to(input.compiled, &spec, dir, false, progress).map_err(RunError::Sweep)?;
+            let r = sweep_to(compiled, &spec, dir, false, progress).map_err(RunError::Sweep)?;
             Ok(plain(r.render(), r.to_json()))
         }
     }
@@ -272,7 +266,7 @@ fn write(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
 /// [`Finished`] with its error and the others still run; a sweep's error or a file that
 /// cannot be written stops the run.
 pub fn run_analyses(
-    input: &RunInput,
+    compiled: &Compiled,
     analyses: &[NamedAnalysis],
     out: Option<&Path>,
     progress: &dyn Progress,
@@ -287,7 +281,7 @@ pub fn run_analyses(
         if let Some(d) = &dir {
             std::fs::create_dir_all(d).map_err(|e| RunError::CreateDir(d.clone(), e))?;
         }
-        let result = match run_one(input, &a.analysis, dir.as_deref(), progress) {
+        let result = match run_one(compiled, &a.analysis, dir.as_deref(), progress) {
             Err(e @ (RunError::Sweep(_) | RunError::Write(..))) => return Err(e),
             r => r,
         };

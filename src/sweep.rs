@@ -354,17 +354,18 @@ fn auto_discard_over(
 
 /// The SI unit of a model parameter, from the compiled model.
 pub fn param_dim(model: &Compiled, name: &str) -> Result<Dim, SweepError> {
-    model.param_dim(name).ok_or_else(|| {
-        let names = model.param_names();
-        SweepError::Usage(format!(
-            "`{name}` is not a param of the model (params: {}; or use speed, frequency_ratio)",
-            if names.is_empty() {
-                "none".to_string()
-            } else {
-                names.join(", ")
-            }
-        ))
-    })
+    crate::lower::analysis::param_dim(&model.model, &SweepParam::Param(name.to_string()))
+        .map_err(SweepError::Usage)
+}
+
+/// The unit a sweep's values are written in (CSV column, axis label): rpm for a speed
+/// sweep, none for a frequency ratio, the SI unit of a param (none for an unknown one).
+pub fn axis_unit(model: &Compiled, param: &SweepParam) -> String {
+    match param {
+        SweepParam::Speed => "rpm".into(),
+        SweepParam::FrequencyRatio => String::new(),
+        SweepParam::Param(n) => model.param_dim(n).map(|d| d.si_unit()).unwrap_or_default(),
+    }
 }
 
 /// `gear sweep`'s flags: the settings of a sweep analysis block (`from` and `to` SI).
@@ -619,7 +620,7 @@ impl<'a> SweepAxis<'a> {
         Ok(match &spec.param {
             SweepParam::Speed => SweepAxis {
                 source: Source::Fixed(model),
-                unit: "rpm".into(),
+                unit: axis_unit(model, &spec.param),
                 to_speed: Box::new(|w| w),
                 natural_frequency: None,
             },
@@ -627,7 +628,7 @@ impl<'a> SweepAxis<'a> {
                 let (wn, per) = mesh_natural_frequency(&model.system).map_err(SweepError::Usage)?;
                 SweepAxis {
                     source: Source::Fixed(model),
-                    unit: String::new(),
+                    unit: axis_unit(model, &spec.param),
                     to_speed: Box::new(move |r| r * wn / per),
                     natural_frequency: Some(wn),
                 }
@@ -640,7 +641,7 @@ impl<'a> SweepAxis<'a> {
                         name: name.clone(),
                         dim,
                     },
-                    unit: dim.si_unit(),
+                    unit: axis_unit(model, &spec.param),
                     to_speed: Box::new(|w| w),
                     natural_frequency: None,
                 }

@@ -179,11 +179,8 @@ fn every_analysis_of_every_shipped_model_runs() {
             item.props.remove("direction");
         }
         let analyses = gear::lower::analysis::analyses(&compiled.model);
-        let input = gear::run::RunInput {
-            compiled: &compiled,
-        };
         let all = gear::run::run_analyses(
-            &input,
+            &compiled,
             &analyses,
             None,
             &gear::results::NoProgress,

@@ -153,6 +153,30 @@ impl Placed<'_> {
                 .help(help.to_string()),
         );
     }
+
+    /// Whether the two gears' axes meet (face and bevel pairs); if not, the error: they
+    /// are parallel (`parallel`, the pair's own words) or miss each other by an offset.
+    fn axes_meet(&self, ck: &mut Checker, parallel: String, help: &str) -> bool {
+        let (op, ap, og, ag) = self.frames();
+        let n = cross(ap, ag);
+        let msg = match unit(n).filter(|_| norm(n) >= 1e-9) {
+            None => parallel,
+            Some(n) => {
+                let offset = dot(sub(op, og), n).abs();
+                if offset <= self.tol {
+                    return true;
+                }
+                format!(
+                    "the axes of `{}` and `{}` miss each other by {}",
+                    self.p.name,
+                    self.g.name,
+                    quantity(offset, Dim::LENGTH)
+                )
+            }
+        };
+        self.fail(ck, codes::AXES_DO_NOT_INTERSECT, msg, help);
+        false
+    }
 }
 
 impl Checker {
@@ -756,23 +780,14 @@ impl Checker {
     /// radius, on the stated side and at the stated distribution angle.
     fn face_contact(&mut self, pl: &Placed<'_>) -> Option<V3> {
         let (m, p, g, pn, gn, tol) = (pl.mesh, pl.p, pl.g, &pl.pn, &pl.gn, pl.tol);
-        let (op, ap, og, ag) = pl.frames();
+        let (op, _, og, ag) = pl.frames();
         let (rp, rg) = (p.pitch_radius, g.pitch_radius);
         // The pinion axis must meet the face gear axis.
-        if let Err((msg, help)) = axes_meet(ap, ag, op, og, tol) {
-            let msg = msg.unwrap_or_else(|| {
-                format!(
-                    "the pinion axis of `{}` is parallel to the face gear axis",
-                    m.name
-                )
-            });
-            let help = help.unwrap_or("a face-gear pinion's axis must pass through the face gear's axis: point the pinion shaft radially");
-            pl.fail(
-                self,
-                codes::AXES_DO_NOT_INTERSECT,
-                msg.replace("{p}", &p.name).replace("{g}", &g.name),
-                help,
-            );
+        let parallel = format!(
+            "the pinion axis of `{}` is parallel to the face gear axis",
+            m.name
+        );
+        if !pl.axes_meet(self, parallel, "a face-gear pinion's axis must pass through the face gear's axis: point the pinion shaft radially") {
             return None;
         }
         let radial = perp(sub(op, og), ag);
@@ -833,23 +848,18 @@ impl Checker {
     /// Bevel and spiral bevel pairs: the axes meet at the cone apex, at the stated shaft
     /// angle.
     fn bevel_contact(&mut self, pl: &Placed<'_>) -> Option<V3> {
-        let (m, p, g, tol) = (pl.mesh, pl.p, pl.g, pl.tol);
+        let (m, p, g) = (pl.mesh, pl.p, pl.g);
         let (op, ap, og, ag) = pl.frames();
         let rp = p.pitch_radius;
-        if let Err((msg, help)) = axes_meet(ap, ag, op, og, tol) {
-            let msg = msg.unwrap_or_else(|| {
-                format!(
-                    "the axes of bevel gears `{}` and `{}` are parallel",
-                    p.name, g.name
-                )
-            });
-            let help = help.unwrap_or("bevel gear axes must intersect at the cone apex (hypoid offsets are not supported)");
-            pl.fail(
-                self,
-                codes::AXES_DO_NOT_INTERSECT,
-                msg.replace("{p}", &p.name).replace("{g}", &g.name),
-                help,
-            );
+        let parallel = format!(
+            "the axes of bevel gears `{}` and `{}` are parallel",
+            p.name, g.name
+        );
+        if !pl.axes_meet(
+            self,
+            parallel,
+            "bevel gear axes must intersect at the cone apex (hypoid offsets are not supported)",
+        ) {
             return None;
         }
         let shaft_angle = dot(ap, ag).clamp(-1.0, 1.0).acos();
@@ -1244,33 +1254,6 @@ impl Checker {
         d = d.help("around a closed loop of meshes the product of the ratios must be 1: check the tooth counts, the sides and the placements");
         self.push(d);
     }
-}
-
-/// Whether two axes (unit directions through two points) meet. `Err((None, None))`
-/// when they are parallel (the caller words it), `Err((Some(msg), None))` when they
-/// miss each other, with `{p}` and `{g}` standing for the two gears' names.
-fn axes_meet(
-    ap: V3,
-    ag: V3,
-    op: V3,
-    og: V3,
-    tol: f64,
-) -> Result<(), (Option<String>, Option<&'static str>)> {
-    let n = cross(ap, ag);
-    let Some(n) = unit(n).filter(|_| norm(n) >= 1e-9) else {
-        return Err((None, None));
-    };
-    let offset = dot(sub(op, og), n).abs();
-    if offset > tol {
-        return Err((
-            Some(format!(
-                "the axes of `{{p}}` and `{{g}}` miss each other by {}",
-                quantity(offset, Dim::LENGTH)
-            )),
-            None,
-        ));
-    }
-    Ok(())
 }
 
 struct UnionFind {

@@ -206,17 +206,12 @@ pub(crate) enum Glyph {
     Dot(RGBColor),
 }
 
-/// The size of [`outside_legend`]'s box for `entries` (drawing units).
-pub(crate) fn outside_legend_size(entries: &[(String, Glyph)]) -> (i32, i32) {
-    let longest = entries
-        .iter()
-        .map(|e| e.0.chars().count())
-        .max()
-        .unwrap_or(0) as i32;
-    (
-        px(44) + px(8) * longest,
-        px(22) * entries.len() as i32 + px(10),
-    )
+/// The size of [`outside_legend`]'s box (drawing units) for these labels, one row each.
+pub(crate) fn outside_legend_size<'a>(labels: impl IntoIterator<Item = &'a str>) -> (i32, i32) {
+    let (rows, longest) = labels
+        .into_iter()
+        .fold((0, 0), |(n, w), l| (n + 1, w.max(l.chars().count() as i32)));
+    (px(44) + px(8) * longest, px(22) * rows + px(10))
 }
 
 /// A legend drawn on the whole figure (outside the frame), top-left corner at `at`
@@ -241,8 +236,7 @@ pub(crate) fn outside_legend_coloured(
     entries: &[(String, Glyph, RGBColor)],
 ) -> Result<(), PostError> {
     let row = px(22);
-    let plain: Vec<(String, Glyph)> = entries.iter().map(|(l, g, _)| (l.clone(), *g)).collect();
-    let (w, h) = outside_legend_size(&plain);
+    let (w, h) = outside_legend_size(entries.iter().map(|e| e.0.as_str()));
     let (x0, y0) = at;
     root.draw(&Rectangle::new(
         [(x0, y0), (x0 + w, y0 + h)],

@@ -573,8 +573,8 @@ impl CampbellResult {
                 BLACK,
             ));
         }
-        let plain: Vec<(String, Glyph)> = entries.iter().map(|(l, g, _)| (l.clone(), *g)).collect();
-        let legend_w = plot::outside_legend_size(&plain).0 / S as i32 + 24;
+        let legend_w =
+            plot::outside_legend_size(entries.iter().map(|e| e.0.as_str())).0 / S as i32 + 24;
         let fig = Figure {
             width: 700 + legend_w as u32,
             height: 600,
