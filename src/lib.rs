@@ -77,6 +77,7 @@ pub mod results;
 pub mod run;
 pub mod schema;
 pub mod simulate;
+pub(crate) mod snapshot;
 pub mod solve;
 pub mod sweep;
 pub mod syntax;

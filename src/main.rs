@@ -548,9 +548,9 @@ fn check(
             }
         } else if let Some(m) = out.model {
             let printed = if explain && format == DiagFormat::Json {
-                write_stdout(&format!("{}\n", gear::report::summary_json(&m)))
+                write_stdout(&format!("{}\n", gear::report::explain_json(&m)))
             } else if explain {
-                write_stdout(&gear::report::summary(&m))
+                write_stdout(&gear::report::explain(&m))
             } else if format == DiagFormat::Text && files.len() > 1 {
                 write_stdout(&format!(
                     "{path}: ok{}\n",

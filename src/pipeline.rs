@@ -247,6 +247,31 @@ impl Compiled {
         self.model.params.get(name).map(|p| p.value.dim)
     }
 
+    /// What `gear snapshot` prints: a stable, reviewable text of the compiled system (DOF
+    /// map, elements, meshes, derived values, loads, M/C/G/K summarised with content
+    /// hashes, the lowest undamped frequencies), the same on every platform to the digits
+    /// it prints. [`System::snapshot`] lists every matrix entry instead.
+    ///
+    /// ```
+    /// let text = "
+    /// node a { }
+    /// node b { }
+    /// gear p { at = a  teeth = 20  module = 2 mm  face_width = 20 mm  mass = 0.5 kg  polar_inertia = 1e-4 kg*m^2 }
+    /// gear w { at = b  teeth = 40  module = 2 mm  face_width = 20 mm  mass = 2 kg  polar_inertia = 1.6e-3 kg*m^2 }
+    /// mesh m { pinion = p  gear = w  stiffness = 3e8 N/m }
+    /// model pair { dofs = torsional  reference = p  speed = 1000 rpm }
+    /// ";
+    /// let model = gear::pipeline::Compiled::from_source("pair.gear", text, &gear::Options::default())
+    ///     .map_err(|f| format!("{:?}", f.diagnostics))?;
+    /// let snap = model.snapshot();
+    /// assert!(snap.starts_with("gear snapshot 1\n"));
+    /// assert!(snap.contains("lowest undamped frequencies (1 rigid-body mode)"));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn snapshot(&self) -> String {
+        crate::snapshot::snapshot(&self.model, &self.system)
+    }
+
     /// The model's canonical text (as `gear fmt` writes it), from the AST in memory.
     pub fn canonical_text(&self) -> String {
         crate::fmt::format_file(&self.file, &crate::syntax::unix_line_ends(&self.text))

@@ -1,6 +1,10 @@
 //! Human-readable summary of a checked model: what `gear check --explain` prints.
 //! Deterministic text (sorted, fixed number formatting), so it can be snapshot-tested.
 
+mod mesh_values;
+
+pub use mesh_values::{mesh_values, MeshValues};
+
 use crate::model::Model;
 use crate::render::{number, quantity};
 use crate::units::Dim;
@@ -138,6 +142,40 @@ pub fn summary(model: &Model) -> String {
         }
     }
     s
+}
+
+/// `gear check --explain`: [`summary`], then the values lowering derives for every mesh
+/// (mean stiffness, contact ratios, damping and its effective mass, phase, friction switch,
+/// hands); when lowering fails, why.
+pub fn explain(model: &Model) -> String {
+    let mut s = summary(model);
+    match crate::lower::lower(model) {
+        Ok(graph) => s.push_str(&mesh_values::render(&mesh_values(model, &graph))),
+        Err(d) => {
+            let why = d.first().map(|d| d.message.as_str()).unwrap_or("");
+            let _ = writeln!(s, "\nmesh values: not found, lowering fails: {why}");
+        }
+    }
+    s
+}
+
+/// `gear check --explain --format json`: [`summary_json`] with `mesh_values`, one object
+/// per mesh ([`MeshValues`]), or `mesh_values_error` when lowering fails.
+pub fn explain_json(model: &Model) -> serde_json::Value {
+    let mut j = summary_json(model);
+    if let serde_json::Value::Object(o) = &mut j {
+        match crate::lower::lower(model) {
+            Ok(graph) => {
+                let v = serde_json::to_value(mesh_values(model, &graph)).unwrap_or_default();
+                o.insert("mesh_values".into(), v);
+            }
+            Err(d) => {
+                let why = d.first().map(|d| d.message.clone()).unwrap_or_default();
+                o.insert("mesh_values_error".into(), serde_json::json!(why));
+            }
+        }
+    }
+    j
 }
 
 /// The JSON key suffix of an SI unit: `kg*m^2` -> `kg_m2`, `N/m` -> `n_per_m`; empty for a

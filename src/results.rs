@@ -8,6 +8,7 @@ use crate::pipeline::Compiled;
 use crate::sweep::{
     Direction, Record, RunDirection, Step, StepEvent, SweepError, SweepResult, SweepSpec,
 };
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The files of `gear simulate --out`: time history CSV, JSON summary, window figures.
@@ -29,6 +30,7 @@ pub fn write_simulation(dir: &Path, r: &crate::simulate::SimulateResult) -> std:
     };
     let w = Window {
         at: &at,
+        model: r.title.as_deref(),
         names: r.meshes.iter().map(|m| m.name.as_str()).collect(),
         time: &r.time,
         step_s: step,
@@ -72,19 +74,51 @@ pub fn append(path: &Path, text: &str) -> std::io::Result<()> {
     f.flush()
 }
 
+/// The rows of `poincare.csv` for one step: one per mesh and Poincare sample.
 pub fn poincare_line(d: RunDirection, s: &Step) -> String {
     let mut out = String::new();
     for m in &s.meshes {
-        let pts: Vec<String> = m.poincare_dte_m.iter().map(|v| format!("{v:e}")).collect();
-        out.push_str(&format!(
-            "{},{},{},{}\n",
-            d.name(),
-            s.index,
-            sanitize(&m.name),
-            pts.join(";")
-        ));
+        for (k, v) in m.poincare_dte_m.iter().enumerate() {
+            out.push_str(&format!(
+                "{},{},{},{k},{v:e}\n",
+                d.name(),
+                s.index,
+                sanitize(&m.name)
+            ));
+        }
     }
     out
+}
+
+/// The header of `poincare.csv`: one row per Poincare sample of a step and mesh (tidy:
+/// every column one variable), the DTE in metres.
+pub const POINCARE_HEADER: &str = "direction,step,mesh,sample,poincare_dte_m\n";
+
+/// The Poincare samples of `poincare.csv`, keyed by direction, step and (sanitised) mesh
+/// name, in sample order; the rows of the older layout (all of a step's samples in one
+/// field, `;`-separated) are read too.
+fn read_poincare(text: &str) -> BTreeMap<(String, usize, String), Vec<f64>> {
+    let mut pc: BTreeMap<(String, usize, String), Vec<f64>> = BTreeMap::new();
+    for l in text.lines() {
+        let f: Vec<&str> = l.split(',').collect();
+        let Some(step) = f.get(1).and_then(|i| i.parse::<usize>().ok()) else {
+            continue; // the header
+        };
+        let key = (f[0].to_string(), step, f.get(2).unwrap_or(&"").to_string());
+        match f.len() {
+            5 => {
+                if let Ok(v) = f[4].parse::<f64>() {
+                    pc.entry(key).or_default().push(v);
+                }
+            }
+            4 => {
+                let v: Vec<f64> = f[3].split(';').filter_map(|x| x.parse().ok()).collect();
+                pc.insert(key, v);
+            }
+            _ => {}
+        }
+    }
+    pc
 }
 
 impl SweepFiles {
@@ -131,20 +165,11 @@ impl SweepFiles {
 pub fn read_resume(dir: &Path) -> Result<crate::sweep::Resume, String> {
     let csv = std::fs::read_to_string(dir.join("sweep.csv"))
         .map_err(|e| format!("cannot read `{}`: {e}", dir.join("sweep.csv").display()))?;
-    let mut pc = std::collections::BTreeMap::new();
-    if let Ok(t) = std::fs::read_to_string(dir.join("poincare.csv")) {
-        for l in t.lines() {
-            let f: Vec<&str> = l.splitn(4, ',').collect();
-            if f.len() == 4 {
-                if let Ok(i) = f[1].parse::<usize>() {
-                    let v: Vec<f64> = f[3].split(';').filter_map(|x| x.parse().ok()).collect();
-                    pc.insert((f[0].to_string(), i, f[2].to_string()), v);
-                }
-            }
-        }
-    }
+    let pc = std::fs::read_to_string(dir.join("poincare.csv"))
+        .map(|t| read_poincare(&t))
+        .unwrap_or_default();
     // Poincare keys use sanitized mesh names; map the CSV's names the same way.
-    let mut pcs = std::collections::BTreeMap::new();
+    let mut pcs = BTreeMap::new();
     let (up0, down0) = crate::sweep::read_csv(&csv, &Default::default())?;
     for (d, steps) in [("up", &up0), ("down", &down0)] {
         for s in steps {
@@ -357,7 +382,7 @@ pub fn sweep_to(
         // Start the step-by-step files over with what is kept.
         let cols = crate::sweep::csv_columns(spec.param.name(), &unit, spec.dimensionless);
         let mut csv = crate::post::sweep_csv_header(&cols);
-        let mut pc = String::new();
+        let mut pc = String::from(POINCARE_HEADER);
         if let Some(r) = &previous {
             for (d, steps) in [(RunDirection::Up, &r.up), (RunDirection::Down, &r.down)] {
                 for s in steps {
@@ -416,10 +441,12 @@ pub fn write_sweep(dir: &Path, r: &SweepResult) -> std::io::Result<()> {
     let io = |e: crate::post::PostError| std::io::Error::other(e.to_string());
     let csv = crate::post::sweep_csv(&r.csv_columns(), &r.csv_rows());
     crate::post::write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
-    let pc: String = r
-        .runs
-        .iter()
-        .flat_map(|run| run.steps.iter().map(|s| poincare_line(run.direction, s)))
+    let pc: String = std::iter::once(POINCARE_HEADER.to_string())
+        .chain(
+            r.runs
+                .iter()
+                .flat_map(|run| run.steps.iter().map(|s| poincare_line(run.direction, s))),
+        )
         .collect();
     crate::post::write_atomic(&dir.join("poincare.csv"), pc.as_bytes())?;
     crate::post::write_atomic(&dir.join("summary.json"), r.to_json().as_bytes())?;
@@ -452,7 +479,8 @@ pub fn write_sweep(dir: &Path, r: &SweepResult) -> std::io::Result<()> {
         }
     }
     if !curves.is_empty() {
-        let fig = Figure::new("RMS of the dynamic transmission error", &xl, u.rms_label);
+        let fig = Figure::new("RMS of the dynamic transmission error", &xl, u.rms_label)
+            .of_model(r.title.as_deref());
         crate::post::write_atomic(
             &dir.join("rms.svg"),
             crate::plot::rms_curves(&fig, &curves)
@@ -495,7 +523,8 @@ pub fn write_sweep(dir: &Path, r: &SweepResult) -> std::io::Result<()> {
             &format!("Bifurcation diagram, {name}"),
             &xl,
             u.poincare_label,
-        );
+        )
+        .of_model(r.title.as_deref());
         if let Ok(svg) = crate::plot::bifurcation_diagram(&fig, &sets) {
             crate::post::write_atomic(
                 &dir.join(format!("bifurcation_{}.svg", sanitize(name))),
@@ -520,6 +549,8 @@ pub fn write_sweep(dir: &Path, r: &SweepResult) -> std::io::Result<()> {
 pub struct Window<'a> {
     /// Appended to every title: "at 3000 rpm", "up sweep, value 0.9".
     pub at: &'a str,
+    /// The model's title, under every figure.
+    pub model: Option<&'a str>,
     pub names: Vec<&'a str>,
     pub time: &'a [f64],
     pub step_s: f64,
@@ -555,12 +586,12 @@ impl DteUnits {
     /// Records in metres and m/s.
     pub const SI: DteUnits = DteUnits {
         dte_factor: 1e6,
-        dte_label: "DTE (um)",
+        dte_label: "DTE (µm)",
         rate_factor: 1e3,
         rate_label: "DTE rate (mm/s)",
         amplitude_label: "amplitude (m)",
-        rms_label: "RMS DTE (um)",
-        poincare_label: "Poincare DTE (um)",
+        rms_label: "RMS DTE (µm)",
+        poincare_label: "Poincare DTE (µm)",
         time_factor: 1e3,
         time_label: "time (ms)",
         frequency_label: "frequency (Hz)",
@@ -616,7 +647,8 @@ pub fn write_window_figures(dir: &Path, w: &Window) -> std::io::Result<()> {
         &format!("Dynamic transmission error, {at}"),
         u.time_label,
         u.dte_label,
-    );
+    )
+        .of_model(w.model);
     crate::post::write_atomic(
         &dir.join("dte.svg"),
         crate::plot::time_history(&fig, &traces)
@@ -644,7 +676,8 @@ pub fn write_window_figures(dir: &Path, w: &Window) -> std::io::Result<()> {
             &format!("Phase portrait, {name}, {at}"),
             u.dte_label,
             u.rate_label,
-        );
+        )
+        .of_model(w.model);
         crate::post::write_atomic(
             &dir.join(format!("{n}_phase.svg")),
             crate::plot::phase_portrait(&fig, &x, &v, pts.as_deref())
@@ -656,7 +689,8 @@ pub fn write_window_figures(dir: &Path, w: &Window) -> std::io::Result<()> {
                 &format!("Poincare map, {name}, {at}"),
                 u.dte_label,
                 u.rate_label,
-            );
+            )
+        .of_model(w.model);
             if let Ok(svg) = crate::plot::poincare_map(&fig, p) {
                 crate::post::write_atomic(&dir.join(format!("{n}_poincare.svg")), svg.as_bytes())?;
             }
@@ -671,7 +705,8 @@ pub fn write_window_figures(dir: &Path, w: &Window) -> std::io::Result<()> {
                 &format!("DTE spectrum, {name}, {at}"),
                 u.frequency_label,
                 u.amplitude_label,
-            );
+            )
+        .of_model(w.model);
             let markers: Vec<crate::plot::OrderMarker> =
                 [(0.5, "1/2x mesh"), (1.0, "1x mesh"), (2.0, "2x mesh")]
                     .iter()
@@ -708,6 +743,7 @@ pub fn write_detail(
     };
     let w = Window {
         at: &at,
+        model: r.title.as_deref(),
         names: s.meshes.iter().map(|m| m.name.as_str()).collect(),
         time: &rec.time,
         step_s: rec.step_s,

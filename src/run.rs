@@ -201,6 +201,7 @@ pub fn simulate_analysis(
         None
     };
     let mut r = crate::simulate::simulate(&dm, None, &opts)?;
+    r.title = sys.graph.title.clone();
     if let Some(s) = &scales {
         r.make_dimensionless(s);
     }

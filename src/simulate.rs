@@ -480,6 +480,9 @@ pub struct DimensionlessScales {
 /// A run: summary per mesh and the kept records (time, DTE, force per mesh).
 #[derive(Debug, Clone, Serialize)]
 pub struct SimulateResult {
+    /// The model's title, for the figures (`run::simulate_analysis` sets it).
+    #[serde(skip)]
+    pub title: Option<String>,
     pub speed_rpm: f64,
     pub integrator: Integrator,
     pub cycles: usize,
@@ -900,6 +903,7 @@ pub fn simulate(
         return Err(SimulateError::Diverged(e.at_speed(dm.speed)));
     }
     Ok(SimulateResult {
+        title: None,
         speed_rpm: dm.speed * 60.0 / (2.0 * PI),
         integrator: opts.integrator,
         cycles: grid.cycles,

@@ -140,6 +140,13 @@ pub struct Run {
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SweepResult {
+    /// The model's title, for the figures.
+    #[serde(skip)]
+    pub title: Option<String>,
+    /// The unit the text shows the values in, when the range was written in another unit
+    /// than [`SweepResult::unit`] (`--from 0.05mm`: mm); the JSON and CSV stay in `unit`.
+    #[serde(skip)]
+    pub shown: Option<ShownUnit>,
     pub param: String,
     /// Unit of the values: "rpm", an SI unit, or "" (dimensionless).
     pub unit: String,
@@ -591,6 +598,8 @@ pub fn run_sweep(
     let runs: Vec<Run> = runs.into_iter().collect::<Result<_, _>>()?;
     let jumps = jumps_of(&runs);
     Ok(SweepResult {
+        title: model.system.graph.title.clone(),
+        shown: None,
         param: spec.param.name().to_string(),
         unit: axis.unit,
         integrator: spec.integrator.name().to_string(),
@@ -1178,16 +1187,22 @@ impl SweepResult {
             .collect()
     }
 
-    /// Human-readable table.
+    /// Human-readable table; values in [`SweepResult::shown`]'s unit when set.
     pub fn render(&self) -> String {
-        use crate::render::number;
+        use crate::render::number as plain;
+        let (unit, per_value) = match &self.shown {
+            Some(u) => (u.symbol.as_str(), u.per_value),
+            None => (self.unit.as_str(), 1.0),
+        };
+        let value = |v: f64| plain(v * per_value);
+        let number = plain;
         let mut s = format!(
             "sweep of {}{}: {}, {} cycles per step ({} kept) x {} points{}\n",
             self.param,
-            if self.unit.is_empty() {
+            if unit.is_empty() {
                 String::new()
             } else {
-                format!(" ({})", self.unit)
+                format!(" ({unit})")
             },
             self.integrator,
             self.cycles,
@@ -1222,10 +1237,10 @@ impl SweepResult {
                 "motion"
             ));
             let row =
-                |s: &mut String, value: f64, name: &str, rms: &str, p2p: &str, motion: Motion| {
+                |s: &mut String, at: f64, name: &str, rms: &str, p2p: &str, motion: Motion| {
                     s.push_str(&format!(
                         "{:>12} {:<24} {rms:>12} {p2p:>12} {:>16}\n",
-                        number(value),
+                        value(at),
                         name,
                         motion.to_string()
                     ));
@@ -1248,13 +1263,45 @@ impl SweepResult {
                 s.push_str(&format!(
                     "  {} sweep, {} -> {}: {}\n",
                     j.direction,
-                    number(j.from),
-                    number(j.to),
+                    value(j.from),
+                    value(j.to),
                     j.meshes.join(", ")
                 ));
             }
         }
         s
+    }
+}
+
+/// A unit to show a sweep's values in: its symbol and the factor from the value's own unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShownUnit {
+    pub symbol: String,
+    pub per_value: f64,
+}
+
+impl ShownUnit {
+    /// The unit `text` (`0.05mm`, `3000 rpm`, `50Hz`) is written in, for values whose own
+    /// unit is `value_unit` (`rpm`, an SI unit, or empty) of dimension `dim`; `None` for a
+    /// plain number or the value's own unit.
+    pub fn of_text(text: &str, value_unit: &str, dim: crate::units::Dim) -> Option<ShownUnit> {
+        let t = text.trim();
+        // The longest prefix that reads as a number ("1e3" of "1e3rpm", "0.05" of "0.05mm").
+        let number_end = (1..=t.len())
+            .rev()
+            .find(|&i| t.is_char_boundary(i) && t[..i].trim().parse::<f64>().is_ok())?;
+        let symbol = t[number_end..].trim().to_string();
+        if symbol.is_empty() || symbol == value_unit {
+            return None;
+        }
+        let si_of = |u: &str| crate::quantity_arg(&format!("1 {u}"), dim).ok();
+        let own = if value_unit.is_empty() {
+            Some(1.0)
+        } else {
+            si_of(value_unit)
+        };
+        let per_value = own? / si_of(&symbol)?;
+        (per_value.is_finite() && per_value > 0.0).then_some(ShownUnit { symbol, per_value })
     }
 }
 

@@ -75,10 +75,24 @@ pub struct MeshElement {
     /// Transverse contact ratio: the stiffness model's, or from the pair geometry (face
     /// gears as the spur pair of the same tooth counts); `None` when it cannot be found.
     pub contact_ratio: Option<f64>,
+    /// Overlap ratio `eps_beta` from the pair geometry (0 for spur teeth); `None` when it
+    /// cannot be found.
+    pub overlap_ratio: Option<f64>,
+    /// `damping = ratio(zeta)`: `zeta` and the effective mass `m_e` (kg) of
+    /// `c = 2 zeta sqrt(k_mean m_e)`; `None` for a damping coefficient.
+    pub damping_ratio: Option<DampingRatio>,
     /// Paper 003's time-varying parts, for `helical_analytic`.
     pub helical: Option<HelicalParts>,
     /// The time-response law (module `law`), or why the time response cannot use it.
     pub law: Result<super::MeshDynamics, Diagnostic>,
+}
+
+/// A mesh damping given as a ratio: `c = 2 zeta sqrt(k_mean m_e)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DampingRatio {
+    pub zeta: f64,
+    /// `m_e = 1 / (t1^2 / J1 + t2^2 / J2)` (kg), with the moment arms `t` and polar inertias `J`.
+    pub effective_mass: f64,
 }
 
 /// The `helical_analytic` mesh over one cycle (paper 003; `docs/helical_mesh.md`): the
@@ -281,14 +295,15 @@ impl Lowerer<'_> {
         });
         // The contact ratio also sets the pitch-point switch of friction (time response):
         // from the pair geometry when the stiffness model did not need it.
+        let contact = self
+            .pair_geometry(it, geom.kind, pg, gg, pitem, gitem)
+            .contact();
         let eps = eps.or_else(|| {
-            let e = self
-                .pair_geometry(it, geom.kind, pg, gg, pitem, gitem)
-                .contact()
-                .eps_alpha;
+            let e = contact.eps_alpha;
             (e.is_finite() && e > 0.0).then_some(e)
         });
-        let damping = self.mesh_damping(&pair, bodies, arms, k_mean)?;
+        let overlap_ratio = Some(contact.eps_beta).filter(|e| e.is_finite() && *e >= 0.0);
+        let (damping, damping_ratio) = self.mesh_damping(&pair, bodies, arms, k_mean)?;
         let phase = match it.get("phase").map(|c| &c.value) {
             Some(Value::Num(n)) => Some(n.si),
             _ => None,
@@ -314,6 +329,8 @@ impl Lowerer<'_> {
             pinion_speed_ratio: ratio_p,
             phase,
             contact_ratio: eps,
+            overlap_ratio,
+            damping_ratio,
             helical,
             law: Ok(Default::default()),
         };
@@ -522,20 +539,20 @@ impl Lowerer<'_> {
         Some(Some((parts, text)))
     }
 
-    /// Damping: a coefficient, or c = 2 zeta sqrt(k m_e) with m_e = 1 / (t1^2/J1 + t2^2/J2);
-    /// `None` after an error.
+    /// Damping: a coefficient, or c = 2 zeta sqrt(k m_e) with m_e = 1 / (t1^2/J1 + t2^2/J2)
+    /// (then also `zeta` and `m_e`); `None` after an error.
     fn mesh_damping(
         &mut self,
         pair: &MeshPair<'_>,
         bodies: &[Body],
         arms: [f64; 2],
         k_mean: f64,
-    ) -> Option<f64> {
+    ) -> Option<(f64, Option<DampingRatio>)> {
         let MeshPair {
             it, pg, gg, np, ng, ..
         } = *pair;
         Some(match it.get("damping").map(|c| &c.value) {
-            Some(Value::Num(n)) => n.si,
+            Some(Value::Num(n)) => (n.si, None),
             Some(Value::Call { name, args }) if name == "ratio" => {
                 let zeta = args.get("zeta").and_then(|c| c.si()).unwrap_or(0.0);
                 let jp = |node: usize, name: &str| {
@@ -559,9 +576,13 @@ impl Lowerer<'_> {
                     );
                     return None;
                 }
-                2.0 * zeta * (k_mean / inv).sqrt()
+                let ratio = DampingRatio {
+                    zeta,
+                    effective_mass: 1.0 / inv,
+                };
+                (2.0 * zeta * (k_mean / inv).sqrt(), Some(ratio))
             }
-            _ => 0.0,
+            _ => (0.0, None),
         })
     }
 

@@ -42,7 +42,7 @@ use crate::syntax::ast::Span;
 
 pub use clearance::ClearanceElement;
 pub use law::{MeshDynamics, MeshFriction};
-pub use mesh::{HelicalParts, MeshElement};
+pub use mesh::{DampingRatio, HelicalParts, MeshElement};
 
 /// Names of the six node DOFs, in order.
 pub const DOF_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];

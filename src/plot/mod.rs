@@ -8,8 +8,11 @@
 //! order markers. Data are plotted as given: convert to the unit named in the axis
 //! label first (e.g. DTE in um).
 
+mod png;
 mod signal;
 mod sweep;
+
+pub use png::{png_beside_svgs, svg_to_png, PNG_SCALE};
 
 pub use signal::{phase_portrait, poincare_map, spectrum_plot, time_history, OrderMarker, Trace};
 pub use sweep::{bifurcation_diagram, rms_curves, BifurcationSet, Direction, SweepCurve};
@@ -31,6 +34,9 @@ pub struct Figure {
     /// Size in SVG pixels.
     pub width: u32,
     pub height: u32,
+    /// The model's title, written small under the figure (a figure pasted into a report
+    /// still says which model it shows).
+    pub model: Option<String>,
 }
 
 impl Figure {
@@ -42,8 +48,43 @@ impl Figure {
             y_label: y_label.to_string(),
             width: 720,
             height: 480,
+            model: None,
         }
     }
+    /// The figure with the model's title under it (none when `title` is `None` or empty).
+    pub fn of_model(self, title: Option<&str>) -> Figure {
+        Figure {
+            model: title.filter(|t| !t.trim().is_empty()).map(str::to_string),
+            ..self
+        }
+    }
+    /// Figure pixels kept below the chart for the model's title.
+    pub(crate) fn footer(&self) -> i32 {
+        if self.model.is_some() {
+            20
+        } else {
+            0
+        }
+    }
+}
+
+/// The model's title under the figure, left-aligned in grey (nothing without one).
+pub(crate) fn draw_model_title(root: &Area<'_>, fig: &Figure) -> Result<(), PostError> {
+    let Some(title) = &fig.model else {
+        return Ok(());
+    };
+    let style = TextStyle::from((FONT, TICK_SIZE * 0.9).into_font())
+        .color(&RGBColor(90, 90, 90))
+        .pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Left,
+            plotters::style::text_anchor::VPos::Bottom,
+        ));
+    root.draw(&Text::new(
+        format!("model: {title}"),
+        (px(10), (fig.height * S) as i32 - px(5)),
+        style,
+    ))
+    .map_err(plot_err)
 }
 
 /// Tableau 10: distinguishable, prints in grey scale reasonably; ten colours for
@@ -104,6 +145,28 @@ pub(crate) fn tick(v: f64) -> String {
     crate::render::significant(v, 4)
 }
 
+/// Tick text for an axis over `range` with about `count` ticks: at least four significant
+/// digits, more where the ticks differ only further down (an axis from 1000.1 to 1000.3
+/// reads 1000.1, 1000.15, ..., not 1000 five times), and 0 for a tick at round-off from
+/// zero.
+pub(crate) fn tick_on(range: (f64, f64), count: usize) -> impl Fn(&f64) -> String {
+    let step = (range.1 - range.0).abs() / count.max(1) as f64;
+    let largest = range.0.abs().max(range.1.abs());
+    // Digits from the largest value's leading digit down to a tenth of the step.
+    let digits = if step > 0.0 && largest > 0.0 && step.is_finite() && largest.is_finite() {
+        ((largest / step).log10().ceil() as i64 + 2).clamp(4, 15) as usize
+    } else {
+        4
+    };
+    move |v: &f64| {
+        if v.abs() <= 1e-9 * step {
+            "0".to_string()
+        } else {
+            crate::render::significant(*v, digits)
+        }
+    }
+}
+
 pub(crate) fn plot_err<E: std::fmt::Display>(e: E) -> PostError {
     PostError::Plot(e.to_string())
 }
@@ -157,10 +220,12 @@ pub(crate) fn linear_chart<'a, 'b>(
         .caption(&fig.title, (FONT, TITLE_SIZE))
         .margin(px(14))
         .margin_right(px(14 + right_extra))
+        .margin_bottom(px(14 + fig.footer()))
         .x_label_area_size(px(56))
         .y_label_area_size(px(80))
         .build_cartesian_2d(x.0..x.1, y.0..y.1)
         .map_err(plot_err)?;
+    draw_model_title(root, fig)?;
     chart
         .configure_mesh()
         .x_desc(fig.x_label.as_str())
@@ -169,8 +234,8 @@ pub(crate) fn linear_chart<'a, 'b>(
         .label_style((FONT, TICK_SIZE))
         .x_labels(8)
         .y_labels(7)
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
+        .x_label_formatter(&tick_on(x, 8))
+        .y_label_formatter(&tick_on(y, 7))
         .bold_line_style(ShapeStyle::from(RGBColor(225, 225, 225)).stroke_width(S))
         .light_line_style(TRANSPARENT)
         .axis_style(ShapeStyle::from(BLACK).stroke_width(S))
@@ -324,5 +389,20 @@ mod tests {
         assert_eq!(padded_range([f64::NAN], 0.0), None);
         assert_eq!(tick(0.1 + 0.2), "0.3");
         assert_eq!(tick(12000.0), "12000");
+    }
+
+    #[test]
+    fn ticks_on_a_narrow_axis_differ() {
+        let f = tick_on((1000.1, 1000.3), 8);
+        let labels: Vec<String> = [1000.1, 1000.125, 1000.15, 1000.2].iter().map(&f).collect();
+        let mut distinct = labels.clone();
+        distinct.dedup();
+        assert_eq!(labels, distinct);
+        assert_eq!(f(&1000.15), "1000.15");
+        // A wide axis keeps four digits, and round-off from zero reads 0.
+        let g = tick_on((0.0, 3000.0), 8);
+        assert_eq!(g(&1500.0), "1500");
+        assert_eq!(g(&1e-13), "0");
+        assert_eq!(tick_on((0.0, 1e-5), 7)(&2e-6), "2e-6");
     }
 }

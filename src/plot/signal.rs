@@ -5,8 +5,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{
-    backend, check_xy, color, finish, glyph_line, legend, legend_corner, linear_chart,
-    padded_range, plot_err, px, tick, Figure, FONT, LABEL_SIZE, S, TICK_SIZE, TITLE_SIZE,
+    backend, check_xy, color, draw_model_title, finish, glyph_line, legend, legend_corner, linear_chart,
+    padded_range, plot_err, px, tick, tick_on, Figure, FONT, LABEL_SIZE, S, TICK_SIZE, TITLE_SIZE,
 };
 use crate::post::{PostError, Spectrum};
 
@@ -189,10 +189,12 @@ pub fn spectrum_plot(
             // The frequency axis ends on a tick (`fmax`): room for half of a five-digit
             // label right of the frame ("10000" was cut at the figure's edge).
             .margin_right(px(30))
+            .margin_bottom(px(14 + fig.footer()))
             .x_label_area_size(px(56))
             .y_label_area_size(px(80))
             .build_cartesian_2d(0.0..fmax, (ylo..yhi).log_scale())
             .map_err(plot_err)?;
+        draw_model_title(&root, fig)?;
         chart
             .configure_mesh()
             .x_desc(fig.x_label.as_str())
@@ -201,7 +203,7 @@ pub fn spectrum_plot(
             .label_style((FONT, TICK_SIZE))
             .x_labels(8)
             .y_labels(6)
-            .x_label_formatter(&|v| tick(*v))
+            .x_label_formatter(&tick_on((0.0, fmax), 8))
             .y_label_formatter(&|v| tick(*v))
             .bold_line_style(ShapeStyle::from(RGBColor(225, 225, 225)).stroke_width(S))
             .light_line_style(TRANSPARENT)

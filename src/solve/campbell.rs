@@ -26,7 +26,9 @@ use serde::Serialize;
 use super::modes::{whirl, MassSolved, Whirl};
 use super::{m_times, undamped, SolveError};
 use crate::assemble::System;
+use crate::plot;
 use crate::render::number;
+use plotters::prelude::*;
 
 const RPM: f64 = 60.0 / (2.0 * std::f64::consts::PI);
 
@@ -77,6 +79,56 @@ pub struct CampbellResult {
     /// The reference body whose speed is the speed axis (named in the plot).
     #[serde(skip)]
     pub reference: Option<String>,
+    /// The model's title, under the plot.
+    #[serde(skip)]
+    pub title: Option<String>,
+    /// The unit the speeds are shown in (text and plot; the JSON stays in rpm).
+    #[serde(skip)]
+    pub speed_unit: SpeedUnit,
+}
+
+/// A unit of speed for display: the one the user wrote the range in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SpeedUnit {
+    #[default]
+    Rpm,
+    /// Revolutions per second.
+    Hz,
+    RadPerS,
+}
+
+impl SpeedUnit {
+    /// The unit of a speed written on the command line (`3000rpm`, `50 Hz`, `314rad/s`);
+    /// rpm for any other.
+    pub fn of_text(text: &str) -> SpeedUnit {
+        let unit: String = text
+            .trim()
+            .trim_start_matches(|c: char| c.is_ascii_digit() || "+-.eE".contains(c))
+            .chars()
+            .filter(|c| !c.is_whitespace())
+            .collect();
+        match unit.as_str() {
+            "Hz" => SpeedUnit::Hz,
+            "rad/s" => SpeedUnit::RadPerS,
+            _ => SpeedUnit::Rpm,
+        }
+    }
+    /// The unit's symbol.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            SpeedUnit::Rpm => "rpm",
+            SpeedUnit::Hz => "Hz",
+            SpeedUnit::RadPerS => "rad/s",
+        }
+    }
+    /// A speed in rpm in this unit.
+    pub fn from_rpm(self, rpm: f64) -> f64 {
+        match self {
+            SpeedUnit::Rpm => rpm,
+            SpeedUnit::Hz => rpm / 60.0,
+            SpeedUnit::RadPerS => rpm / RPM,
+        }
+    }
 }
 
 struct Point {
@@ -392,6 +444,8 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
         critical_speeds: critical,
         events,
         reference: sys.graph.reference.clone(),
+        title: sys.graph.title.clone(),
+        speed_unit: SpeedUnit::Rpm,
     })
 }
 
@@ -418,17 +472,41 @@ impl CampbellResult {
         s
     }
 
-    /// Text: the curves at the first and last speed, then the critical speeds.
+    /// The same result with its speeds in [`CampbellResult::speed_unit`] instead of rpm
+    /// (the orders per unit of it), for the text and the plot.
+    fn in_shown_unit(&self) -> CampbellResult {
+        let k = self.speed_unit.from_rpm(1.0);
+        let mut r = self.clone();
+        for v in &mut r.speeds_rpm {
+            *v *= k;
+        }
+        for o in &mut r.orders {
+            o.hz_per_rpm /= k;
+        }
+        for c in &mut r.critical_speeds {
+            c.speed_rpm *= k;
+        }
+        for e in &mut r.events {
+            e.speed_rpm *= k;
+        }
+        r
+    }
+
+    /// Text: the curves at the first and last speed, then the critical speeds; speeds in
+    /// the unit the range was written in ([`CampbellResult::speed_unit`]).
     pub fn render(&self) -> String {
+        let unit = self.speed_unit.symbol();
+        let shown = self.in_shown_unit();
+        let this = &shown;
         let (a, b) = (
-            self.speeds_rpm[0],
-            self.speeds_rpm[self.speeds_rpm.len() - 1],
+            this.speeds_rpm[0],
+            this.speeds_rpm[this.speeds_rpm.len() - 1],
         );
         let mut s = format!(
-            "campbell {} .. {} rpm, {} speeds\n",
+            "campbell {} .. {} {unit}, {} speeds\n",
             number(a),
             number(b),
-            self.speeds_rpm.len()
+            this.speeds_rpm.len()
         );
         s.push_str(&format!(
             "{:>5}  {:<8}  {:>12}  {:>12}\n",
@@ -447,9 +525,9 @@ impl CampbellResult {
             ));
         }
         s.push_str("critical speeds\n");
-        for c in &self.critical_speeds {
+        for c in &this.critical_speeds {
             s.push_str(&format!(
-                "  {:>12} rpm  {:>12} Hz  curve {:>3} ({})  {}\n",
+                "  {:>12} {unit}  {:>12} Hz  curve {:>3} ({})  {}\n",
                 number(c.speed_rpm),
                 number(c.frequency_hz),
                 c.curve,
@@ -457,9 +535,9 @@ impl CampbellResult {
                 c.order
             ));
         }
-        for e in &self.events {
+        for e in &this.events {
             s.push_str(&format!(
-                "  {} of curves {} and {} near {} rpm, {} Hz\n",
+                "  {} of curves {} and {} near {} {unit}, {} Hz\n",
                 e.kind,
                 e.curves[0],
                 e.curves[1],
@@ -470,66 +548,28 @@ impl CampbellResult {
         s
     }
 
-    /// SVG Campbell plot: curves coloured by whirl (blue forward, red backward, grey for
-    /// modes without whirl), every excitation order as its own thin line clipped to the plot,
-    /// the critical speeds as dots in the colour of their order, unstable points (negative
-    /// damping ratio) as crosses, the reference body named on the speed axis. The legend sits
-    /// right of the frame and names every order in its own colour (labels at the line ends
-    /// overlap where several orders leave the top of the plot close together); orders past
-    /// what the legend has room for are drawn and counted in its last row.
-    pub fn to_svg(&self) -> Result<String, String> {
-        use crate::plot::{self, px, Figure, Glyph, S};
-        use plotters::prelude::*;
-        let finite = |v: &&f64| v.is_finite();
-        let x0 = self
-            .speeds_rpm
-            .iter()
-            .filter(finite)
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
-        let x1 = self
-            .speeds_rpm
-            .iter()
-            .filter(finite)
-            .cloned()
-            .fold(f64::NEG_INFINITY, f64::max);
-        let (x0, x1) = if x0 <= x1 { (x0, x1) } else { (0.0, 1.0) };
-        let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
-        let ymax = self
-            .curves
-            .iter()
-            .flat_map(|c| c.frequency_hz.iter())
-            .filter(finite)
-            .cloned()
-            .fold(1.0, f64::max)
-            * 1.1;
-        let x_label = match &self.reference {
-            Some(r) => format!("speed of {r} (rpm)"),
-            None => "reference speed (rpm)".to_string(),
-        };
-        let whirl_color = |w: Whirl| match w {
-            Whirl::Forward => BLUE,
-            Whirl::Backward => RED,
-            Whirl::None => RGBColor(60, 60, 60),
-        };
-        let whirl_text = |w: Whirl| match w {
-            Whirl::Forward => "forward whirl",
-            Whirl::Backward => "backward whirl",
-            Whirl::None => "no whirl (torsion, axial)",
-        };
-        let magenta = RGBColor(200, 0, 200);
-        let unstable: Vec<(f64, f64)> = self
-            .curves
+    /// The points of the curves where the mode is unstable: damping ratio below
+    /// [`UNSTABLE_ZETA`] (an undamped model's modes have damping ratios of round-off size,
+    /// either sign, and are not unstable).
+    fn unstable_points(&self) -> Vec<(f64, f64)> {
+        self.curves
             .iter()
             .flat_map(|c| {
                 self.speeds_rpm
                     .iter()
                     .zip(&c.frequency_hz)
                     .zip(&c.damping_ratio)
-                    .filter(|(_, &z)| z < 0.0)
+                    .filter(|(_, &z)| z < UNSTABLE_ZETA)
                     .map(|((&s, &f), _)| (s, f))
             })
-            .collect();
+            .collect()
+    }
+
+    /// The legend right of the frame: whirl colours, unstable and critical markers, then
+    /// every order in its own colour (those past the rows the figure has room for counted in
+    /// the last row).
+    fn legend_entries(&self, unstable: bool) -> Vec<(String, plot::Glyph, RGBColor)> {
+        use plot::{Glyph, S};
         let mut entries: Vec<(String, Glyph, RGBColor)> = Vec::new();
         for w in [Whirl::Forward, Whirl::Backward, Whirl::None] {
             if self.curves.iter().any(|c| c.whirl == w) {
@@ -537,8 +577,8 @@ impl CampbellResult {
                 entries.push((whirl_text(w).into(), Glyph::Line(st), BLACK));
             }
         }
-        if !unstable.is_empty() {
-            let st = ShapeStyle::from(&magenta).stroke_width(2 * S);
+        if unstable {
+            let st = ShapeStyle::from(&MAGENTA).stroke_width(2 * S);
             entries.push((
                 "unstable (damping ratio < 0)".into(),
                 Glyph::Cross(st),
@@ -573,13 +613,57 @@ impl CampbellResult {
                 BLACK,
             ));
         }
+        entries
+    }
+
+    /// SVG Campbell plot: curves coloured by whirl (blue forward, red backward, grey for
+    /// modes without whirl), every excitation order as its own thin line clipped to the plot
+    /// and labelled at its end (`1x mesh`, `2x mesh`, `1x shaft`; a label that would overlap
+    /// one already placed is left to the legend), the critical speeds as dots in the colour
+    /// of their order, unstable points as crosses, the reference body and the speed unit
+    /// named on the speed axis, the model's title under the figure. The legend sits right of
+    /// the frame and names every order in its own colour.
+    pub fn to_svg(&self) -> Result<String, String> {
+        use crate::plot::{self, px, Figure, S};
+        let this = self.in_shown_unit();
+        let finite = |v: &&f64| v.is_finite();
+        let x0 = this
+            .speeds_rpm
+            .iter()
+            .filter(finite)
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        let x1 = this
+            .speeds_rpm
+            .iter()
+            .filter(finite)
+            .cloned()
+            .fold(f64::NEG_INFINITY, f64::max);
+        let (x0, x1) = if x0 <= x1 { (x0, x1) } else { (0.0, 1.0) };
+        let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
+        let ymax = this
+            .curves
+            .iter()
+            .flat_map(|c| c.frequency_hz.iter())
+            .filter(finite)
+            .cloned()
+            .fold(1.0, f64::max)
+            * 1.1;
+        let unit = self.speed_unit.symbol();
+        let x_label = match &this.reference {
+            Some(r) => format!("speed of {r} ({unit})"),
+            None => format!("reference speed ({unit})"),
+        };
+        let unstable = this.unstable_points();
+        let entries = this.legend_entries(!unstable.is_empty());
         let legend_w =
             plot::outside_legend_size(entries.iter().map(|e| e.0.as_str())).0 / S as i32 + 24;
         let fig = Figure {
             width: 700 + legend_w as u32,
             height: 600,
             ..Figure::new("Campbell diagram", &x_label, "frequency (Hz)")
-        };
+        }
+        .of_model(this.title.as_deref());
         let mut svg = String::new();
         let e = |e: crate::post::PostError| e.to_string();
         {
@@ -594,7 +678,7 @@ impl CampbellResult {
                     BLACK.stroke_width(S),
                 )))
                 .map_err(err)?;
-            for (i, o) in self.orders.iter().enumerate() {
+            for (i, o) in this.orders.iter().enumerate() {
                 let c = order_color(i);
                 for (a, b) in order_segments(o.hz_per_rpm, (x0, x1), ymax) {
                     chart
@@ -605,8 +689,8 @@ impl CampbellResult {
                         .map_err(err)?;
                 }
             }
-            for c in &self.curves {
-                let pts: Vec<(f64, f64)> = self
+            for c in &this.curves {
+                let pts: Vec<(f64, f64)> = this
                     .speeds_rpm
                     .iter()
                     .cloned()
@@ -625,15 +709,15 @@ impl CampbellResult {
                     .draw_series(
                         unstable
                             .into_iter()
-                            .map(|p| Cross::new(p, px(5), magenta.stroke_width(2 * S))),
+                            .map(|p| Cross::new(p, px(5), MAGENTA.stroke_width(2 * S))),
                     )
                     .map_err(err)?;
             }
-            for (i, o) in self.orders.iter().enumerate() {
+            for (i, o) in this.orders.iter().enumerate() {
                 let c = order_color(i);
                 chart
                     .draw_series(
-                        self.critical_speeds
+                        this.critical_speeds
                             .iter()
                             .filter(|cs| cs.order == o.order && cs.frequency_hz <= ymax)
                             .map(|cs| {
@@ -642,6 +726,7 @@ impl CampbellResult {
                     )
                     .map_err(err)?;
             }
+            this.label_order_ends(&root, &chart, (x0, x1), ymax)?;
             let (xs, ys) = chart.plotting_area().get_pixel_range();
             plot::outside_legend_coloured(&root, (xs.end + px(12), ys.start), &entries)
                 .map_err(e)?;
@@ -649,6 +734,101 @@ impl CampbellResult {
         }
         Ok(plot::finish(svg, &fig))
     }
+
+    /// A short label at the end of every order line inside the frame, in the order's
+    /// colour: below the top edge where the line leaves through it, above the line at the
+    /// right edge otherwise. Labels that would overlap one already placed are skipped (the
+    /// legend names every order).
+    fn label_order_ends(
+        &self,
+        root: &plot::Area<'_>,
+        chart: &plot::LinearChart<'_, '_>,
+        x: (f64, f64),
+        ymax: f64,
+    ) -> Result<(), String> {
+        use plot::px;
+        use plotters::style::text_anchor::{HPos, Pos, VPos};
+        let short = short_order_labels(&self.orders);
+        let mut placed: Vec<[i32; 4]> = Vec::new();
+        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        for (i, o) in self.orders.iter().enumerate() {
+            let Some(&(_, b)) = order_segments(o.hz_per_rpm, x, ymax).first() else {
+                continue;
+            };
+            let (bx, by) = chart.backend_coord(&(b, o.hz_per_rpm * b.abs()));
+            let at_top = by <= ys.start + px(2);
+            let w = px(7) * short[i].chars().count() as i32 + px(4);
+            let h = px(15);
+            // Box (left, top, right, bottom) in drawing units, and the text's anchor.
+            let (bx0, by0, anchor) = if at_top {
+                (bx - px(4) - w, ys.start + px(4), Pos::new(HPos::Left, VPos::Top))
+            } else {
+                (xs.end - px(4) - w, by - px(4) - h, Pos::new(HPos::Left, VPos::Top))
+            };
+            let bx0 = bx0.max(xs.start + px(2));
+            let rect = [bx0, by0, bx0 + w, by0 + h];
+            let overlaps = |r: &[i32; 4]| {
+                rect[0] < r[2] && r[0] < rect[2] && rect[1] < r[3] && r[1] < rect[3]
+            };
+            if placed.iter().any(overlaps) {
+                continue;
+            }
+            placed.push(rect);
+            let colour = order_color(i);
+            let style = TextStyle::from((plot::FONT, plot::TICK_SIZE).into_font())
+                .color(&colour)
+                .pos(anchor);
+            root.draw(&Text::new(short[i].clone(), (bx0 + px(2), by0), style))
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+}
+
+/// Damping ratios below this mark an unstable mode in the plot: the eigensolver's round-off
+/// on an undamped model gives damping ratios of 1e-12 either side of zero.
+const UNSTABLE_ZETA: f64 = -1e-6;
+
+const MAGENTA: RGBColor = RGBColor(200, 0, 200);
+
+fn whirl_color(w: Whirl) -> RGBColor {
+    match w {
+        Whirl::Forward => BLUE,
+        Whirl::Backward => RED,
+        Whirl::None => RGBColor(60, 60, 60),
+    }
+}
+
+fn whirl_text(w: Whirl) -> &'static str {
+    match w {
+        Whirl::Forward => "forward whirl",
+        Whirl::Backward => "backward whirl",
+        Whirl::None => "no whirl (torsion, axial)",
+    }
+}
+
+/// The labels at the order lines' ends: `1x mesh`, `2x mesh`, `1x shaft` (the order's
+/// first two words), with the first item named where two orders would read the same
+/// (`1x shaft lower_shaft`).
+fn short_order_labels(orders: &[ExcitationOrder]) -> Vec<String> {
+    let two = |o: &ExcitationOrder| o.order.split(' ').take(2).collect::<Vec<_>>().join(" ");
+    orders
+        .iter()
+        .map(|o| {
+            let short = two(o);
+            if orders.iter().filter(|p| two(p) == short).count() > 1 {
+                let item = o
+                    .order
+                    .split(' ')
+                    .nth(2)
+                    .and_then(|w| w.split('+').next())
+                    .unwrap_or("");
+                format!("{short} {item}")
+            } else {
+                short
+            }
+        })
+        .collect()
 }
 
 /// The visible parts of the order line `f = hz_per_rpm |speed|` over the speed range `x`

@@ -4,6 +4,7 @@
 
 pub mod campbell;
 pub mod modes;
+pub mod reactions;
 pub mod static_;
 
 use std::collections::BTreeMap;

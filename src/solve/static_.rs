@@ -29,7 +29,6 @@ use serde::Serialize;
 use super::{describe, kinetic_shares, moving_nodes, undamped_of, SolveError};
 use crate::assemble::System;
 use crate::diagnostics::{codes, Diagnostic};
-use crate::lower::DOF_NAMES;
 use crate::render::number;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -70,6 +69,8 @@ pub struct StaticResult {
     pub method: String,
     /// Passes of the contact-state iteration.
     pub iterations: usize,
+    /// Force and moment of every bearing on its node (global frame).
+    pub bearing_reactions: Vec<super::reactions::BearingReaction>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -224,6 +225,7 @@ pub fn static_solve(sys: &System) -> Result<StaticResult, SolveError> {
         rigid_body_modes: rigid,
         method: "K q = f; free rigid-body motions removed by the mass-orthogonal constraint Phi^T M q = 0 (solve of K + a M Phi Phi^T M); contact states iterated for backlash".into(),
         iterations,
+        bearing_reactions: super::reactions::bearing_reactions(sys, &q),
     })
 }
 
@@ -368,16 +370,51 @@ impl StaticResult {
                 number(m.load_share)
             ));
         }
-        s.push_str("node deflections (node frame)\n");
-        for n in &self.nodes {
-            let v: Vec<String> = n
-                .translation_m
+        s.push_str(&format!(
+            "node deflections (node frame)\n  {:<16} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11}\n",
+            "node", "x um", "y um", "z um", "rx mrad", "ry mrad", "rz mrad"
+        ));
+        // Round-off (1e-20 m beside 1e-5 m) reads as 0: below 1e-9 of the largest
+        // translation or rotation.
+        let largest = |f: fn(&NodeDeflection) -> &[f64; 3]| {
+            self.nodes
                 .iter()
-                .chain(&n.rotation_rad)
-                .zip(DOF_NAMES)
-                .map(|(v, d)| format!("{d}={}", number(*v)))
-                .collect();
-            s.push_str(&format!("  {:<16} {}\n", n.node, v.join(" ")));
+                .flat_map(|n| f(n).iter())
+                .fold(0.0f64, |a, v| a.max(v.abs()))
+        };
+        let (tmax, rmax) = (largest(|n| &n.translation_m), largest(|n| &n.rotation_rad));
+        let shown = |v: f64, max: f64, scale: f64| {
+            if v.abs() <= 1e-9 * max {
+                "0".to_string()
+            } else {
+                number(v * scale)
+            }
+        };
+        for n in &self.nodes {
+            let t = n.translation_m.iter().map(|v| shown(*v, tmax, 1e6));
+            let r = n.rotation_rad.iter().map(|v| shown(*v, rmax, 1e3));
+            let cols: Vec<String> = t.chain(r).map(|v| format!("{v:>11}")).collect();
+            s.push_str(&format!("  {:<16} {}\n", n.node, cols.join(" ")));
+        }
+        if !self.bearing_reactions.is_empty() {
+            s.push_str(&format!(
+                "bearing reactions (on the node, global frame)\n  {:<20} {:<16} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11}\n",
+                "bearing", "node", "Fx N", "Fy N", "Fz N", "Mx N*m", "My N*m", "Mz N*m"
+            ));
+            let fmax = self
+                .bearing_reactions
+                .iter()
+                .flat_map(|b| b.force_n.iter().chain(&b.moment_n_m))
+                .fold(0.0f64, |a, v| a.max(v.abs()));
+            for b in &self.bearing_reactions {
+                let cols: Vec<String> = b
+                    .force_n
+                    .iter()
+                    .chain(&b.moment_n_m)
+                    .map(|v| format!("{:>11}", shown(*v, fmax, 1.0)))
+                    .collect();
+                s.push_str(&format!("  {:<20} {:<16} {}\n", b.bearing, b.node, cols.join(" ")));
+            }
         }
         s
     }
