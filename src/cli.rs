@@ -1,16 +1,19 @@
 //! The `gear` command line: a thin layer over the library. Exit codes: 0 success,
 //! 1 the model has errors (diagnostics printed), 2 usage or I/O error.
 
-use clap::{Parser, Subcommand, ValueEnum};
 use crate::diagnostics::{self, Diagnostic, IntoDiagnostics, Severity, SourceFile};
 use std::io::{IsTerminal, Read, Write};
 use std::process::ExitCode;
+
+use crate::help as examples;
+use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
 
 #[derive(Parser)]
 #[command(
     name = "gear",
     version,
-    about = "Compiler and solvers for gear-transmission dynamics"
+    about = "Compiler and solvers for gear-transmission dynamics",
+    after_help = examples::TOP
 )]
 struct Cli {
     #[command(subcommand)]
@@ -43,76 +46,111 @@ enum Deny {
     Warnings,
 }
 
+/// How the figures are written.
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum FigureFormat {
+    Svg,
+    Png,
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Parse and check model files.
+    /// Parse and check model files: diagnostics with the source lines, codes and hints.
+    #[command(after_help = examples::CHECK)]
     Check {
+        /// Model files to check (`-` reads standard input).
         files: Vec<String>,
-        /// Diagnostic output format.
+        /// Diagnostic output format: `text` (codespan, on stderr) or `json` (one object per
+        /// diagnostic); with --explain, `json` prints the explanation as one JSON document.
         #[arg(long, value_enum, default_value = "text")]
         format: DiagFormat,
-        /// Treat warnings as errors.
+        /// Treat warnings as errors (exit 1 on any warning).
         #[arg(long, value_enum)]
         deny: Option<Deny>,
-        /// Print what the model contains and how derived values were obtained.
+        /// Print what the model contains and every derived value with how it was obtained
+        /// (masses, inertias, radii, speeds; per mesh k_mean, eps_alpha, eps_beta, damping
+        /// and m_e, phase, friction switch, hands).
         #[arg(long)]
         explain: bool,
-        /// Override a parameter: `--set backlash=0.08mm`.
+        /// Override a parameter, value with its unit as in the language:
+        /// `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
-    /// Rewrite files in canonical form (`-` reads stdin, writes stdout).
+    /// Rewrite files in canonical form, comments kept (`-` reads stdin, writes stdout).
+    #[command(after_help = examples::FMT)]
     Fmt {
+        /// Model files to format in place (`-`: standard input to standard output).
         files: Vec<String>,
         /// Exit 1 if a file would change, without writing.
         #[arg(long)]
         check: bool,
     },
     /// The compiled system: DOF map, elements, loads, matrices.
+    #[command(after_help = examples::BUILD)]
     Build {
+        /// The model file.
         file: String,
         /// What to print: a summary, JSON, the element graph (Graphviz dot), or Matrix Market files.
         #[arg(long, value_enum, default_value = "summary")]
         emit: Emit,
-        /// Directory for `--emit mtx` (M.mtx, C.mtx, G.mtx, K.mtx, dofs.csv).
+        /// Directory for `--emit mtx` (M.mtx, C.mtx, G.mtx, K.mtx, dofs.csv); default the
+        /// current directory.
         #[arg(long, default_value = ".")]
         out: String,
-        /// Reference speed for the gyroscopic terms, e.g. `3000rpm`.
+        /// Reference speed for the gyroscopic terms, with its unit: `3000rpm`, `50Hz`
+        /// (default the model's speed).
         #[arg(long, allow_hyphen_values = true)]
         speed: Option<String>,
+        /// Override a parameter: `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
-    /// Static deflection under the mean loads; mean force, flank and load share of every mesh.
+    /// Static deflection under the mean loads: mean force, flank and load share of every
+    /// mesh, node deflections (um, mrad), bearing reactions (N, N*m).
+    #[command(after_help = examples::STATIC)]
     Static {
+        /// The model file.
         file: String,
+        /// Print one JSON document (SI units in the key names) instead of text.
         #[arg(long)]
         json: bool,
+        /// Override a parameter: `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
-    /// Natural frequencies, damping ratios, whirl and mode descriptions.
+    /// Natural frequencies (Hz), damping ratios, whirl and mode descriptions.
+    #[command(after_help = examples::MODES)]
     Modes {
+        /// The model file.
         file: String,
-        /// Reference speed, e.g. `8000rpm` (the model's when omitted).
+        /// Reference speed with its unit, e.g. `8000rpm` (default the modes block's, else
+        /// the model's speed).
         #[arg(long, allow_hyphen_values = true)]
         speed: Option<String>,
-        /// Number of flexible modes (at least 1).
+        /// Number of flexible modes, at least 1 (default all; rigid-body modes are always listed).
         #[arg(long)]
         count: Option<usize>,
         /// Undamped frequencies from the symmetric problem (no damping, no gyroscopy).
         #[arg(long)]
         undamped: bool,
+        /// Print one JSON document instead of text.
         #[arg(long)]
         json: bool,
+        /// Override a parameter: `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
     /// Frequencies tracked over speed; critical speeds for shaft and mesh orders.
+    #[command(after_help = examples::CAMPBELL)]
     Campbell {
+        /// The model file.
         file: String,
+        /// First speed of the reference body, with its unit (`0rpm`, `0Hz`, `0rad/s`); the
+        /// text and the plot show speeds in this unit (the JSON and CSV stay in rpm).
         #[arg(long, allow_hyphen_values = true)]
         from: String,
+        /// Last speed, with its unit (`10000rpm`).
         #[arg(long, allow_hyphen_values = true)]
         to: String,
         /// Number of speeds, both ends included (default 51).
@@ -124,21 +162,30 @@ enum Command {
         /// Mesh-frequency harmonics counted as excitation orders (1 to 1000; default 3).
         #[arg(long)]
         harmonics: Option<usize>,
-        /// Write the Campbell diagram as SVG.
+        /// Write the Campbell diagram to this file (SVG; PNG when the name ends in `.png`
+        /// or with `--format png`).
         #[arg(long)]
         plot: Option<String>,
-        /// Write the tracked frequencies as CSV.
+        /// Format of the --plot figure: `svg` (default) or `png` (rasterised, 2x size).
+        #[arg(long, value_enum)]
+        format: Option<FigureFormat>,
+        /// Write the tracked frequencies as CSV (speed_rpm, one column per curve in Hz).
         #[arg(long)]
         csv: Option<String>,
+        /// Print one JSON document instead of text.
         #[arg(long)]
         json: bool,
+        /// Override a parameter: `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
     /// Time response: DTE and mesh force of every mesh, from the static equilibrium.
+    #[command(after_help = examples::SIMULATE)]
     Simulate {
+        /// The model file.
         file: String,
-        /// Reference speed, e.g. `3000rpm` (the simulate block's, else the model's, when omitted).
+        /// Reference speed with its unit, e.g. `3000rpm` (default the simulate block's,
+        /// else the model's speed).
         #[arg(long, allow_hyphen_values = true)]
         speed: Option<String>,
         /// Time integrator: newmark, rk4 or rk45 (default newmark). Flags not given take
@@ -151,116 +198,171 @@ enum Command {
         /// Time steps per mesh cycle (at least 4; default 100).
         #[arg(long = "points-per-cycle")]
         points_per_cycle: Option<usize>,
-        /// Last cycles the statistics are taken over (1 to --cycles; default 50).
+        /// Last mesh cycles the statistics are taken over (1 to --cycles; default 50).
         #[arg(long)]
         keep: Option<usize>,
-        /// Cycles discarded before the kept ones (then --cycles is --discard + --keep), or
+        /// Mesh cycles discarded before the kept ones (then --cycles is --discard + --keep), or
         /// `auto`: enough for the slowest lightly damped mode of the linearised system to
-        /// decay to 1e-6 of its start, ln(1e6) / (zeta omega_n) seconds.
+        /// decay to 1e-6 of its start, ln(1e6) / (zeta omega_n) seconds (default: --cycles
+        /// minus --keep).
         #[arg(long, conflicts_with = "cycles", value_parser = crate::analysis::Discard::parse)]
         discard: Option<crate::analysis::Discard>,
         /// Start at rest instead of the static equilibrium.
         #[arg(long)]
         from_rest: bool,
-        /// Relative tolerance of rk45 (at least 1e-12, less than 1; default 1e-6).
+        /// Relative tolerance of rk45, a plain number (at least 1e-12, less than 1; default 1e-6).
         #[arg(long, value_parser = tolerance_arg)]
         tolerance: Option<f64>,
         /// Single-mesh models: time in units of 1/omega_n (omega_n = sqrt(k_m/m_e)) and DTE
         /// in units of the half backlash in the summary, CSV and plots (papers 001, 004).
         #[arg(long)]
         dimensionless: bool,
-        /// Directory for CSV and SVG plots.
+        /// Directory for the CSV time history, summary.json and the SVG figures (DTE in um,
+        /// time in ms).
         #[arg(long)]
         out: Option<String>,
+        /// Figures in --out as `svg` (default) or also as `png` (a PNG beside every SVG).
+        #[arg(long, value_enum)]
+        format: Option<FigureFormat>,
+        /// Print one JSON document instead of text.
         #[arg(long)]
         json: bool,
+        /// Override a parameter: `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
     /// Continuation sweep over the speed, the frequency ratio or a param: RMS/peak DTE
     /// per mesh, Poincare samples, motion class, jumps.
+    #[command(after_help = examples::SWEEP)]
     Sweep {
+        /// The model file.
         file: String,
-        /// `speed`, `frequency_ratio` or the name of a `param` (the model's sweep block's when omitted).
+        /// `speed`, `frequency_ratio` or the name of a `param` (default the model's sweep
+        /// block's, else `speed`).
         #[arg(long)]
         param: Option<String>,
-        /// Start value with its unit, e.g. `500rpm`, `0.05mm`, `0.1`. The range is
-        /// a set of values: `up` runs from its smaller end to its larger, `down` back;
-        /// without `--direction`, a range written from high to low runs down.
+        /// Start value with its unit, e.g. `500rpm`, `0.05mm`, `0.1`; the text shows the
+        /// values in this unit. The range is a set of values: `up` runs from its smaller
+        /// end to its larger, `down` back; without `--direction`, a range written from
+        /// high to low runs down.
         #[arg(long, allow_hyphen_values = true)]
         from: Option<String>,
+        /// End value with its unit, e.g. `4000rpm`, `0.2mm`, `2.5`.
         #[arg(long, allow_hyphen_values = true)]
         to: Option<String>,
-        /// Number of values, both ends included.
+        /// Number of values, both ends included (default 51).
         #[arg(long)]
         steps: Option<usize>,
+        /// `up`, `down` or `both` (both: two runs, one per core; default from the range's order).
         #[arg(long, value_enum)]
         direction: Option<DirectionArg>,
-        /// Mesh cycles integrated per step.
+        /// Mesh cycles integrated per step (default 200).
         #[arg(long)]
         cycles: Option<usize>,
-        /// Cycles discarded as transient per step (the rest are kept), or `auto`: enough
-        /// for the slowest lightly damped mode of the linearised system to decay to 1e-6
-        /// of its start, ln(1e6) / (zeta omega_n) seconds, over the whole sweep; --cycles
-        /// then grows to keep the kept cycles (a quarter of --cycles, or the block's
-        /// keep).
+        /// Mesh cycles discarded as transient per step (default three quarters of --cycles;
+        /// the rest are kept), or `auto`: enough for the slowest lightly damped mode of the
+        /// linearised system to decay to 1e-6 of its start, ln(1e6) / (zeta omega_n)
+        /// seconds, over the whole sweep; --cycles then grows to keep the kept cycles.
         #[arg(long, value_parser = crate::analysis::Discard::parse)]
         discard: Option<crate::analysis::Discard>,
+        /// Time steps per mesh cycle (at least 4; default 100).
         #[arg(long = "points-per-cycle")]
         points_per_cycle: Option<usize>,
-        /// Time integrator: newmark, rk4 or rk45.
+        /// Time integrator: newmark, rk4 or rk45 (default newmark).
         #[arg(long, value_parser = integrator_arg)]
         integrator: Option<crate::analysis::Integrator>,
-        /// Relative tolerance of rk45 (at least 1e-12, less than 1).
+        /// Relative tolerance of rk45, a plain number (at least 1e-12, less than 1; default 1e-6).
         #[arg(long, value_parser = tolerance_arg)]
         tolerance: Option<f64>,
-        /// Start every step from the static equilibrium.
+        /// Start every step from the static equilibrium (steps then run on every core).
         #[arg(long)]
         no_continuation: bool,
         /// Dominant spectral lines per step and mesh in the JSON.
         #[arg(long)]
         spectrum: bool,
         /// Largest Lyapunov exponent per step (Benettin, twin trajectory), used in the
-        /// motion class.
+        /// motion class; about twice the run time.
         #[arg(long)]
         lyapunov: bool,
         /// DTE divided by the half backlash of the only mesh; keys without unit
         /// (`rms_dte`, `poincare_dte`).
         #[arg(long)]
         dimensionless: bool,
-        /// Parameter values (output units) whose time history, phase portrait, Poincare map
-        /// and spectrum are plotted: `--detail 3000,3500`.
+        /// Parameter values (in the output unit: rpm, SI, or plain) whose time history,
+        /// phase portrait, Poincare map and spectrum are plotted: `--detail 3000,3500`.
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         detail: Vec<f64>,
         /// Directory for CSV (written step by step), JSON and SVG plots.
         #[arg(long)]
         out: Option<String>,
-        /// Continue an interrupted sweep from the CSV in `--out`.
+        /// Figures in --out as `svg` (default) or also as `png` (a PNG beside every SVG).
+        #[arg(long, value_enum)]
+        format: Option<FigureFormat>,
+        /// Continue an interrupted sweep from the files in --out.
         #[arg(long)]
         resume: bool,
+        /// Print one JSON document instead of text.
         #[arg(long)]
         json: bool,
+        /// Override a parameter: `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
-    /// Every `analysis` block of the file.
+    /// Every `analysis` block of the file, in order.
+    #[command(after_help = examples::RUN)]
     Run {
+        /// The model file.
         file: String,
-        /// Directory with one subdirectory per analysis.
+        /// Directory with one subdirectory per analysis (CSV, JSON, SVG).
         #[arg(long)]
         out: Option<String>,
+        /// Figures in --out as `svg` (default) or also as `png` (a PNG beside every SVG).
+        #[arg(long, value_enum)]
+        format: Option<FigureFormat>,
+        /// Print one JSON document with every analysis instead of text.
         #[arg(long)]
         json: bool,
+        /// Override a parameter: `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
-    /// Semantic difference of two models.
+    /// Semantic difference of two models: items added, removed, values changed with units.
+    #[command(after_help = examples::DIFF)]
     Diff {
+        /// The model before.
         old: String,
+        /// The model after.
         new: String,
+        /// Print one JSON document instead of text.
         #[arg(long)]
         json: bool,
     },
+    /// A stable, reviewable text of the compiled system; `--check` compares it with a
+    /// stored one (exit 1 with a line diff when it changed).
+    #[command(after_help = examples::SNAPSHOT)]
+    Snapshot {
+        /// The model file.
+        file: String,
+        /// The stored snapshot to compare with: exit 0 when unchanged, 1 with a unified
+        /// diff when the compiled system changed, 2 when it cannot be read.
+        #[arg(long, value_name = "SNAP")]
+        check: Option<String>,
+        /// With --check: write the fresh snapshot to SNAP (created when missing), exit 0.
+        #[arg(long, requires = "check")]
+        update: bool,
+        /// Override a parameter: `--set backlash=0.08mm` (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+    },
+    /// Shell completions on standard output.
+    #[command(after_help = examples::COMPLETIONS)]
+    Completions {
+        /// The shell: bash, zsh, fish, powershell or elvish.
+        shell: clap_complete::Shell,
+    },
+    /// The manual page (roff) on standard output.
+    #[command(after_help = examples::MAN)]
+    Man,
 }
 
 /// Run the `gear` command line on the process arguments; the exit code follows DESIGN.md
@@ -302,6 +404,7 @@ pub fn main() -> ExitCode {
             dimensionless,
             detail,
             out,
+            format,
             resume,
             json,
             set,
@@ -329,14 +432,37 @@ pub fn main() -> ExitCode {
                 dimensionless,
             };
             let range = [from, to];
-            sweep_cmd(&file, flags, &range, out.as_deref(), resume, json, &set)
+            let code = sweep_cmd(&file, flags, &range, out.as_deref(), resume, json, &set);
+            png_figures(code, out.as_deref(), format)
         }
         Command::Run {
             file,
             out,
+            format,
             json,
             set,
-        } => run_all(&file, out.as_deref(), json, &set),
+        } => {
+            let code = run_all(&file, out.as_deref(), json, &set);
+            png_figures(code, out.as_deref(), format)
+        }
+        Command::Snapshot {
+            file,
+            check,
+            update,
+            set,
+        } => snapshot(&file, check.as_deref(), update, &set),
+        Command::Completions { shell } => {
+            let mut out = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "gear", &mut out);
+            print_out(&String::from_utf8_lossy(&out))
+        }
+        Command::Man => {
+            let mut out = Vec::new();
+            match clap_mangen::Man::new(Cli::command()).render(&mut out) {
+                Ok(()) => print_out(&String::from_utf8_lossy(&out)),
+                Err(e) => usage_error(&format!("cannot write the manual page: {e}")),
+            }
+        }
         Command::Build {
             file,
             emit,
@@ -357,6 +483,7 @@ pub fn main() -> ExitCode {
             tolerance,
             dimensionless,
             out,
+            format,
             json,
             set,
         } => {
@@ -375,7 +502,8 @@ pub fn main() -> ExitCode {
                 from_rest,
                 dimensionless,
             };
-            simulate(&file, &flags, out.as_deref(), json, &set)
+            let code = simulate(&file, &flags, out.as_deref(), json, &set);
+            png_figures(code, out.as_deref(), format)
         }
         Command::Modes {
             file,
@@ -407,10 +535,12 @@ pub fn main() -> ExitCode {
             count,
             harmonics,
             plot,
+            format,
             csv,
             json,
             set,
         } => {
+            let from_text = from.clone();
             let (from, to) = match (speed_arg(Some(&from), "from"), speed_arg(Some(&to), "to")) {
                 (Ok(a), Ok(b)) => (a, b),
                 (Err(c), _) | (_, Err(c)) => return c,
@@ -425,6 +555,9 @@ pub fn main() -> ExitCode {
             let files = CampbellFiles {
                 plot: plot.as_deref(),
                 csv: csv.as_deref(),
+                png: format == Some(FigureFormat::Png)
+                    || plot.as_deref().is_some_and(|p| p.ends_with(".png")),
+                speed_unit: crate::solve::campbell::SpeedUnit::of_text(&from_text),
             };
             campbell(&file, &flags, &files, json, &set)
         }
@@ -823,6 +956,10 @@ fn modes(
 struct CampbellFiles<'a> {
     plot: Option<&'a str>,
     csv: Option<&'a str>,
+    /// The plot as PNG instead of SVG.
+    png: bool,
+    /// The unit the range was written in: the text and the plot show speeds in it.
+    speed_unit: crate::solve::campbell::SpeedUnit,
 }
 
 fn campbell(
@@ -844,14 +981,22 @@ fn campbell(
         Some(crate::analysis::Analysis::Campbell(s)) => s,
         _ => Default::default(),
     };
-    let r = match crate::run::campbell_analysis(&sys, &flags.over(&block)) {
+    let mut r = match crate::run::campbell_analysis(&sys, &flags.over(&block)) {
         Ok(r) => r,
         Err(e) => return analysis_error(path, e),
     };
+    r.speed_unit = files.speed_unit;
     if let Some(p) = files.plot {
-        match r.to_svg() {
-            Ok(svg) => {
-                if let Err(e) = crate::post::write_atomic(std::path::Path::new(p), svg.as_bytes()) {
+        let figure = r.to_svg().and_then(|svg| {
+            if files.png {
+                crate::plot::svg_to_png(&svg)
+            } else {
+                Ok(svg.into_bytes())
+            }
+        });
+        match figure {
+            Ok(bytes) => {
+                if let Err(e) = crate::post::write_atomic(std::path::Path::new(p), &bytes) {
                     eprintln!("error: cannot write `{p}`: {e}");
                     return ExitCode::from(2);
                 }
@@ -1045,9 +1190,62 @@ fn sweep_cmd(
         &bar,
     ) {
         Ok(r) if json => print_json(&r.to_json()),
-        Ok(r) => print_out(&r.render()),
+        Ok(mut r) => {
+            // The values in the unit `--from` was written in (`0.05mm`), as the user chose.
+            r.shown = range[0]
+                .as_deref()
+                .and_then(|t| crate::sweep::ShownUnit::of_text(t, &r.unit, dim));
+            print_out(&r.render())
+        }
         Err(e) => sweep_error(path, e, out.is_some()),
     }
+}
+
+/// `--format png`: a PNG beside every SVG figure the command wrote into `out`, once it
+/// succeeded; a failure to convert is an I/O error (exit 2).
+fn png_figures(code: ExitCode, out: Option<&str>, format: Option<FigureFormat>) -> ExitCode {
+    match (out, format) {
+        (Some(dir), Some(FigureFormat::Png)) if code == ExitCode::SUCCESS => {
+            match crate::plot::png_beside_svgs(std::path::Path::new(dir)) {
+                Ok(_) => code,
+                Err(e) => usage_error(&format!("cannot write the PNG figures in `{dir}`: {e}")),
+            }
+        }
+        _ => code,
+    }
+}
+
+/// `gear snapshot`: the snapshot on stdout, or its check against (and update of) `snap`.
+fn snapshot(path: &str, snap: Option<&str>, update: bool, set: &[String]) -> ExitCode {
+    let compiled = match compiled_once(path, set, false) {
+        Ok(c) => c,
+        Err(c) => return c,
+    };
+    let fresh = compiled.snapshot();
+    let Some(snap) = snap else {
+        return print_out(&fresh);
+    };
+    let stored = match std::fs::read_to_string(snap) {
+        Ok(t) => Some(t),
+        Err(e) if update && e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return usage_error(&format!("cannot read `{snap}`: {e}")),
+    };
+    let outcome = stored
+        .as_deref()
+        .map(|old| crate::snapshot::check(old, &fresh, snap));
+    if let Some(crate::snapshot::Check::Changed(diff)) = &outcome {
+        if let Err(c) = write_stdout(diff) {
+            return ExitCode::from(c);
+        }
+    }
+    let unchanged = outcome == Some(crate::snapshot::Check::Unchanged);
+    if update && !unchanged {
+        if let Err(e) = crate::post::write_atomic(std::path::Path::new(snap), fresh.as_bytes()) {
+            return usage_error(&format!("cannot write `{snap}`: {e}"));
+        }
+        return ExitCode::SUCCESS;
+    }
+    ExitCode::from(if unchanged { 0 } else { 1 })
 }
 
 /// The message and exit code of a sweep error (`files`: the sweep writes into --out).

@@ -66,6 +66,7 @@ pub mod elements;
 pub mod expand;
 pub mod fmt;
 pub mod gear_kind;
+pub(crate) mod help;
 pub mod limits;
 pub mod lower;
 pub mod model;

@@ -126,6 +126,14 @@ const RUNS: &[Run] = &[
             "{out}",
         ],
     },
+    Run {
+        name: "snapshot",
+        args: &["snapshot", "{model}"],
+    },
+    Run {
+        name: "check_explain_json",
+        args: &["check", "--explain", "--format", "json", "{model}"],
+    },
 ];
 
 fn root() -> &'static Path {

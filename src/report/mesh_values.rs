@@ -151,3 +151,55 @@ pub fn render(values: &[MeshValues]) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAIR: &str = "
+node a { }
+node b { }
+gear p { at = a  teeth = 20  module = 2 mm  face_width = 20 mm  mass = 0.5 kg  polar_inertia = 1e-4 kg*m^2 }
+gear w { at = b  teeth = 40  module = 2 mm  face_width = 20 mm  mass = 2 kg  polar_inertia = 1.6e-3 kg*m^2 }
+mesh m { pinion = p  gear = w  stiffness = 3e8 N/m  damping = ratio(zeta = 0.1) }
+model pair { dofs = torsional  reference = p  speed = 1000 rpm }
+";
+
+    /// The torsional spur pair against closed forms: `m_e = 1 / (r_b1^2/J_1 + r_b2^2/J_2)`
+    /// with base radii `r cos 20 deg`, `c = 2 zeta sqrt(k m_e)`, and the standard involute
+    /// contact ratio `eps_alpha = (sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) - a sin 20 deg)
+    /// / (pi m cos 20 deg)` with tip radii `r + m`.
+    #[test]
+    fn a_spur_pair_against_its_closed_forms() {
+        let c = match crate::pipeline::Compiled::from_source("p.gear", PAIR, &crate::Options::default()) {
+            Ok(c) => c,
+            Err(f) => panic!("{:?}", f.diagnostics),
+        };
+        let v = mesh_values(&c.model, &c.system.graph);
+        assert_eq!(v.len(), 1);
+        let v = &v[0];
+        let alpha = 20f64.to_radians();
+        let (r1, r2, m) = (0.020, 0.040, 0.002);
+        let (rb1, rb2) = (r1 * alpha.cos(), r2 * alpha.cos());
+        let m_e = 1.0 / (rb1 * rb1 / 1e-4 + rb2 * rb2 / 1.6e-3);
+        let me = v.effective_mass_kg.unwrap_or(f64::NAN);
+        assert!((me - m_e).abs() < 1e-12 * m_e, "{me} {m_e}");
+        let c_want = 2.0 * 0.1 * (3e8 * m_e).sqrt();
+        assert!((v.damping_n_s_per_m - c_want).abs() < 1e-9 * c_want);
+        assert_eq!(v.damping_zeta, Some(0.1));
+        let (ra1, ra2) = (r1 + m, r2 + m);
+        let eps = ((ra1 * ra1 - rb1 * rb1).sqrt() + (ra2 * ra2 - rb2 * rb2).sqrt()
+            - (r1 + r2) * alpha.sin())
+            / (std::f64::consts::PI * m * alpha.cos());
+        let got = v.eps_alpha.unwrap_or(f64::NAN);
+        assert!((got - eps).abs() < 1e-9, "eps_alpha {got}, closed form {eps}");
+        assert_eq!(v.eps_beta, Some(0.0));
+        assert!(v.phase_auto);
+        assert_eq!(v.phase_rad, Some(0.0), "no distribution angle: phase 0");
+        assert_eq!(v.friction_coefficient, None);
+        assert_eq!(v.hands, None, "spur teeth have no hand");
+        let text = render(&[v.clone()]);
+        assert!(text.contains("m_e = "), "{text}");
+        assert!(text.contains("eps_alpha = "), "{text}");
+    }
+}

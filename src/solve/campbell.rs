@@ -774,6 +774,12 @@ impl CampbellResult {
                 continue;
             }
             placed.push(rect);
+            // A light box under the label keeps it readable where it crosses a curve.
+            root.draw(&Rectangle::new(
+                [(rect[0], rect[1]), (rect[2], rect[3])],
+                WHITE.mix(0.8).filled(),
+            ))
+            .map_err(|e| e.to_string())?;
             let colour = order_color(i);
             let style = TextStyle::from((plot::FONT, plot::TICK_SIZE).into_font())
                 .color(&colour)

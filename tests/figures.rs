@@ -1,0 +1,266 @@
+//! Figures people put in reports (issue 14, part 5), read back from the files the commands
+//! write: the Campbell diagram's order lines stay inside the frame and are labelled at
+//! their ends (`1x mesh`, `2x mesh`, `1x shaft`), the legend names the whirl colours, tick
+//! labels on each axis differ, the model's title is under every figure, and `--format png`
+//! writes PNG files of twice the figure's size.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn gear(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gear"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("run gear")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gear_figures_{}_{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("scratch dir");
+    d
+}
+
+fn attr<'a>(el: &'a str, name: &str) -> Option<&'a str> {
+    let key = format!(" {name}=\"");
+    let at = el.find(&key)? + key.len();
+    el[at..].split('"').next()
+}
+
+fn num(el: &str, name: &str) -> f64 {
+    attr(el, name)
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+/// The elements `<tag .../>` or `<tag ...>text</tag>` of an SVG document, with their text.
+fn elements<'a>(svg: &'a str, tag: &str) -> Vec<(&'a str, &'a str)> {
+    let open = format!("<{tag} ");
+    let mut out = Vec::new();
+    let mut rest = svg;
+    while let Some(at) = rest.find(&open) {
+        rest = &rest[at..];
+        let end = rest.find('>').unwrap_or(rest.len());
+        let el = &rest[..end];
+        let text = if el.ends_with('/') {
+            ""
+        } else {
+            let close = format!("</{tag}>");
+            rest[end + 1..].split(close.as_str()).next().unwrap_or("")
+        };
+        out.push((el, text.trim()));
+        rest = &rest[end..];
+    }
+    out
+}
+
+fn points(el: &str) -> Vec<(f64, f64)> {
+    attr(el, "points")
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|xy| {
+            let (x, y) = xy.split_once(',')?;
+            Some((x.parse().ok()?, y.parse().ok()?))
+        })
+        .collect()
+}
+
+/// The Campbell diagram of `model` over `from..to` as SVG text.
+fn campbell_svg(model: &str, from: &str, to: &str, name: &str) -> String {
+    let dir = scratch(name);
+    let plot = dir.join("campbell.svg");
+    let o = gear(&[
+        "campbell",
+        model,
+        "--from",
+        from,
+        "--to",
+        to,
+        "--steps",
+        "11",
+        "--plot",
+        plot.to_str().unwrap_or(""),
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let svg = std::fs::read_to_string(&plot).expect("the plot");
+    let _ = std::fs::remove_dir_all(&dir);
+    svg
+}
+
+/// The plot frame: the black rectangle without fill.
+fn frame(svg: &str) -> (f64, f64, f64, f64) {
+    let el = elements(svg, "rect")
+        .into_iter()
+        .map(|(el, _)| el)
+        .find(|el| attr(el, "fill") == Some("none") && attr(el, "stroke") == Some("#000000"))
+        .expect("the plot rectangle");
+    (num(el, "x"), num(el, "y"), num(el, "width"), num(el, "height"))
+}
+
+/// Tick labels: the texts just left of the frame (y axis) and just below it (x axis).
+fn tick_labels(svg: &str, f: (f64, f64, f64, f64)) -> (Vec<String>, Vec<String>) {
+    let (fx, fy, fw, fh) = f;
+    let texts = elements(svg, "text");
+    let y: Vec<String> = texts
+        .iter()
+        .filter(|(el, t)| {
+            let (x, ty) = (num(el, "x"), num(el, "y"));
+            x < fx && x > fx - 60.0 * 3.0 && ty >= fy - 30.0 && ty <= fy + fh + 30.0 && !t.is_empty()
+                && t.parse::<f64>().is_ok()
+        })
+        .map(|(_, t)| t.to_string())
+        .collect();
+    let x: Vec<String> = texts
+        .iter()
+        .filter(|(el, t)| {
+            let (tx, ty) = (num(el, "x"), num(el, "y"));
+            ty > fy + fh && ty < fy + fh + 30.0 * 3.0 && tx >= fx - 30.0 && tx <= fx + fw + 60.0
+                && t.parse::<f64>().is_ok()
+        })
+        .map(|(_, t)| t.to_string())
+        .collect();
+    (x, y)
+}
+
+fn distinct(labels: &[String]) -> bool {
+    let mut v = labels.to_vec();
+    v.sort();
+    v.dedup();
+    v.len() == labels.len()
+}
+
+#[test]
+fn campbell_order_lines_are_clipped_labelled_and_the_legend_names_the_whirls() {
+    // The Kahraman pair (torsional): 1x shaft, 1x, 2x and 3x mesh orders; the ROSS rotor:
+    // forward and backward whirl and its one shaft order.
+    for (model, to, want) in [
+        (
+            "models/kahraman_spur.gear",
+            "6000rpm",
+            &["1x shaft", "1x mesh", "2x mesh", "3x mesh"][..],
+        ),
+        ("models/ross_rotor.gear", "10000rpm", &["1x shaft"][..]),
+    ] {
+        let svg = campbell_svg(model, "0rpm", to, "campbell");
+        let (fx, fy, fw, fh) = frame(&svg);
+        let inside = |(x, y): (f64, f64)| {
+            x >= fx - 1.0 && x <= fx + fw + 1.0 && y >= fy - 1.0 && y <= fy + fh + 1.0
+        };
+        let texts = elements(&svg, "text");
+        for label in want {
+            // The label at the line's end: inside the frame, in the colour of its order.
+            let (el, _) = texts
+                .iter()
+                .find(|(el, t)| *t == *label && inside((num(el, "x"), num(el, "y"))))
+                .unwrap_or_else(|| panic!("{model}: no label `{label}` inside the plot"));
+            let colour = attr(el, "fill").expect("label colour");
+            let lines: Vec<Vec<(f64, f64)>> = elements(&svg, "polyline")
+                .iter()
+                .filter(|(l, _)| attr(l, "stroke") == Some(colour))
+                .map(|(l, _)| points(l))
+                .filter(|p| p.iter().any(|q| q.0 < fx + fw))
+                .collect();
+            assert!(!lines.is_empty(), "{model}: no line in the colour of `{label}`");
+            for p in lines.iter().flatten() {
+                assert!(inside(*p), "{model}: `{label}` leaves the frame at {p:?}");
+            }
+        }
+        // The legend right of the frame names the whirl colours (or their absence).
+        let legend: Vec<&str> = texts
+            .iter()
+            .filter(|(el, _)| num(el, "x") > fx + fw)
+            .map(|(_, t)| *t)
+            .collect();
+        assert!(
+            legend.iter().any(|t| t.contains("whirl")),
+            "{model}: legend {legend:?}"
+        );
+        let (x, y) = tick_labels(&svg, (fx, fy, fw, fh));
+        assert!(x.len() >= 3 && y.len() >= 3, "{model}: ticks {x:?} {y:?}");
+        assert!(distinct(&x) && distinct(&y), "{model}: ticks {x:?} {y:?}");
+        assert!(svg.contains("model: "), "{model}: no model title");
+        assert!(svg.contains("speed of "), "{model}: the reference body is not named");
+    }
+}
+
+#[test]
+fn campbell_in_hz_shows_hz_on_the_speed_axis_and_in_the_text() {
+    let dir = scratch("hz");
+    let plot = dir.join("c.svg");
+    let o = gear(&[
+        "campbell",
+        "models/ross_rotor.gear",
+        "--from",
+        "0Hz",
+        "--to",
+        "150Hz",
+        "--steps",
+        "6",
+        "--plot",
+        plot.to_str().unwrap_or(""),
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let text = String::from_utf8_lossy(&o.stdout);
+    // 150 rev/s is 9000 rpm: the text says 150 Hz, not 9000 rpm.
+    assert!(text.starts_with("campbell 0 .. 150 Hz, 6 speeds"), "{text}");
+    let svg = std::fs::read_to_string(&plot).unwrap_or_default();
+    assert!(svg.contains("speed of disk1 (Hz)"), "x axis of {}", plot.display());
+    let json = gear(&[
+        "campbell", "models/ross_rotor.gear", "--from", "0Hz", "--to", "150Hz", "--steps", "6",
+        "--json",
+    ]);
+    let j: serde_json::Value = serde_json::from_slice(&json.stdout).expect("JSON");
+    assert_eq!(j["speeds_rpm"][5].as_f64(), Some(9000.0), "the JSON stays in rpm");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The width and height of a PNG file (its IHDR chunk).
+fn png_size(path: &Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap_or_default();
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is no PNG", path.display());
+    let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    (be(16), be(20))
+}
+
+#[test]
+fn format_png_writes_pngs_of_twice_the_figure_size() {
+    let dir = scratch("png");
+    let out = dir.join("sim");
+    let o = gear(&[
+        "simulate",
+        "models/kahraman_spur.gear",
+        "--cycles",
+        "30",
+        "--keep",
+        "10",
+        "--out",
+        out.to_str().unwrap_or(""),
+        "--format",
+        "png",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    for stem in ["dte", "spur_mesh_phase", "spur_mesh_spectrum"] {
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap_or_default();
+        let w: u32 = svg
+            .split("width=\"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0);
+        let (pw, _) = png_size(&out.join(format!("{stem}.png")));
+        assert_eq!(pw, 2 * w, "{stem}");
+        assert!(svg.contains("model: Kahraman"), "{stem}: no model title");
+        assert!(svg.contains("µm") || stem == "dte_spectrum" || stem.ends_with("spectrum"), "{stem}: DTE not in µm");
+    }
+    let plot = dir.join("campbell.png");
+    let c = gear(&[
+        "campbell", "models/ross_rotor.gear", "--from", "0rpm", "--to", "6000rpm", "--steps", "4",
+        "--plot", plot.to_str().unwrap_or(""),
+    ]);
+    assert!(c.status.success(), "{c:?}");
+    let (w, h) = png_size(&plot);
+    assert!(w > 1400 && h == 1200, "{w} x {h}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
