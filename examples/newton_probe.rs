@@ -5,8 +5,8 @@
 use gear::dynamics::{Newmark, NewmarkParams, Sampling, State};
 fn main() {
     let path = std::path::Path::new("models/split_torque_face_gear.gear");
-    let b = gear::pipeline::build_path(path, &gear::check::Options { overrides: vec![] }, None)
-        .expect("io");
+    let b =
+        gear::pipeline::build_path(path, &gear::Options { overrides: vec![] }, None).expect("io");
     let sys = b.system.expect("system");
     for rpm in [500.0, 4000.0, 5500.0, 9500.0, 14000.0] {
         let w = rpm * std::f64::consts::TAU / 60.0;

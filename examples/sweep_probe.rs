@@ -19,7 +19,7 @@ fn main() {
     let continuation = !args.iter().any(|a| a == "static");
     let down = args.iter().any(|a| a == "down");
     let path = std::path::Path::new("models/split_torque_face_gear.gear");
-    let b = gear::pipeline::build_path(path, &gear::check::Options { overrides: vec![] }, None)
+    let b = gear::pipeline::build_path(path, &gear::Options { overrides: vec![] }, None)
         .expect("the shipped model reads");
     let sys = b.system.expect("the shipped model assembles");
     // The model's `speed_sweep` block: 100-15000 rpm in 400 values, 500 cycles of which

@@ -1,8 +1,8 @@
 //! The `gear` command line: a thin layer over the library. Exit codes: 0 success,
 //! 1 the model has errors (diagnostics printed), 2 usage or I/O error.
 
-use clap::{Parser, Subcommand, ValueEnum};
 use crate::diagnostics::{self, Diagnostic, IntoDiagnostics, Severity, SourceFile};
+use clap::{Parser, Subcommand, ValueEnum};
 use std::io::{IsTerminal, Read, Write};
 use std::process::ExitCode;
 
@@ -624,7 +624,8 @@ fn fmt(files: &[String], check_only: bool) -> ExitCode {
             continue;
         }
         // Atomically, so an interrupted run leaves no partial file (and a symlink stays one).
-        if let Err(e) = crate::post::write_atomic(std::path::Path::new(path), formatted.as_bytes()) {
+        if let Err(e) = crate::post::write_atomic(std::path::Path::new(path), formatted.as_bytes())
+        {
             eprintln!("error: cannot write `{path}`: {e}");
             worst = 2;
         }

@@ -57,23 +57,23 @@
 
 pub mod analysis;
 pub mod assemble;
-pub mod check;
+pub(crate) mod check;
 pub mod cli;
 pub mod diagnostics;
 pub mod diff;
 pub mod dynamics;
 pub mod elements;
-pub mod expand;
+pub(crate) mod expand;
 pub mod fmt;
-pub mod gear_kind;
-pub mod limits;
+pub(crate) mod gear_kind;
+pub(crate) mod limits;
 pub mod lower;
 pub mod model;
 pub mod pipeline;
 pub mod plot;
 pub mod post;
-pub mod render;
-pub mod report;
+pub(crate) mod render;
+pub(crate) mod report;
 pub mod results;
 pub mod run;
 pub mod schema;
@@ -81,14 +81,15 @@ pub mod simulate;
 pub mod solve;
 pub mod sweep;
 pub mod syntax;
-pub mod units;
+pub(crate) mod units;
 
 #[cfg(test)]
 pub(crate) mod test_models;
 
-pub use check::{check_path, check_source, quantity_arg, Options, Outcome};
+pub use check::{check_path, check_source, quantity_arg, Options, Outcome, Override};
 pub use diagnostics::Diagnostic;
 pub use model::Model;
+pub use units::Dim;
 
 /// Parse and check a model: the typed model, or every diagnostic found.
 pub fn compile(source: &str) -> Result<Model, Vec<Diagnostic>> {

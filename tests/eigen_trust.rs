@@ -14,7 +14,7 @@ fn split_torque() -> gear::assemble::System {
 
 /// A speed as `gear campbell --to` reads it: a quantity in rad/s, then rpm.
 fn command_line_rpm(text: &str) -> f64 {
-    gear::quantity_arg(text, gear::units::Dim::SPEED).unwrap() * 60.0 / (2.0 * PI)
+    gear::quantity_arg(text, gear::Dim::SPEED).unwrap() * 60.0 / (2.0 * PI)
 }
 
 /// Speed `i` of `steps` from 0 to `to_rpm`, by the Campbell diagram's own formula.

@@ -92,7 +92,14 @@ fn split_torque_model_size_and_kinematics() {
     assert!((ratio("upper_g") + 23.0 / 143.0).abs() < 1e-12);
     assert!((ratio("lower_g") - 23.0 / 143.0).abs() < 1e-12);
     // Mesh frequency of every mesh: 8000 rpm / 60 x 23 teeth = 3066.67 Hz.
-    let summary = gear::report::system_summary(&sys);
+    // The summary is what `gear build` prints (its default emit).
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gear"))
+        .arg("build")
+        .arg(&path)
+        .output()
+        .expect("gear runs");
+    assert!(out.status.success());
+    let summary = String::from_utf8(out.stdout).unwrap();
     assert_eq!(summary.matches("3066.67").count(), 10, "{summary}");
 }
 

@@ -24,7 +24,7 @@ use eval::Place;
 use std::collections::{BTreeMap, BTreeSet};
 
 pub use eval::{article, plain_ref};
-pub use tables::{load_tables, parse_table};
+pub use tables::load_tables;
 
 /// Settings of one check.
 #[derive(Debug, Clone, Default)]

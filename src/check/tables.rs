@@ -66,7 +66,7 @@ pub fn load_tables(model: &mut Model, base_dir: &Path) -> Vec<Diagnostic> {
 
 /// Two numeric columns separated by commas or whitespace; `#` comments and one header
 /// line allowed.
-pub fn parse_table(text: &str, positive: bool) -> Result<Table, (usize, String)> {
+pub(crate) fn parse_table(text: &str, positive: bool) -> Result<Table, (usize, String)> {
     let mut t = Table::default();
     let mut header_seen = false;
     for (i, raw) in text.lines().enumerate() {
