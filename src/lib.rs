@@ -1,13 +1,35 @@
 //! `gear`: a compiler and solver suite for gear-transmission dynamics.
 //!
-//! The pipeline (see `ARCHITECTURE.md`): [`syntax`] (text to AST) -> [`expand`]
-//! (templates) -> [`check`] (typed [`model::Model`] in SI units, or every diagnostic) ->
-//! [`lower`] (the element graph: elements, meshes with their laws, clearances) ->
-//! [`assemble`] (M, C, G, K) -> the analyses ([`analysis`] holds their settings):
-//! [`solve`] (static, modes, Campbell), [`simulate`] (time response), [`sweep`]
-//! (continuation sweeps), [`run`] (every `analysis` block). [`pipeline::Compiled`] takes a
-//! model from text (or a file) to its assembled system in one call, and keeps what a
-//! parameter sweep needs to compile it again from memory.
+//! The pipeline (see `ARCHITECTURE.md`): text to AST -> templates -> a typed
+//! [`Model`] in SI units, or every [`Diagnostic`] -> the element graph ([`lower`]) ->
+//! the assembled [`assemble::System`] (M, C, G, K and the DOF map) -> the analyses.
+//!
+//! # The public surface
+//!
+//! What a library user needs, and nothing else is meant to be relied on:
+//!
+//! - **Compile a model** from text or a file: [`pipeline::Compiled`]
+//!   ([`from_source`](pipeline::Compiled::from_source),
+//!   [`from_path`](pipeline::Compiled::from_path)) with its [`Options`] (the `--set`
+//!   overrides); [`check_source`] / [`check_path`] / [`compile`] stop at the checked
+//!   model. Errors are [`Diagnostic`]s; [`diagnostics::render_text`] and
+//!   [`diagnostics::render_json`] print them as the command line does.
+//! - **The checked model**, read-only: [`Model`] ([`model`]).
+//! - **The assembled system**: [`assemble::System`] (sparse and dense matrices, the DOF
+//!   map, the element graph of [`lower`]).
+//! - **The analyses**, each with its settings ([`analysis`]) and results: static, modes
+//!   and Campbell ([`solve`]), time response ([`simulate`]), continuation sweeps
+//!   ([`sweep`]), every `analysis` block of a model ([`run`], written out by
+//!   [`results`]).
+//! - **Tools on model text**: the formatter ([`fmt`]) and the semantic diff ([`diff`]).
+//! - **The command line** itself: [`cli::main`].
+//!
+//! The checker, templates, units, gear kinds, limits, the renderer of diagnostics and
+//! the text reports are `pub(crate)`. Still `pub` today only because tests, benches and
+//! examples under `tests/`, `benches/` and `examples/` reach into them, and not part of
+//! the surface: [`dynamics`] (integrators), [`elements`], [`plot`], [`post`],
+//! [`schema`] and [`syntax`]; they become `pub(crate)` once those tests live inside the
+//! crate.
 //!
 //! A model compiled from a string, its modes and a short time response. The pair is
 //! torsional with pinion and gear free to turn, so its one vibration mode is the mesh

@@ -643,7 +643,7 @@ pub fn slowest_mode(sys: &System) -> Option<SlowestMode> {
 /// [`AUTO_DISCARD_DECAY`] at the mesh frequency `mesh_frequency` (rad/s), or an error
 /// (code E1015) that says why there is no such count: the mode does not decay, or the
 /// count, with `keep` kept cycles of `points_per_cycle` steps, exceeds
-/// [`crate::limits::STEP_LIMIT`] in `runs` integrations.
+/// the step limit (10^12 integrator steps, `limits::STEP_LIMIT`) in `runs` integrations.
 pub fn auto_discard(
     mode: Option<SlowestMode>,
     mesh_frequency: f64,
