@@ -30,11 +30,15 @@ use crate::render::significant;
 /// A mesh as the solvers see it: its coupling vector on the global DOFs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SystemMesh {
+    /// The mesh's name in the model.
     pub name: String,
     /// `delta = h . q`.
     pub h: Vec<f64>,
+    /// Mean mesh stiffness (N/m).
     pub k: f64,
+    /// Mesh damping (N s/m).
     pub c: f64,
+    /// Half the backlash (m); zero for a mesh without clearance.
     pub half_backlash: f64,
     /// Paper 003's tilt part (`helical_analytic` on placed gears).
     pub tilt: Option<SystemTilt>,
@@ -45,8 +49,11 @@ pub struct SystemMesh {
 /// stiffness is `k h h^T + k_x (h g^T + g h^T) + k_g g g^T`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SystemTilt {
+    /// The tilt coordinate's vector on the global DOFs.
     pub g: Vec<f64>,
+    /// Mean cross stiffness `k_x` (N/m).
     pub k_cross: f64,
+    /// Mean tilt stiffness `k_g` (N/m).
     pub k_tilt: f64,
 }
 
@@ -102,7 +109,9 @@ impl SystemMesh {
 /// An element's DOFs in the system and its projected stiffness, for strain-energy shares.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ElementDofs {
+    /// The element's global DOF indices.
     pub idx: Vec<usize>,
+    /// Its stiffness projected on those DOFs.
     pub k: DMatrix<f64>,
 }
 
@@ -112,7 +121,9 @@ pub type SparseMat = SparseColMat<usize, f64>;
 /// The system matrices in sparse form (the assembly's result; module docs).
 #[derive(Debug, Clone)]
 pub struct SparseMatrices {
+    /// Mass matrix.
     pub m: SparseMat,
+    /// Damping matrix.
     pub c: SparseMat,
     /// Gyroscopic matrix per rad/s of the reference speed.
     pub g_unit: SparseMat,
@@ -130,6 +141,7 @@ impl SparseMatrices {
 /// The assembled linear system: the sparse matrices and their dense views.
 #[derive(Debug, Clone)]
 pub struct System {
+    /// The element graph the system was assembled from.
     pub graph: ElementGraph,
     /// The assembled matrices (`m`, `c`, `g_unit`, `k` below are their dense views).
     pub sparse: SparseMatrices,
@@ -145,7 +157,9 @@ pub struct System {
     pub speed: f64,
     /// Mean external load.
     pub f: Vec<f64>,
+    /// The meshes on the global DOFs, in model order.
     pub meshes: Vec<SystemMesh>,
+    /// Every element's DOFs and projected stiffness, for strain-energy shares.
     pub element_dofs: Vec<ElementDofs>,
 }
 

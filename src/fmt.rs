@@ -21,6 +21,8 @@ pub fn format_source(text: &str) -> Result<String, Diagnostic> {
     Ok(format_file(&file, &crate::syntax::unix_line_ends(text)))
 }
 
+/// Format a parsed file; `text` is its source with Unix line ends (the comments and
+/// blank lines are taken from it).
 pub fn format_file(file: &File, text: &str) -> String {
     let mut p = Printer {
         text,

@@ -49,14 +49,18 @@ use std::path::Path;
 
 /// A model file taken as far as the pipeline goes.
 pub struct Built {
+    /// The source text, decoded.
     pub text: String,
+    /// The checked model, when the check found no error.
     pub model: Option<Model>,
+    /// The assembled system, when lowering and assembly succeeded too.
     pub system: Option<System>,
     /// Everything reported on the way (errors and warnings), sorted by position.
     pub diagnostics: Vec<Diagnostic>,
 }
 
 impl Built {
+    /// Whether any diagnostic is an error.
     pub fn has_errors(&self) -> bool {
         self.diagnostics.iter().any(Diagnostic::is_error)
     }
@@ -147,9 +151,13 @@ fn lower_and_assemble(text: String, out: Outcome, speed: Option<f64>) -> Built {
 pub struct Compiled {
     /// The name diagnostics are shown under: the path as given, or the caller's name.
     pub name: String,
+    /// The source text.
     pub text: String,
+    /// Its syntax tree.
     pub file: File,
+    /// The checked model, overrides applied.
     pub model: Model,
+    /// The assembled system at the model's reference speed.
     pub system: System,
     /// The warnings of the check, lowering and assembly, sorted by position.
     pub warnings: Vec<Diagnostic>,
@@ -161,7 +169,9 @@ pub struct Compiled {
 /// sorted by position.
 #[derive(Debug)]
 pub struct Failed {
+    /// The source text.
     pub text: String,
+    /// Every diagnostic, sorted by position.
     pub diagnostics: Vec<Diagnostic>,
 }
 

@@ -23,25 +23,33 @@ use std::path::{Path, PathBuf};
 /// What an analysis gave: its text report, its JSON document and the warnings of the run.
 #[derive(Debug, Clone)]
 pub struct Outcome {
+    /// The report printed for people.
     pub text: String,
+    /// The JSON document (`--json`).
     pub json: String,
+    /// The warnings of the run.
     pub warnings: Vec<Diagnostic>,
 }
 
 /// One analysis of `gear run` and what it gave.
 #[derive(Debug)]
 pub struct Finished {
+    /// The analysis block's name.
     pub name: String,
     /// The block's `type`.
     pub kind: &'static str,
+    /// What it gave, or why it gave nothing.
     pub result: Result<Outcome, RunError>,
 }
 
 /// Why an analysis, or `gear run` as a whole, gave no result.
 #[derive(Debug)]
 pub enum RunError {
+    /// `gear run` on a model without an `analysis` block.
     NoAnalysis,
+    /// The output directory could not be created.
     CreateDir(PathBuf, std::io::Error),
+    /// An output file could not be written.
     Write(PathBuf, std::io::Error),
     /// A setting out of its range, or a run beyond the limits (exit 2).
     Usage(String),
