@@ -2,12 +2,11 @@
 //! 1 the model has errors (diagnostics printed), 2 usage or I/O error.
 
 use crate::diagnostics::{self, Diagnostic, IntoDiagnostics, Severity, SourceFile};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
 use std::io::{IsTerminal, Read, Write};
 use std::process::ExitCode;
 
 use crate::help as examples;
-use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
 
 #[derive(Parser)]
 #[command(

@@ -3,7 +3,7 @@
 
 mod mesh_values;
 
-pub use mesh_values::{mesh_values, MeshValues};
+pub use mesh_values::mesh_values;
 
 use crate::model::Model;
 use crate::render::{number, quantity};
@@ -160,7 +160,7 @@ pub fn explain(model: &Model) -> String {
 }
 
 /// `gear check --explain --format json`: [`summary_json`] with `mesh_values`, one object
-/// per mesh ([`MeshValues`]), or `mesh_values_error` when lowering fails.
+/// per mesh (`mesh_values::MeshValues`), or `mesh_values_error` when lowering fails.
 pub fn explain_json(model: &Model) -> serde_json::Value {
     let mut j = summary_json(model);
     if let serde_json::Value::Object(o) = &mut j {

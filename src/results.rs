@@ -648,7 +648,7 @@ pub fn write_window_figures(dir: &Path, w: &Window) -> std::io::Result<()> {
         u.time_label,
         u.dte_label,
     )
-        .of_model(w.model);
+    .of_model(w.model);
     crate::post::write_atomic(
         &dir.join("dte.svg"),
         crate::plot::time_history(&fig, &traces)
@@ -690,7 +690,7 @@ pub fn write_window_figures(dir: &Path, w: &Window) -> std::io::Result<()> {
                 u.dte_label,
                 u.rate_label,
             )
-        .of_model(w.model);
+            .of_model(w.model);
             if let Ok(svg) = crate::plot::poincare_map(&fig, p) {
                 crate::post::write_atomic(&dir.join(format!("{n}_poincare.svg")), svg.as_bytes())?;
             }
@@ -706,7 +706,7 @@ pub fn write_window_figures(dir: &Path, w: &Window) -> std::io::Result<()> {
                 u.frequency_label,
                 u.amplitude_label,
             )
-        .of_model(w.model);
+            .of_model(w.model);
             let markers: Vec<crate::plot::OrderMarker> =
                 [(0.5, "1/2x mesh"), (1.0, "1x mesh"), (2.0, "2x mesh")]
                     .iter()

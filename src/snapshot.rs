@@ -112,10 +112,7 @@ fn meshes(s: &mut String, sys: &System) {
     let g = &sys.graph;
     let _ = writeln!(s, "\nmeshes {}", g.meshes.len());
     for m in &g.meshes {
-        let eps = m
-            .contact_ratio
-            .map(num)
-            .unwrap_or_else(|| "unknown".into());
+        let eps = m.contact_ratio.map(num).unwrap_or_else(|| "unknown".into());
         let _ = writeln!(
             s,
             "  {} {} {} -> {}  teeth {}:{}  ratio {}  k_mean {} N/m  damping {} N*s/m  \
@@ -281,11 +278,15 @@ model pair { title = \"torsional pair\"  dofs = torsional  reference = p  speed 
             0.020 * 20f64.to_radians().cos(),
             0.040 * 20f64.to_radians().cos(),
         );
-        let f = (3e8 * (rb1 * rb1 / 1e-4 + rb2 * rb2 / 1.6e-3)).sqrt() / (2.0 * std::f64::consts::PI);
+        let f =
+            (3e8 * (rb1 * rb1 / 1e-4 + rb2 * rb2 / 1.6e-3)).sqrt() / (2.0 * std::f64::consts::PI);
         let line = format!("    2  {} Hz", num(f));
         assert!(text.contains(&line), "{line}\n{text}");
         assert!(text.contains("(1 rigid-body mode)"), "{text}");
-        assert!(text.starts_with("gear snapshot 1\nmodel torsional pair\n"), "{text}");
+        assert!(
+            text.starts_with("gear snapshot 1\nmodel torsional pair\n"),
+            "{text}"
+        );
         assert!(text.contains("  M 2x2  non-zeros 2  norm "), "{text}");
         assert!(text.contains("m spur p -> w  teeth 20:40"), "{text}");
     }
@@ -315,8 +316,14 @@ model pair { title = \"torsional pair\"  dofs = torsional  reference = p  speed 
         // Two matrices that differ below the sixth digit print and hash the same.
         let a = faer::Mat::<f64>::from_fn(2, 2, |i, j| 1.0 + (i + 2 * j) as f64);
         let b = faer::Mat::<f64>::from_fn(2, 2, |i, j| (1.0 + (i + 2 * j) as f64) * (1.0 + 1e-12));
-        assert_eq!(matrix_line("K", a.as_ref(), "SI"), matrix_line("K", b.as_ref(), "SI"));
+        assert_eq!(
+            matrix_line("K", a.as_ref(), "SI"),
+            matrix_line("K", b.as_ref(), "SI")
+        );
         let c = faer::Mat::<f64>::from_fn(2, 2, |i, j| (1.0 + (i + 2 * j) as f64) * (1.0 + 1e-4));
-        assert_ne!(matrix_line("K", a.as_ref(), "SI"), matrix_line("K", c.as_ref(), "SI"));
+        assert_ne!(
+            matrix_line("K", a.as_ref(), "SI"),
+            matrix_line("K", c.as_ref(), "SI")
+        );
     }
 }

@@ -1052,12 +1052,20 @@ fn explain_json_is_one_json_document_with_si_keys() {
         None,
     );
     let text = String::from_utf8_lossy(&text.stdout);
+    // The checker's derived values; the mesh values lowering derives follow in their own
+    // section (and key).
+    let (checked, lowered) = text.split_once("\nmesh values").unwrap_or((&text, ""));
     assert_eq!(
         derived.len(),
-        text.lines()
+        checked
+            .lines()
             .filter(|l| l.contains(" = ") && l.contains("   ("))
             .count()
     );
+    let meshes = v["mesh_values"].as_array().expect("mesh values");
+    assert_eq!(meshes.len(), v["meshes"].as_array().map_or(0, Vec::len));
+    assert!(meshes[0]["k_mean_n_per_m"].as_f64().is_some(), "{v}");
+    assert!(lowered.contains("eps_alpha = "), "{text}");
     // pinion.pitch_radius = m_n z / (2 cos beta) = 4 mm x 25 / (2 cos 15 deg) = 51.7638 mm.
     let radius = derived
         .iter()

@@ -65,9 +65,16 @@ fn the_manual_page_names_every_command() {
     let o = gear(&["man"]);
     assert!(o.status.success());
     let text = stdout(&o);
-    assert!(text.starts_with(".ie") || text.contains(".TH gear"), "{}", &text[..200.min(text.len())]);
+    assert!(
+        text.starts_with(".ie") || text.contains(".TH gear"),
+        "{}",
+        &text[..200.min(text.len())]
+    );
     for c in subcommands() {
-        assert!(text.contains(&format!("gear\\-{c}")) || text.contains(&c), "man page misses `{c}`");
+        assert!(
+            text.contains(&format!("gear\\-{c}")) || text.contains(&c),
+            "man page misses `{c}`"
+        );
     }
 }
 
@@ -101,7 +108,9 @@ fn undescribed(lines: &[&str]) -> Vec<String> {
         }
         let indent = line.len() - t.len();
         // "--from <FROM>  First speed ..." : the description after two spaces.
-        let same_line = t.split_once("  ").is_some_and(|(_, d)| !d.trim().is_empty());
+        let same_line = t
+            .split_once("  ")
+            .is_some_and(|(_, d)| !d.trim().is_empty());
         let next_line = lines.get(i + 1).is_some_and(|n| {
             let nt = n.trim_start();
             n.len() - nt.len() > indent && !nt.is_empty() && !nt.starts_with('-')
@@ -150,7 +159,10 @@ fn every_command_describes_its_options_and_its_examples_run() {
         }
         let runs = examples(&help);
         if !(2..=4).contains(&runs.len()) {
-            failures.push(format!("gear {c}: {} examples, want two or three", runs.len()));
+            failures.push(format!(
+                "gear {c}: {} examples, want two or three",
+                runs.len()
+            ));
         }
         let dir = scratch(&c);
         for args in runs {

@@ -96,7 +96,12 @@ fn frame(svg: &str) -> (f64, f64, f64, f64) {
         .map(|(el, _)| el)
         .find(|el| attr(el, "fill") == Some("none") && attr(el, "stroke") == Some("#000000"))
         .expect("the plot rectangle");
-    (num(el, "x"), num(el, "y"), num(el, "width"), num(el, "height"))
+    (
+        num(el, "x"),
+        num(el, "y"),
+        num(el, "width"),
+        num(el, "height"),
+    )
 }
 
 /// Tick labels: the texts just left of the frame (y axis) and just below it (x axis).
@@ -107,7 +112,11 @@ fn tick_labels(svg: &str, f: (f64, f64, f64, f64)) -> (Vec<String>, Vec<String>)
         .iter()
         .filter(|(el, t)| {
             let (x, ty) = (num(el, "x"), num(el, "y"));
-            x < fx && x > fx - 60.0 * 3.0 && ty >= fy - 30.0 && ty <= fy + fh + 30.0 && !t.is_empty()
+            x < fx
+                && x > fx - 60.0 * 3.0
+                && ty >= fy - 30.0
+                && ty <= fy + fh + 30.0
+                && !t.is_empty()
                 && t.parse::<f64>().is_ok()
         })
         .map(|(_, t)| t.to_string())
@@ -116,7 +125,10 @@ fn tick_labels(svg: &str, f: (f64, f64, f64, f64)) -> (Vec<String>, Vec<String>)
         .iter()
         .filter(|(el, t)| {
             let (tx, ty) = (num(el, "x"), num(el, "y"));
-            ty > fy + fh && ty < fy + fh + 30.0 * 3.0 && tx >= fx - 30.0 && tx <= fx + fw + 60.0
+            ty > fy + fh
+                && ty < fy + fh + 30.0 * 3.0
+                && tx >= fx - 30.0
+                && tx <= fx + fw + 60.0
                 && t.parse::<f64>().is_ok()
         })
         .map(|(_, t)| t.to_string())
@@ -162,7 +174,10 @@ fn campbell_order_lines_are_clipped_labelled_and_the_legend_names_the_whirls() {
                 .map(|(l, _)| points(l))
                 .filter(|p| p.iter().any(|q| q.0 < fx + fw))
                 .collect();
-            assert!(!lines.is_empty(), "{model}: no line in the colour of `{label}`");
+            assert!(
+                !lines.is_empty(),
+                "{model}: no line in the colour of `{label}`"
+            );
             for p in lines.iter().flatten() {
                 assert!(inside(*p), "{model}: `{label}` leaves the frame at {p:?}");
             }
@@ -181,7 +196,10 @@ fn campbell_order_lines_are_clipped_labelled_and_the_legend_names_the_whirls() {
         assert!(x.len() >= 3 && y.len() >= 3, "{model}: ticks {x:?} {y:?}");
         assert!(distinct(&x) && distinct(&y), "{model}: ticks {x:?} {y:?}");
         assert!(svg.contains("model: "), "{model}: no model title");
-        assert!(svg.contains("speed of "), "{model}: the reference body is not named");
+        assert!(
+            svg.contains("speed of "),
+            "{model}: the reference body is not named"
+        );
     }
 }
 
@@ -206,20 +224,40 @@ fn campbell_in_hz_shows_hz_on_the_speed_axis_and_in_the_text() {
     // 150 rev/s is 9000 rpm: the text says 150 Hz, not 9000 rpm.
     assert!(text.starts_with("campbell 0 .. 150 Hz, 6 speeds"), "{text}");
     let svg = std::fs::read_to_string(&plot).unwrap_or_default();
-    assert!(svg.contains("speed of disk1 (Hz)"), "x axis of {}", plot.display());
+    assert!(
+        svg.contains("speed of disk1 (Hz)"),
+        "x axis of {}",
+        plot.display()
+    );
     let json = gear(&[
-        "campbell", "models/ross_rotor.gear", "--from", "0Hz", "--to", "150Hz", "--steps", "6",
+        "campbell",
+        "models/ross_rotor.gear",
+        "--from",
+        "0Hz",
+        "--to",
+        "150Hz",
+        "--steps",
+        "6",
         "--json",
     ]);
     let j: serde_json::Value = serde_json::from_slice(&json.stdout).expect("JSON");
-    assert_eq!(j["speeds_rpm"][5].as_f64(), Some(9000.0), "the JSON stays in rpm");
+    assert_eq!(
+        j["speeds_rpm"][5].as_f64(),
+        Some(9000.0),
+        "the JSON stays in rpm"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The width and height of a PNG file (its IHDR chunk).
 fn png_size(path: &Path) -> (u32, u32) {
     let b = std::fs::read(path).unwrap_or_default();
-    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is no PNG", path.display());
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is no PNG",
+        path.display()
+    );
     let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
     (be(16), be(20))
 }
@@ -252,12 +290,23 @@ fn format_png_writes_pngs_of_twice_the_figure_size() {
         let (pw, _) = png_size(&out.join(format!("{stem}.png")));
         assert_eq!(pw, 2 * w, "{stem}");
         assert!(svg.contains("model: Kahraman"), "{stem}: no model title");
-        assert!(svg.contains("µm") || stem == "dte_spectrum" || stem.ends_with("spectrum"), "{stem}: DTE not in µm");
+        assert!(
+            svg.contains("µm") || stem == "dte_spectrum" || stem.ends_with("spectrum"),
+            "{stem}: DTE not in µm"
+        );
     }
     let plot = dir.join("campbell.png");
     let c = gear(&[
-        "campbell", "models/ross_rotor.gear", "--from", "0rpm", "--to", "6000rpm", "--steps", "4",
-        "--plot", plot.to_str().unwrap_or(""),
+        "campbell",
+        "models/ross_rotor.gear",
+        "--from",
+        "0rpm",
+        "--to",
+        "6000rpm",
+        "--steps",
+        "4",
+        "--plot",
+        plot.to_str().unwrap_or(""),
     ]);
     assert!(c.status.success(), "{c:?}");
     let (w, h) = png_size(&plot);

@@ -7,7 +7,9 @@
 use std::path::Path;
 
 fn compiled(model: &str) -> gear::pipeline::Compiled {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models").join(model);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("models")
+        .join(model);
     match gear::pipeline::Compiled::from_path(&path, &gear::Options::default()) {
         Ok(Ok(c)) => c,
         Ok(Err(f)) => panic!("{model}: {:?}", f.diagnostics),
@@ -56,7 +58,10 @@ fn gear_snapshot_prints_the_library_snapshot_and_checks_it() {
     let snap_s = snap.to_str().unwrap();
 
     // A missing SNAP is an I/O error without --update, written with it.
-    assert_eq!(gear(&["snapshot", model, "--check", snap_s]).status.code(), Some(2));
+    assert_eq!(
+        gear(&["snapshot", model, "--check", snap_s]).status.code(),
+        Some(2)
+    );
     let made = gear(&["snapshot", model, "--check", snap_s, "--update"]);
     assert_eq!(made.status.code(), Some(0), "{made:?}");
     assert_eq!(std::fs::read_to_string(&snap).unwrap(), text);
@@ -71,13 +76,31 @@ fn gear_snapshot_prints_the_library_snapshot_and_checks_it() {
     assert_eq!(stiffer.status.code(), Some(1));
     let diff = String::from_utf8_lossy(&stiffer.stdout).into_owned();
     assert!(diff.contains(&format!("--- {snap_s}")), "{diff}");
-    assert!(diff.lines().any(|l| l.starts_with('-') && l.contains("k_mean 3.2075e8 N/m")), "{diff}");
-    assert!(diff.lines().any(|l| l.starts_with('+') && l.contains("k_mean 4e8 N/m")), "{diff}");
+    assert!(
+        diff.lines()
+            .any(|l| l.starts_with('-') && l.contains("k_mean 3.2075e8 N/m")),
+        "{diff}"
+    );
+    assert!(
+        diff.lines()
+            .any(|l| l.starts_with('+') && l.contains("k_mean 4e8 N/m")),
+        "{diff}"
+    );
     // The stored file is untouched by --check alone; --update rewrites it.
     assert_eq!(std::fs::read_to_string(&snap).unwrap(), text);
-    let updated = gear(&["snapshot", model, "--check", snap_s, "--update", "--set", "k0=4e8N/m"]);
+    let updated = gear(&[
+        "snapshot",
+        model,
+        "--check",
+        snap_s,
+        "--update",
+        "--set",
+        "k0=4e8N/m",
+    ]);
     assert_eq!(updated.status.code(), Some(0));
-    assert!(std::fs::read_to_string(&snap).unwrap().contains("k_mean 4e8 N/m"));
+    assert!(std::fs::read_to_string(&snap)
+        .unwrap()
+        .contains("k_mean 4e8 N/m"));
     let again = gear(&["snapshot", model, "--check", snap_s, "--set", "k0=4e8N/m"]);
     assert_eq!(again.status.code(), Some(0));
     let _ = std::fs::remove_dir_all(&dir);

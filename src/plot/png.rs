@@ -42,8 +42,8 @@ pub fn svg_to_png(svg: &str) -> Result<Vec<u8>, String> {
         (size.width() * PNG_SCALE).ceil() as u32,
         (size.height() * PNG_SCALE).ceil() as u32,
     );
-    let mut pixmap = tiny_skia::Pixmap::new(w, h)
-        .ok_or_else(|| format!("cannot make a {w} x {h} picture"))?;
+    let mut pixmap =
+        tiny_skia::Pixmap::new(w, h).ok_or_else(|| format!("cannot make a {w} x {h} picture"))?;
     pixmap.fill(tiny_skia::Color::WHITE);
     resvg::render(
         &tree,
@@ -78,9 +78,8 @@ pub fn png_beside_svgs(dir: &Path) -> std::io::Result<usize> {
     svg_files(dir, &mut files)?;
     for svg_path in &files {
         let svg = std::fs::read_to_string(svg_path)?;
-        let png = svg_to_png(&svg).map_err(|e| {
-            std::io::Error::other(format!("{}: {e}", svg_path.display()))
-        })?;
+        let png = svg_to_png(&svg)
+            .map_err(|e| std::io::Error::other(format!("{}: {e}", svg_path.display())))?;
         crate::post::write_atomic(&svg_path.with_extension("png"), &png)?;
     }
     Ok(files.len())

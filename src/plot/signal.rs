@@ -5,8 +5,9 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{
-    backend, check_xy, color, draw_model_title, finish, glyph_line, legend, legend_corner, linear_chart,
-    padded_range, plot_err, px, tick, tick_on, Figure, FONT, LABEL_SIZE, S, TICK_SIZE, TITLE_SIZE,
+    backend, check_xy, color, draw_model_title, finish, glyph_line, legend, legend_corner,
+    linear_chart, padded_range, plot_err, px, tick, tick_on, Figure, FONT, LABEL_SIZE, S,
+    TICK_SIZE, TITLE_SIZE,
 };
 use crate::post::{PostError, Spectrum};
 

@@ -171,7 +171,11 @@ model pair { dofs = torsional  reference = p  speed = 1000 rpm }
     /// / (pi m cos 20 deg)` with tip radii `r + m`.
     #[test]
     fn a_spur_pair_against_its_closed_forms() {
-        let c = match crate::pipeline::Compiled::from_source("p.gear", PAIR, &crate::Options::default()) {
+        let c = match crate::pipeline::Compiled::from_source(
+            "p.gear",
+            PAIR,
+            &crate::Options::default(),
+        ) {
             Ok(c) => c,
             Err(f) => panic!("{:?}", f.diagnostics),
         };
@@ -192,13 +196,16 @@ model pair { dofs = torsional  reference = p  speed = 1000 rpm }
             - (r1 + r2) * alpha.sin())
             / (std::f64::consts::PI * m * alpha.cos());
         let got = v.eps_alpha.unwrap_or(f64::NAN);
-        assert!((got - eps).abs() < 1e-9, "eps_alpha {got}, closed form {eps}");
+        assert!(
+            (got - eps).abs() < 1e-9,
+            "eps_alpha {got}, closed form {eps}"
+        );
         assert_eq!(v.eps_beta, Some(0.0));
         assert!(v.phase_auto);
         assert_eq!(v.phase_rad, Some(0.0), "no distribution angle: phase 0");
         assert_eq!(v.friction_coefficient, None);
         assert_eq!(v.hands, None, "spur teeth have no hand");
-        let text = render(&[v.clone()]);
+        let text = render(std::slice::from_ref(v));
         assert!(text.contains("m_e = "), "{text}");
         assert!(text.contains("eps_alpha = "), "{text}");
     }

@@ -757,19 +757,26 @@ impl CampbellResult {
             };
             let (bx, by) = chart.backend_coord(&(b, o.hz_per_rpm * b.abs()));
             let at_top = by <= ys.start + px(2);
-            let w = px(7) * short[i].chars().count() as i32 + px(4);
+            let w = px(8) * short[i].chars().count() as i32 + px(4);
             let h = px(15);
             // Box (left, top, right, bottom) in drawing units, and the text's anchor.
             let (bx0, by0, anchor) = if at_top {
-                (bx - px(4) - w, ys.start + px(4), Pos::new(HPos::Left, VPos::Top))
+                (
+                    bx - px(4) - w,
+                    ys.start + px(4),
+                    Pos::new(HPos::Left, VPos::Top),
+                )
             } else {
-                (xs.end - px(4) - w, by - px(4) - h, Pos::new(HPos::Left, VPos::Top))
+                (
+                    xs.end - px(4) - w,
+                    by - px(4) - h,
+                    Pos::new(HPos::Left, VPos::Top),
+                )
             };
             let bx0 = bx0.max(xs.start + px(2));
             let rect = [bx0, by0, bx0 + w, by0 + h];
-            let overlaps = |r: &[i32; 4]| {
-                rect[0] < r[2] && r[0] < rect[2] && rect[1] < r[3] && r[1] < rect[3]
-            };
+            let overlaps =
+                |r: &[i32; 4]| rect[0] < r[2] && r[0] < rect[2] && rect[1] < r[3] && r[1] < rect[3];
             if placed.iter().any(overlaps) {
                 continue;
             }

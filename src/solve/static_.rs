@@ -413,7 +413,12 @@ impl StaticResult {
                     .chain(&b.moment_n_m)
                     .map(|v| format!("{:>11}", shown(*v, fmax, 1.0)))
                     .collect();
-                s.push_str(&format!("  {:<20} {:<16} {}\n", b.bearing, b.node, cols.join(" ")));
+                s.push_str(&format!(
+                    "  {:<20} {:<16} {}\n",
+                    b.bearing,
+                    b.node,
+                    cols.join(" ")
+                ));
             }
         }
         s
