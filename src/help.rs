@@ -53,9 +53,9 @@ Examples:
 
 pub(crate) const SWEEP: &str = "\
 Examples:
-  gear sweep models/kahraman_spur.gear --param speed --from 2000rpm --to 4000rpm --steps 5 --cycles 40
-  gear sweep models/kahraman_spur.gear --param backlash_total --from 0.05mm --to 0.2mm --steps 4 --cycles 40
-  gear sweep models/kahraman_spur.gear --param frequency_ratio --from 0.5 --to 1.5 --steps 3 --cycles 40 --out sweep";
+  gear sweep models/kahraman_spur.gear --param speed --from 2000rpm --to 4000rpm --steps 5 --cycles 40 --discard 30
+  gear sweep models/kahraman_spur.gear --param backlash_total --from 0.05mm --to 0.2mm --steps 4 --cycles 40 --discard 30
+  gear sweep models/kahraman_spur.gear --param frequency_ratio --from 0.5 --to 1.5 --steps 3 --cycles 40 --discard 30 --out sweep";
 
 pub(crate) const RUN: &str = "\
 Examples:
@@ -65,7 +65,9 @@ Examples:
 pub(crate) const DIFF: &str = "\
 Examples:
   gear diff models/spiral_bevel_pte.gear models/spiral_bevel_hte.gear
-  gear diff models/kahraman_spur.gear models/kahraman_spur.gear --json";
+  gear diff models/kahraman_spur.gear models/kahraman_spur.gear --json
+
+Exit 0 when the models are the same, 1 when they differ, 2 on trouble.";
 
 pub(crate) const SNAPSHOT: &str = "\
 Examples:

@@ -168,7 +168,9 @@ fn every_command_describes_its_options_and_its_examples_run() {
         for args in runs {
             let a: Vec<&str> = args.iter().map(String::as_str).collect();
             let o = gear_in(&dir, &a);
-            if !o.status.success() {
+            // `gear diff` exits 1 for models that differ, as its help says.
+            let fine = o.status.success() || (c == "diff" && o.status.code() == Some(1));
+            if !fine {
                 failures.push(format!(
                     "`gear {}` exits {:?}: {}",
                     a.join(" "),
