@@ -294,6 +294,7 @@ pub enum Analysis {
     Campbell(CampbellSettings),
     Simulate(SimulateSettings),
     Sweep(SweepSettings),
+    Map(MapSettings),
 }
 
 impl Analysis {
@@ -305,6 +306,7 @@ impl Analysis {
             Analysis::Campbell(_) => "campbell",
             Analysis::Simulate(_) => "simulate",
             Analysis::Sweep(_) => "sweep",
+            Analysis::Map(_) => "map",
         }
     }
 
@@ -317,6 +319,7 @@ impl Analysis {
             "campbell" => Analysis::Campbell(CampbellSettings::from_block(block)),
             "simulate" => Analysis::Simulate(SimulateSettings::from_block(block)),
             "sweep" => Analysis::Sweep(SweepSettings::from_block(block)),
+            "map" => Analysis::Map(MapSettings::from_block(block)),
             _ => return None,
         })
     }
@@ -626,6 +629,30 @@ impl SweepSettings {
     /// The parameter swept: the given one, else the reference speed.
     pub fn param_or_speed(&self) -> SweepParam {
         self.param.clone().unwrap_or(SweepParam::Speed)
+    }
+}
+
+/// A map: one sweep (`sweep`: its settings, as a `sweep` block writes them) for each
+/// value of the param `over` from `over_from` to `over_to` (SI) in `over_steps` values.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MapSettings {
+    pub sweep: SweepSettings,
+    pub over: Option<String>,
+    pub over_from: Option<f64>,
+    pub over_to: Option<f64>,
+    pub over_steps: Option<usize>,
+}
+
+impl MapSettings {
+    /// The settings a `map` block writes.
+    pub fn from_block(block: &dyn AnalysisBlock) -> MapSettings {
+        MapSettings {
+            sweep: SweepSettings::from_block(block),
+            over: block.word("over").map(str::to_string),
+            over_from: block.number("over_from"),
+            over_to: block.number("over_to"),
+            over_steps: block.count("over_steps"),
+        }
     }
 }
 

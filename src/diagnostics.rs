@@ -169,6 +169,18 @@ pub mod codes {
     /// `gear simulate`: the kept window begins before the slowest mode's transient decayed.
     pub const UNSETTLED: Code = Code("W1015");
     pub const IMPLAUSIBLE_MAGNITUDE: Code = Code("W1006");
+    /// `gear merge`: a shard of the map is not among the folders given.
+    pub const MAP_SHARD_MISSING: Code = Code("E1050");
+    /// `gear merge`: two folders hold the same shard.
+    pub const MAP_SHARD_TWICE: Code = Code("E1051");
+    /// `gear merge`: the folders hold shards of different maps.
+    pub const MAP_SHARDS_DIFFER: Code = Code("E1052");
+    /// `gear map --resume`: the folder holds another map (or another shard).
+    pub const MAP_RESUME_OTHER: Code = Code("E1053");
+    /// `gear merge`: a shard has rows it has not finished.
+    pub const MAP_SHARD_INCOMPLETE: Code = Code("E1054");
+    /// `gear merge`: a folder is not one a map or a shard wrote.
+    pub const MAP_NOT_A_SHARD: Code = Code("E1055");
 
     /// Every code with a one-line title, for `docs/errors/` and `gear explain CODE`.
     pub const ALL: &[(Code, &str)] = &[
@@ -299,6 +311,12 @@ pub mod codes {
             IMPLAUSIBLE_MAGNITUDE,
             "magnitude far outside any machine (density, stiffness, mass, inertia)",
         ),
+        (MAP_SHARD_MISSING, "a shard of the map is missing"),
+        (MAP_SHARD_TWICE, "a shard of the map is given twice"),
+        (MAP_SHARDS_DIFFER, "shards of different maps"),
+        (MAP_RESUME_OTHER, "--resume of a folder that holds another map"),
+        (MAP_SHARD_INCOMPLETE, "a shard with unfinished rows"),
+        (MAP_NOT_A_SHARD, "a folder that is not a map's or a shard's"),
     ];
 }
 

@@ -67,6 +67,7 @@ pub mod fmt;
 pub mod gear_kind;
 pub mod limits;
 pub mod lower;
+pub mod map;
 pub mod model;
 pub mod pipeline;
 pub mod plot;

@@ -243,6 +243,18 @@ enum Command {
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
+    /// A 2-D map: one continuation sweep along --param per value of --over; map.json,
+    /// map.csv, heat maps. `--shard I/N` runs a slice of the rows; `--slurm-script`
+    /// writes a Slurm job array.
+    Map(Box<MapArgs>),
+    /// Merge the shards of one map into OUT, byte for byte the unsharded run's files.
+    Merge {
+        out: String,
+        #[arg(required = true)]
+        dirs: Vec<String>,
+        #[arg(long)]
+        json: bool,
+    },
     /// Every `analysis` block of the file.
     Run {
         file: String,
@@ -261,6 +273,84 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// `gear map`'s flags: the sweep's, the rows' range, the shard and the Slurm script.
+#[derive(clap::Args)]
+struct MapArgs {
+    file: String,
+    /// `speed`, `frequency_ratio` or the name of a `param`, swept along each row.
+    #[arg(long)]
+    param: Option<String>,
+    /// Start value of --param with its unit, e.g. `500rpm`, `0.1`.
+    #[arg(long, allow_hyphen_values = true)]
+    from: Option<String>,
+    #[arg(long, allow_hyphen_values = true)]
+    to: Option<String>,
+    /// Number of values of --param, both ends included.
+    #[arg(long)]
+    steps: Option<usize>,
+    /// The param of the model the rows vary (units checked as `--set` checks them).
+    #[arg(long)]
+    over: Option<String>,
+    /// First value of --over with its unit, e.g. `0.5m`, `1000N*m`.
+    #[arg(long = "over-from", allow_hyphen_values = true)]
+    over_from: Option<String>,
+    #[arg(long = "over-to", allow_hyphen_values = true)]
+    over_to: Option<String>,
+    /// Number of rows, both ends of --over included.
+    #[arg(long = "over-steps")]
+    over_steps: Option<usize>,
+    #[arg(long, value_enum)]
+    direction: Option<DirectionArg>,
+    #[arg(long)]
+    cycles: Option<usize>,
+    /// Cycles discarded per step, or `auto` (as `gear sweep --discard`).
+    #[arg(long, value_parser = gear::analysis::Discard::parse)]
+    discard: Option<gear::analysis::Discard>,
+    #[arg(long = "points-per-cycle")]
+    points_per_cycle: Option<usize>,
+    #[arg(long, value_parser = integrator_arg)]
+    integrator: Option<gear::analysis::Integrator>,
+    #[arg(long, value_parser = tolerance_arg)]
+    tolerance: Option<f64>,
+    #[arg(long)]
+    no_continuation: bool,
+    #[arg(long)]
+    spectrum: bool,
+    #[arg(long)]
+    lyapunov: bool,
+    #[arg(long)]
+    dimensionless: bool,
+    /// Values of --param whose windows every row plots (in its folder under rows/).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    detail: Vec<f64>,
+    /// Directory for map.json, map.csv, the heat maps and the rows' sweeps.
+    #[arg(long)]
+    out: Option<String>,
+    /// Continue an interrupted map in --out (refused for another map).
+    #[arg(long)]
+    resume: bool,
+    /// Run the I-th of N slices of the rows, e.g. `--shard 2/8` (merge with `gear merge`).
+    #[arg(long)]
+    shard: Option<String>,
+    /// Write an sbatch script for a job array of --shards shards and a merge job,
+    /// instead of running the map.
+    #[arg(long = "slurm-script")]
+    slurm_script: Option<String>,
+    /// Number of shards of the Slurm job array.
+    #[arg(long, default_value_t = 4)]
+    shards: usize,
+    /// Slurm partition of the jobs.
+    #[arg(long)]
+    partition: Option<String>,
+    /// Slurm time limit of each job, e.g. `2:00:00`.
+    #[arg(long)]
+    time: Option<String>,
+    #[arg(long)]
+    json: bool,
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
 }
 
 fn main() -> ExitCode {
@@ -335,6 +425,15 @@ fn main() -> ExitCode {
             json,
             set,
         } => run_all(&file, out.as_deref(), json, &set),
+        Command::Map(a) => map_cmd(*a),
+        Command::Merge { out, dirs, json } => {
+            let dirs: Vec<std::path::PathBuf> = dirs.iter().map(Into::into).collect();
+            match gear::map::merge(std::path::Path::new(&out), &dirs) {
+                Ok(f) if json => print_out(&f.json),
+                Ok(f) => print_out(&f.text),
+                Err(e) => map_error(&out, e),
+            }
+        }
         Command::Build {
             file,
             emit,
@@ -1045,6 +1144,107 @@ fn sweep_cmd(
         Ok(r) if json => print_json(&r.to_json()),
         Ok(r) => print_out(&r.render()),
         Err(e) => sweep_error(path, e, out.is_some()),
+    }
+}
+
+fn map_cmd(a: MapArgs) -> ExitCode {
+    let compiled = match compiled_once(&a.file, &a.set, false) {
+        Ok(c) => c,
+        Err(c) => return c,
+    };
+    let flags = gear::analysis::MapSettings {
+        sweep: gear::analysis::SweepSettings {
+            param: a.param.as_deref().map(gear::analysis::SweepParam::parse),
+            steps: a.steps,
+            direction: a.direction.map(|d| match d {
+                DirectionArg::Up => gear::analysis::Direction::Up,
+                DirectionArg::Down => gear::analysis::Direction::Down,
+                DirectionArg::Both => gear::analysis::Direction::Both,
+            }),
+            cycles: a.cycles,
+            discard: a.discard,
+            points_per_cycle: a.points_per_cycle,
+            integrator: a.integrator,
+            tolerance: a.tolerance,
+            no_continuation: a.no_continuation,
+            spectrum: a.spectrum,
+            detail: a.detail,
+            lyapunov: a.lyapunov,
+            dimensionless: a.dimensionless,
+            ..Default::default()
+        },
+        over: a.over,
+        over_steps: a.over_steps,
+        ..Default::default()
+    };
+    let text = gear::map::RangeText {
+        from: a.from,
+        to: a.to,
+        over_from: a.over_from,
+        over_to: a.over_to,
+    };
+    let spec = match gear::map::command_spec(&compiled, flags, &text) {
+        Ok(s) => s,
+        Err(e) => return sweep_error(&a.file, e, false),
+    };
+    let Some(out) = a.out.as_deref().map(std::path::Path::new) else {
+        if a.resume || a.slurm_script.is_some() {
+            return usage_error("--resume and --slurm-script need the map's folder: give --out");
+        }
+        return map_run(&a.file, &compiled, &spec, None, false, a.shard.as_deref(), a.json);
+    };
+    if let Some(script) = &a.slurm_script {
+        let args: Vec<String> = std::env::args().skip(2).collect();
+        return gear::map::write_slurm_script(
+            std::path::Path::new(script),
+            out,
+            &gear::map::shard_args(&args),
+            a.shards,
+            (a.partition, a.time),
+        )
+        .map_or_else(|e| usage_error(&e), |m| print_out(&m));
+    }
+    map_run(&a.file, &compiled, &spec, Some(out), a.resume, a.shard.as_deref(), a.json)
+}
+
+fn map_run(
+    path: &str,
+    compiled: &gear::pipeline::Compiled,
+    spec: &gear::map::MapSpec,
+    out: Option<&std::path::Path>,
+    resume: bool,
+    shard: Option<&str>,
+    json: bool,
+) -> ExitCode {
+    let shard = match shard.map(gear::map::Shard::parse) {
+        None => gear::map::Shard::WHOLE,
+        Some(Ok(s)) => s,
+        Some(Err(e)) => return usage_error(&format!("--shard: {e}")),
+    };
+    let bar = Bar::new();
+    let run = gear::map::MapRun {
+        model: compiled,
+        spec,
+        shard,
+        out,
+        resume,
+        progress: &bar,
+    };
+    match gear::map::run_map(&run) {
+        Ok(f) if json => print_out(&f.json),
+        Ok(f) => print_out(&f.text),
+        Err(e) => map_error(path, e),
+    }
+}
+
+fn map_error(path: &str, e: gear::map::MapError) -> ExitCode {
+    match e {
+        gear::map::MapError::Sweep(e) => sweep_error(path, e, false),
+        e => {
+            let code = e.exit_code();
+            print_diagnostics(path, &e.into_diagnostics());
+            ExitCode::from(code)
+        }
     }
 }
 

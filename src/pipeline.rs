@@ -279,6 +279,32 @@ impl Compiled {
     }
 }
 
+impl Compiled {
+    /// The model compiled again with `o` laid over the compiled overrides, as a whole
+    /// `Compiled` (a map's row: a sweep of the model with one param set). Its written
+    /// `--set` overrides are the original's.
+    pub fn with_override(&self, o: Override) -> Result<Compiled, Vec<Diagnostic>> {
+        let (system, model) = self.with_overrides(std::slice::from_ref(&o))?;
+        let overrides = self
+            .overrides
+            .iter()
+            .filter(|x| x.name != o.name)
+            .cloned()
+            .chain([o.clone()])
+            .collect();
+        Ok(Compiled {
+            name: self.name.clone(),
+            text: self.text.clone(),
+            file: self.file.clone(),
+            model,
+            system,
+            warnings: Vec::new(),
+            written: self.written.clone(),
+            overrides,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -402,7 +402,12 @@ pub fn sweep_to(
 }
 
 pub fn sweep_axis(r: &SweepResult) -> String {
-    match (r.param.as_str(), r.unit.as_str()) {
+    axis_label(&r.param, &r.unit)
+}
+
+/// The axis label of a swept parameter `param` whose values are in `unit`.
+pub fn axis_label(param: &str, unit: &str) -> String {
+    match (param, unit) {
         ("speed", _) => "input speed (rpm)".into(),
         ("frequency_ratio", _) => "frequency ratio omega_m / omega_n".into(),
         (p, "") => p.to_string(),

@@ -254,6 +254,23 @@ fn run_one(
             let r = sweep_to(compiled, &spec, dir, false, progress).map_err(RunError::Sweep)?;
             Ok(plain(r.render(), r.to_json()))
         }
+        Analysis::Map(s) => {
+            let settings = crate::analysis::MapSettings::default();
+            let spec = crate::map::map_spec(&settings, Some(s)).map_err(RunError::Sweep)?;
+            let run = crate::map::MapRun {
+                model: compiled,
+                spec: &spec,
+                shard: crate::map::Shard::WHOLE,
+                out: dir,
+                resume: false,
+                progress,
+            };
+            let files = crate::map::run_map(&run).map_err(|e| match e {
+                crate::map::MapError::Sweep(e) => RunError::Sweep(e),
+                e => RunError::Usage(e.to_string()),
+            })?;
+            Ok(plain(files.text, files.json))
+        }
     }
 }
 

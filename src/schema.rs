@@ -908,7 +908,23 @@ const UNBALANCE: &[Prop] = &[
     ),
 ];
 
-pub const ANALYSIS_TYPES: &[&str] = &["static", "modes", "campbell", "simulate", "sweep"];
+/// What a map's rows can vary: a param of any of these dimensions.
+const OVER_VALUE: &[Ty] = &[
+    NUMBER,
+    Ty::Qty(Dim::SPEED),
+    LENGTH,
+    ST,
+    DA,
+    Ty::Qty(Dim::TORQUE),
+    Ty::Qty(Dim::FORCE),
+    Ty::Qty(Dim::ANGLE),
+    Ty::Qty(Dim::TORSIONAL_STIFFNESS),
+    Ty::Qty(Dim::TORSIONAL_DAMPING),
+    Ty::Qty(Dim::INERTIA),
+    Ty::Qty(Dim::MASS),
+];
+
+pub const ANALYSIS_TYPES: &[&str] = &["static", "modes", "campbell", "simulate", "sweep", "map"];
 
 const ANALYSIS: &[Prop] = &[
     req(
@@ -958,6 +974,30 @@ const ANALYSIS: &[Prop] = &[
         Ty::Ref(&["param"]),
         Range::Any,
         "Parameter swept (sweep): a `param`, `speed` or `frequency_ratio`; the reference speed when omitted.",
+    ),
+    opt(
+        "over",
+        Ty::Ref(&["param"]),
+        Range::Any,
+        "The param a map's rows vary (map): one sweep along `param` per value of `over`.",
+    ),
+    opt(
+        "over_from",
+        Ty::Either(OVER_VALUE),
+        Range::Any,
+        "First value of `over` (map), in its unit.",
+    ),
+    opt(
+        "over_to",
+        Ty::Either(OVER_VALUE),
+        Range::Any,
+        "Last value of `over` (map).",
+    ),
+    opt(
+        "over_steps",
+        Ty::Int,
+        Range::AtLeast(2.0),
+        "Number of rows of a map, both ends of `over` included (map).",
     ),
     opt(
         "direction",
@@ -1056,6 +1096,27 @@ pub fn analysis_accepts(ty: &str, prop: &str) -> bool {
             "from",
             "to",
             "steps",
+            "direction",
+            "integrator",
+            "cycles",
+            "points_per_cycle",
+            "discard",
+            "keep",
+            "tolerance",
+            "speed",
+            "lyapunov",
+            "dimensionless",
+        ],
+        "map" => &[
+            "type",
+            "param",
+            "from",
+            "to",
+            "steps",
+            "over",
+            "over_from",
+            "over_to",
+            "over_steps",
             "direction",
             "integrator",
             "cycles",

@@ -41,7 +41,7 @@ pub use lyapunov::{rigid_modes, step_lyapunov, LyapunovInput, StepLyapunov};
 pub use crate::analysis::{Direction, Discard, SweepParam, SweepSettings, SweepSpec};
 
 /// One direction of a sweep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RunDirection {
     Up,
@@ -1156,7 +1156,16 @@ impl SweepResult {
     /// `p2p_dte`, `max_dte`, `min_dte`, `mean_dte`, `poincare_dte`, and `amplitude` for
     /// spectral lines.
     pub fn to_json(&self) -> String {
-        let mut j = serde_json::to_string_pretty(self).unwrap_or_default();
+        self.dimensionless_keys(serde_json::to_string_pretty(self).unwrap_or_default())
+    }
+
+    /// The runs alone, as [`SweepResult::to_json`] writes them (indented from the first
+    /// column): a map's rows (`gear map`).
+    pub fn runs_json(&self) -> String {
+        self.dimensionless_keys(serde_json::to_string_pretty(&self.runs).unwrap_or_default())
+    }
+
+    fn dimensionless_keys(&self, mut j: String) -> String {
         if self.dimensionless {
             for k in DTE_KEYS {
                 j = j.replace(&format!("\"{k}_m\":"), &format!("\"{k}\":"));

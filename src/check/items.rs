@@ -574,6 +574,15 @@ impl Checker {
         };
         let required: &[&str] = match ty.as_str() {
             "campbell" | "sweep" => &["from", "to", "steps"],
+            "map" => &[
+                "from",
+                "to",
+                "steps",
+                "over",
+                "over_from",
+                "over_to",
+                "over_steps",
+            ],
             _ => &[],
         };
         for r in required {
@@ -590,47 +599,61 @@ impl Checker {
         }
         // from/to carry the dimension of what is swept.
         let expected = match (ty.as_str(), it.word("param")) {
-            ("sweep", Some(p)) if !self.is_param(p) => match p {
+            ("sweep" | "map", Some(p)) if !self.is_param(p) => match p {
                 "frequency_ratio" => Some(Dim::NONE),
                 _ => Some(Dim::SPEED),
             },
-            ("sweep", Some(p)) => self.model.params.get(p).map(|p| p.value.dim),
-            ("sweep" | "campbell", None) => Some(Dim::SPEED),
+            ("sweep" | "map", Some(p)) => self.model.params.get(p).map(|p| p.value.dim),
+            ("sweep" | "map" | "campbell", None) => Some(Dim::SPEED),
             _ => None,
         };
         if let Some(dim) = expected {
-            for key in ["from", "to"] {
-                if let Some(Value::Num(n)) = it.get(key).map(|c| &c.value) {
-                    if n.dim != dim {
-                        let span = it.get(key).map(|c| c.span).unwrap_or(it.name_span);
-                        let what = it
-                            .word("param")
-                            .map(|p| format!("parameter `{p}`"))
-                            .unwrap_or_else(|| "the reference speed".into());
-                        self.push(
-                            Diagnostic::error(
-                                codes::WRONG_DIMENSION,
-                                format!(
-                                    "`{key}` is {}, but {what} is {}",
-                                    n.dim.with_article(),
-                                    dim.with_article()
-                                ),
-                            )
-                            .primary(span, format!("expected {}", dim.with_article()))
-                            .help(format!("give `{key}` in units of {dim}")),
-                        );
-                    }
+            let what = it
+                .word("param")
+                .map(|p| format!("parameter `{p}`"))
+                .unwrap_or_else(|| "the reference speed".into());
+            self.range_dimension(it, ["from", "to"], dim, &what);
+        }
+        // A map's rows: `over_from` and `over_to` carry the dimension of `over`.
+        if let Some((p, dim)) = it
+            .word("over")
+            .filter(|_| ty == "map")
+            .and_then(|p| Some((p, self.model.params.get(p)?.value.dim)))
+        {
+            let what = format!("parameter `{p}`");
+            self.range_dimension(it, ["over_from", "over_to"], dim, &what);
+        }
+        self.cycle_counts(it, &ty);
+    }
+
+    /// The ends of a range (`keys`) must have the dimension `dim` of `what` they vary.
+    fn range_dimension(&mut self, it: &ModelItem, keys: [&str; 2], dim: Dim, what: &str) {
+        for key in keys {
+            if let Some(Value::Num(n)) = it.get(key).map(|c| &c.value) {
+                if n.dim != dim {
+                    let span = it.get(key).map(|c| c.span).unwrap_or(it.name_span);
+                    self.push(
+                        Diagnostic::error(
+                            codes::WRONG_DIMENSION,
+                            format!(
+                                "`{key}` is {}, but {what} is {}",
+                                n.dim.with_article(),
+                                dim.with_article()
+                            ),
+                        )
+                        .primary(span, format!("expected {}", dim.with_article()))
+                        .help(format!("give `{key}` in units of {dim}")),
+                    );
                 }
             }
         }
-        self.cycle_counts(it, &ty);
     }
 
     /// `cycles`, `discard` and `keep` of a simulate or sweep block must agree: the
     /// statistics are taken over the cycles after the discarded ones, so
     /// `discard + keep = cycles`. Without `cycles` the two others give it.
     fn cycle_counts(&mut self, it: &ModelItem, ty: &str) {
-        if !matches!(ty, "simulate" | "sweep") {
+        if !matches!(ty, "simulate" | "sweep" | "map") {
             return;
         }
         let written = |k: &str| {

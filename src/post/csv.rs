@@ -53,6 +53,11 @@ pub struct SweepCsvRow {
 
 /// Shortest round-trip form; exponent form outside [1e-4, 1e7) so that DTE values in
 /// metres stay short ("2.5e-6").
+/// A number as the sweep's CSV writes it (also the row value of a map's CSV).
+pub fn csv_number(v: f64) -> String {
+    num(v)
+}
+
 fn num(v: f64) -> String {
     if v == 0.0 {
         "0".into() // also for -0.0

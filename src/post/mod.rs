@@ -21,7 +21,7 @@ pub use classify::{
     classify_motion, correlation_dimension, order_preservation, system_motion, transient_visible,
     Classification, ClassifyOptions, MeshMotion, Motion, MotionInput,
 };
-pub use csv::{sweep_csv, sweep_csv_header, sweep_csv_row, CsvColumns, SweepCsvRow};
+pub use csv::{csv_number, sweep_csv, sweep_csv_header, sweep_csv_row, CsvColumns, SweepCsvRow};
 pub use error::PostError;
 pub use io::{remove_stale_temporaries, write_atomic};
 pub use jumps::{detect_jumps, group_jumps, Jump, JumpGroup, JumpOptions, MeshCurve, MeshJump};
