@@ -177,17 +177,19 @@ fn every_row_is_the_sweep_of_its_value() {
         .filter(|a| !a.starts_with("--over") && !["backlash", "0.02m", "0.2m", "3"].contains(a))
         .collect();
     assert_eq!(sweep_args.len(), MAP.len() - 8);
-    for (row, value) in rows.iter().zip(["0.02m", "0.11m", "0.2m"]) {
+    // The rows' values: 0.02 m + (0.2 m - 0.02 m) i / 2, the middle one 0.11000000000000001
+    // in f64; `--set` is given the shortest text that reads back as that f64.
+    let values: Vec<f64> = rows.iter().map(|r| r["over_value"].as_f64().unwrap()).collect();
+    assert_eq!(values, [0.02, 0.02 + (0.2 - 0.02) / 2.0, 0.2]);
+    for (row, value) in rows.iter().zip(&values) {
         let mut a = sweep_args.clone();
         a[0] = "sweep";
-        let set = format!("backlash={value}");
+        let set = format!("backlash={value:e}m");
         a.extend(["--set", &set, "--json"]);
         let s = gear(&a, "1");
         ok(&s);
         let sweep: serde_json::Value = serde_json::from_slice(&s.stdout).expect("sweep JSON");
         assert_eq!(row["runs"], sweep["runs"], "row {value}");
-        let want = serde_json::json!(value.trim_end_matches('m').parse::<f64>().unwrap());
-        assert_eq!(row["over_value"], want);
     }
     // The rows differ: the smallest backlash closes on the back flank near resonance.
     assert_ne!(rows[0]["runs"], rows[2]["runs"]);

@@ -82,6 +82,24 @@ fn extent(e: &[(f64, f64)]) -> Result<(f64, f64), PostError> {
     }
 }
 
+/// The corners of cell (row `r`, column `c`), each cell reaching a little (0.2 % of the
+/// frame) into its right and upper neighbours, clipped to the frame `fx` x `fy`: cells
+/// that only meet leave a hairline of the background between them when rendered.
+fn overlapping_cells<'e>(
+    ex: &'e [(f64, f64)],
+    ey: &'e [(f64, f64)],
+    fx: (f64, f64),
+    fy: (f64, f64),
+) -> impl Fn(usize, usize) -> [(f64, f64); 2] + 'e {
+    let (dx, dy) = (2e-3 * (fx.1 - fx.0), 2e-3 * (fy.1 - fy.0));
+    move |r, c| {
+        [
+            (ex[c].0, ey[r].0),
+            ((ex[c].1 + dx).min(fx.1), (ey[r].1 + dy).min(fy.1)),
+        ]
+    }
+}
+
 fn check_grid(x: &[f64], y: &[f64], rows: &[usize]) -> Result<(), PostError> {
     if x.is_empty() || y.is_empty() || rows.len() != y.len() || rows.iter().any(|&n| n != x.len())
     {
@@ -114,12 +132,14 @@ pub fn heat_map(fig: &Figure, m: &HeatMap) -> Result<String, PostError> {
     let mut svg = String::new();
     {
         let root = backend(&mut svg, fig);
-        let mut chart = linear_chart(&root, fig, extent(&ex)?, extent(&ey)?, RIGHT)?;
+        let (fx, fy) = (extent(&ex)?, extent(&ey)?);
+        let mut chart = linear_chart(&root, fig, fx, fy, RIGHT)?;
+        let cell = overlapping_cells(&ex, &ey, fx, fy);
         for (r, row) in m.z.iter().enumerate() {
             chart
                 .draw_series(row.iter().enumerate().map(|(c, z)| {
                     let colour = z.map_or(MISSING, |z| viridis((z - lo) / (hi - lo)));
-                    Rectangle::new([(ex[c].0, ey[r].0), (ex[c].1, ey[r].1)], colour.filled())
+                    Rectangle::new(cell(r, c), colour.filled())
                 }))
                 .map_err(plot_err)?;
         }
@@ -183,8 +203,8 @@ fn colour_bar(
     .map_err(plot_err)
 }
 
-/// A map of classes with a legend of the classes present and of the lines drawn over
-/// them (each line as tall as its row's cell).
+/// A map of classes with a legend of the classes present and of the kinds of line
+/// drawn over them (each line as tall as its row's cell).
 pub fn class_map(fig: &Figure, m: &ClassMap) -> Result<String, PostError> {
     check_grid(m.x, m.y, &m.class.iter().map(Vec::len).collect::<Vec<_>>())?;
     let (ex, ey) = (edges(m.x), edges(m.y));
@@ -192,12 +212,16 @@ pub fn class_map(fig: &Figure, m: &ClassMap) -> Result<String, PostError> {
     let mut svg = String::new();
     {
         let root = backend(&mut svg, fig);
-        let mut chart = linear_chart(&root, fig, extent(&ex)?, extent(&ey)?, RIGHT)?;
+        let (fx, fy) = (extent(&ex)?, extent(&ey)?);
+        let mut chart = linear_chart(&root, fig, fx, fy, RIGHT)?;
+        let cell = overlapping_cells(&ex, &ey, fx, fy);
         for (r, row) in m.class.iter().enumerate() {
             chart
-                .draw_series(row.iter().enumerate().map(|(c, &k)| {
-                    Rectangle::new([(ex[c].0, ey[r].0), (ex[c].1, ey[r].1)], colour(k).filled())
-                }))
+                .draw_series(
+                    row.iter()
+                        .enumerate()
+                        .map(|(c, &k)| Rectangle::new(cell(r, c), colour(k).filled())),
+                )
                 .map_err(plot_err)?;
         }
         for &(r, x, l) in m.lines {
@@ -218,7 +242,13 @@ pub fn class_map(fig: &Figure, m: &ClassMap) -> Result<String, PostError> {
         let swatches: Vec<(&str, RGBColor, bool)> = present
             .iter()
             .map(|&k| (m.names.get(k).copied().unwrap_or("?"), colour(k), true))
-            .chain(m.line_labels.iter().map(|&(l, c)| (l, c, false)))
+            .chain(
+                m.line_labels
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| m.lines.iter().any(|l| l.2 == *i))
+                    .map(|(_, &(l, c))| (l, c, false)),
+            )
             .collect();
         class_legend(&root, (xr.end + px(16), yr.start), &swatches)?;
         root.present().map_err(plot_err)?;
