@@ -314,7 +314,10 @@ pub mod codes {
         (MAP_SHARD_MISSING, "a shard of the map is missing"),
         (MAP_SHARD_TWICE, "a shard of the map is given twice"),
         (MAP_SHARDS_DIFFER, "shards of different maps"),
-        (MAP_RESUME_OTHER, "--resume of a folder that holds another map"),
+        (
+            MAP_RESUME_OTHER,
+            "--resume of a folder that holds another map",
+        ),
         (MAP_SHARD_INCOMPLETE, "a shard with unfinished rows"),
         (MAP_NOT_A_SHARD, "a folder that is not a map's or a shard's"),
     ];

@@ -1191,7 +1191,15 @@ fn map_cmd(a: MapArgs) -> ExitCode {
         if a.resume || a.slurm_script.is_some() {
             return usage_error("--resume and --slurm-script need the map's folder: give --out");
         }
-        return map_run(&a.file, &compiled, &spec, None, false, a.shard.as_deref(), a.json);
+        return map_run(
+            &a.file,
+            &compiled,
+            &spec,
+            None,
+            false,
+            a.shard.as_deref(),
+            a.json,
+        );
     };
     if let Some(script) = &a.slurm_script {
         let args: Vec<String> = std::env::args().skip(2).collect();
@@ -1204,7 +1212,15 @@ fn map_cmd(a: MapArgs) -> ExitCode {
         )
         .map_or_else(|e| usage_error(&e), |m| print_out(&m));
     }
-    map_run(&a.file, &compiled, &spec, Some(out), a.resume, a.shard.as_deref(), a.json)
+    map_run(
+        &a.file,
+        &compiled,
+        &spec,
+        Some(out),
+        a.resume,
+        a.shard.as_deref(),
+        a.json,
+    )
 }
 
 fn map_run(

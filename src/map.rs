@@ -434,8 +434,7 @@ pub fn command_spec(
         .clone()
         .or_else(|| block.as_ref().map(|b| b.sweep.param_or_speed()))
         .unwrap_or(crate::analysis::SweepParam::Speed);
-    let dim =
-        crate::lower::analysis::param_dim(&model.model, &param).map_err(SweepError::Usage)?;
+    let dim = crate::lower::analysis::param_dim(&model.model, &param).map_err(SweepError::Usage)?;
     let over = flags
         .over
         .clone()
@@ -463,7 +462,11 @@ pub fn command_spec(
 
 /// The dimension of the model's param `name`, or a usage error of `flag` that lists the
 /// params.
-fn param_dim_named(model: &Compiled, name: &str, flag: &str) -> Result<crate::units::Dim, SweepError> {
+fn param_dim_named(
+    model: &Compiled,
+    name: &str,
+    flag: &str,
+) -> Result<crate::units::Dim, SweepError> {
     crate::sweep::param_dim(model, name).map_err(|e| match e {
         SweepError::Usage(m) => SweepError::Usage(format!("{flag}: {m}")),
         e => e,
@@ -484,11 +487,13 @@ pub fn write_slurm_script(
     if shards == 0 {
         return Err("--shards must be at least 1".into());
     }
-    let cwd = std::env::current_dir().map_err(|e| format!("cannot read the current folder: {e}"))?;
+    let cwd =
+        std::env::current_dir().map_err(|e| format!("cannot read the current folder: {e}"))?;
     let gear = std::env::current_exe().map_err(|e| format!("cannot find the gear binary: {e}"))?;
     let out = cwd.join(out);
     let logs = out.join("slurm");
-    std::fs::create_dir_all(&logs).map_err(|e| format!("cannot create `{}`: {e}", logs.display()))?;
+    std::fs::create_dir_all(&logs)
+        .map_err(|e| format!("cannot create `{}`: {e}", logs.display()))?;
     let text = slurm_script(&SlurmOptions {
         gear,
         cwd,

@@ -25,7 +25,17 @@ const NOT_FROM_A_FILE: &[(Code, &str)] = &[
     (codes::DIVERGED, SOLVER),
     (codes::NEWTON_FAILED, SOLVER),
     (codes::INTEGRATOR_SETUP, SOLVER),
+    (codes::MAP_SHARD_MISSING, MAP),
+    (codes::MAP_SHARD_TWICE, MAP),
+    (codes::MAP_SHARDS_DIFFER, MAP),
+    (codes::MAP_RESUME_OTHER, MAP),
+    (codes::MAP_SHARD_INCOMPLETE, MAP),
+    (codes::MAP_NOT_A_SHARD, MAP),
 ];
+
+/// Why the map's codes come from no corpus file.
+const MAP: &str =
+    "comes from the result folders of `gear map` and `gear merge`, not from a model (tests/map.rs)";
 
 /// Why the solvers' codes come from no corpus file.
 const SOLVER: &str = "a solver failure at run time (modes, simulate, sweep), after the static solve the corpus runs; tested in tests/solver_errors.rs";

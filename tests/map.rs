@@ -119,7 +119,10 @@ fn sharded(base: &Path, n: usize, threads: &str) -> Vec<(String, Vec<u8>)> {
     for i in 1..=n {
         let d = base.join(format!("shard_{i}"));
         let (out, shard) = (d.display().to_string(), format!("{i}/{n}"));
-        ok(&run(&with(MAP, &["--shard", &shard, "--out", &out]), threads));
+        ok(&run(
+            &with(MAP, &["--shard", &shard, "--out", &out]),
+            threads,
+        ));
         dirs.push(out);
     }
     let merged = base.join("merged").display().to_string();
@@ -154,7 +157,10 @@ fn a_map_split_1_2_and_7_ways_merges_to_the_unsharded_bytes() {
     }
     // The CSV: a header and one line per row, direction, step and mesh (3 x 2 x 4).
     let csv = String::from_utf8_lossy(&one[0].1).into_owned();
-    assert!(csv.starts_with("backlash_m,direction,step,Omega,mesh,"), "{csv}");
+    assert!(
+        csv.starts_with("backlash_m,direction,step,Omega,mesh,"),
+        "{csv}"
+    );
     assert_eq!(csv.lines().count(), 1 + 3 * 2 * 4);
     let _ = std::fs::remove_dir_all(&base);
 }
@@ -163,7 +169,13 @@ fn a_map_split_1_2_and_7_ways_merges_to_the_unsharded_bytes() {
 /// `gear sweep --json --set backlash=VALUE` with the same settings.
 #[test]
 fn every_row_is_the_sweep_of_its_value() {
-    let o = gear(&with(MAP, &["--json"]).iter().map(String::as_str).collect::<Vec<_>>(), "2");
+    let o = gear(
+        &with(MAP, &["--json"])
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+        "2",
+    );
     ok(&o);
     let map: serde_json::Value = serde_json::from_slice(&o.stdout).expect("map JSON");
     assert_eq!(map["param"], "Omega");
@@ -179,7 +191,10 @@ fn every_row_is_the_sweep_of_its_value() {
     assert_eq!(sweep_args.len(), MAP.len() - 8);
     // The rows' values: 0.02 m + (0.2 m - 0.02 m) i / 2, the middle one 0.11000000000000001
     // in f64; `--set` is given the shortest text that reads back as that f64.
-    let values: Vec<f64> = rows.iter().map(|r| r["over_value"].as_f64().unwrap()).collect();
+    let values: Vec<f64> = rows
+        .iter()
+        .map(|r| r["over_value"].as_f64().unwrap())
+        .collect();
     assert_eq!(values, [0.02, 0.02 + (0.2 - 0.02) / 2.0, 0.2]);
     for (row, value) in rows.iter().zip(&values) {
         let mut a = sweep_args.clone();
@@ -201,7 +216,11 @@ fn stderr(o: &Output) -> String {
 
 fn refused(o: &Output, code: &str) {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
-    assert!(stderr(o).contains(&format!("error[{code}]")), "{}", stderr(o));
+    assert!(
+        stderr(o).contains(&format!("error[{code}]")),
+        "{}",
+        stderr(o)
+    );
 }
 
 fn merge(out: &Path, dirs: &[&Path]) -> Output {
@@ -216,7 +235,16 @@ fn missing_doubled_unfinished_and_foreign_shards_are_refused() {
     let shard = |i: usize, n: usize, extra: &[&str]| {
         let d = base.join(format!("s{i}of{n}{}", extra.len()));
         let (out, s) = (d.display().to_string(), format!("{i}/{n}"));
-        ok(&run(&with(&with(MAP, extra).iter().map(String::as_str).collect::<Vec<_>>(), &["--shard", &s, "--out", &out]), "1"));
+        ok(&run(
+            &with(
+                &with(MAP, extra)
+                    .iter()
+                    .map(String::as_str)
+                    .collect::<Vec<_>>(),
+                &["--shard", &s, "--out", &out],
+            ),
+            "1",
+        ));
         d
     };
     let (a, b, c) = (shard(1, 3, &[]), shard(2, 3, &[]), shard(3, 3, &[]));
@@ -227,13 +255,20 @@ fn missing_doubled_unfinished_and_foreign_shards_are_refused() {
     let other = shard(3, 3, &["--set", "zeta=0.06"]);
     let o = merge(&out, &[&a, &b, &other]);
     refused(&o, "E1052");
-    assert!(stderr(&o).contains("--set: [] then, [\"zeta=0.06\"] now"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--set: [] then, [\"zeta=0.06\"] now"),
+        "{}",
+        stderr(&o)
+    );
     refused(&merge(&out, &[&a, &b, &base]), "E1055");
     std::fs::remove_file(b.join("rows/00001.json")).expect("row record");
     let o = merge(&out, &[&a, &b, &c]);
     refused(&o, "E1054");
     assert!(stderr(&o).contains("row(s) 2 of 3"), "{}", stderr(&o));
-    assert!(!out.join("map.json").exists(), "no partial output on failure");
+    assert!(
+        !out.join("map.json").exists(),
+        "no partial output on failure"
+    );
     let _ = std::fs::remove_dir_all(&base);
 }
 
@@ -254,11 +289,19 @@ fn resume_continues_a_map_and_refuses_another() {
     ok(&run(&with(MAP, &["--out", &out, "--resume"]), "1"));
     assert!(map_files(&dir) == full, "the resumed map differs");
     let mut four = with(MAP, &["--out", &out, "--resume"]);
-    let at = four.iter().position(|a| a == "--over-steps").expect("--over-steps") + 1;
+    let at = four
+        .iter()
+        .position(|a| a == "--over-steps")
+        .expect("--over-steps")
+        + 1;
     four[at] = "4".into();
     let o = run(&four, "1");
     refused(&o, "E1053");
-    assert!(stderr(&o).contains("--over-steps: 3 then, 4 now"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--over-steps: 3 then, 4 now"),
+        "{}",
+        stderr(&o)
+    );
     let _ = std::fs::remove_dir_all(&base);
 }
 
@@ -311,7 +354,10 @@ fn the_slurm_script_runs_the_shards_and_merges_them() {
     );
     let task = |id: &str, arg: Option<&str>| {
         let mut c = Command::new("bash");
-        c.arg(&script).args(arg).env("PATH", &path).env("SLURM_ARRAY_JOB_ID", "42");
+        c.arg(&script)
+            .args(arg)
+            .env("PATH", &path)
+            .env("SLURM_ARRAY_JOB_ID", "42");
         if !id.is_empty() {
             c.env("SLURM_ARRAY_TASK_ID", id);
         }
@@ -325,6 +371,9 @@ fn the_slurm_script_runs_the_shards_and_merges_them() {
     assert!(submitted.contains("--dependency=afterok:42"), "{submitted}");
     assert!(submitted.contains("--partition=debug"), "{submitted}");
     task("", Some("merge"));
-    assert!(map_files(&out) == full, "the Slurm shards merge to other files");
+    assert!(
+        map_files(&out) == full,
+        "the Slurm shards merge to other files"
+    );
     let _ = std::fs::remove_dir_all(&base);
 }

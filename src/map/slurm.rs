@@ -180,7 +180,9 @@ mod tests {
         });
         assert!(s.starts_with("#!/bin/bash\n#SBATCH --job-name=gear-map\n#SBATCH --array=1-3\n"));
         assert!(s.contains("#SBATCH --partition=debug\n"));
-        assert!(s.contains("--dependency=afterok:\"$SLURM_ARRAY_JOB_ID\" --partition=debug \"$0\" merge"));
+        assert!(s.contains(
+            "--dependency=afterok:\"$SLURM_ARRAY_JOB_ID\" --partition=debug \"$0\" merge"
+        ));
         assert!(s.contains("exec \"$GEAR\" merge \"$OUT\" /o/shard_1 /o/shard_2 /o/shard_3\n"));
         assert!(s.contains("cd '/w d'\n"));
         assert!(s.contains("map m.gear --set 'n=it'\\''s'"));

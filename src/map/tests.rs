@@ -70,5 +70,8 @@ fn settings_come_from_flags_over_the_block() {
 fn json_is_indented_where_it_is_placed() {
     let runs = serde_json::to_string_pretty(&serde_json::json!([{"a": [1, 2]}])).unwrap();
     let placed = files::indented(&runs, 4);
-    assert_eq!(placed, "[\n      {\n        \"a\": [\n          1,\n          2\n        ]\n      }\n    ]");
+    assert_eq!(
+        placed,
+        "[\n      {\n        \"a\": [\n          1,\n          2\n        ]\n      }\n    ]"
+    );
 }

@@ -40,7 +40,11 @@ const VIRIDIS: [(u8, u8, u8); 5] = [
 
 /// The colour of `t` in [0, 1].
 fn viridis(t: f64) -> RGBColor {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let f = t * (VIRIDIS.len() - 1) as f64;
     let i = (f.floor() as usize).min(VIRIDIS.len() - 2);
     let w = f - i as f64;
@@ -101,8 +105,7 @@ fn overlapping_cells<'e>(
 }
 
 fn check_grid(x: &[f64], y: &[f64], rows: &[usize]) -> Result<(), PostError> {
-    if x.is_empty() || y.is_empty() || rows.len() != y.len() || rows.iter().any(|&n| n != x.len())
-    {
+    if x.is_empty() || y.is_empty() || rows.len() != y.len() || rows.iter().any(|&n| n != x.len()) {
         return Err(PostError::Invalid(format!(
             "map: a grid of {} x {} values needs {} rows of {}",
             y.len(),
@@ -127,7 +130,10 @@ pub fn heat_map(fig: &Figure, m: &HeatMap) -> Result<String, PostError> {
     let (lo, hi) = match (lo.is_finite(), hi > lo) {
         (false, _) => (0.0, 1.0),
         (true, true) => (lo, hi),
-        (true, false) => (lo - 0.5 * lo.abs().max(1e-300), hi + 0.5 * hi.abs().max(1e-300)),
+        (true, false) => (
+            lo - 0.5 * lo.abs().max(1e-300),
+            hi + 0.5 * hi.abs().max(1e-300),
+        ),
     };
     let mut svg = String::new();
     {
@@ -176,7 +182,8 @@ fn colour_bar(
         ShapeStyle::from(BLACK).stroke_width(S),
     ))
     .map_err(plot_err)?;
-    let text = TextStyle::from((FONT, TICK_SIZE).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let text =
+        TextStyle::from((FONT, TICK_SIZE).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
     for k in 0..5 {
         let f = k as f64 / 4.0;
         let yy = y.end - (h * f).round() as i32;
@@ -263,7 +270,8 @@ fn class_legend(
     entries: &[(&str, RGBColor, bool)],
 ) -> Result<(), PostError> {
     let row = px(22);
-    let text = TextStyle::from((FONT, TICK_SIZE).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let text =
+        TextStyle::from((FONT, TICK_SIZE).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
     for (i, (label, c, square)) in entries.iter().enumerate() {
         let y = y0 + row * i as i32 + row / 2;
         if *square {
@@ -278,8 +286,12 @@ fn class_legend(
             ))
         }
         .map_err(plot_err)?;
-        root.draw(&Text::new(label.to_string(), (x0 + px(22), y), text.clone()))
-            .map_err(plot_err)?;
+        root.draw(&Text::new(
+            label.to_string(),
+            (x0 + px(22), y),
+            text.clone(),
+        ))
+        .map_err(plot_err)?;
     }
     Ok(())
 }
