@@ -308,6 +308,23 @@ enum Command {
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
+    /// A 2-D map: one continuation sweep along --param per value of --over; map.json,
+    /// map.csv, heat maps. `--shard I/N` runs a slice of the rows; `--slurm-script`
+    /// writes a Slurm job array.
+    #[command(after_help = examples::MAP)]
+    Map(Box<MapArgs>),
+    /// Merge the shards of one map into OUT, byte for byte the unsharded run's files.
+    #[command(after_help = examples::MERGE)]
+    Merge {
+        /// The folder the merged map is written to.
+        out: String,
+        /// The shards' --out folders, each once.
+        #[arg(required = true)]
+        dirs: Vec<String>,
+        /// Print one JSON document instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Every `analysis` block of the file, in order.
     #[command(after_help = examples::RUN)]
     Run {
@@ -363,6 +380,98 @@ enum Command {
     /// The manual page (roff) on standard output.
     #[command(after_help = examples::MAN)]
     Man,
+}
+
+/// `gear map`'s flags: the sweep's, the rows' range, the shard and the Slurm script.
+#[derive(clap::Args)]
+struct MapArgs {
+    /// The model file.
+    file: String,
+    /// `speed`, `frequency_ratio` or the name of a `param`, swept along each row.
+    #[arg(long)]
+    param: Option<String>,
+    /// Start value of --param with its unit, e.g. `500rpm`, `0.1`.
+    #[arg(long, allow_hyphen_values = true)]
+    from: Option<String>,
+    /// End value of --param with its unit, e.g. `4000rpm`, `1.3`.
+    #[arg(long, allow_hyphen_values = true)]
+    to: Option<String>,
+    /// Number of values of --param, both ends included.
+    #[arg(long)]
+    steps: Option<usize>,
+    /// The param of the model the rows vary (units checked as `--set` checks them).
+    #[arg(long)]
+    over: Option<String>,
+    /// First value of --over with its unit, e.g. `0.5m`, `1000N*m`.
+    #[arg(long = "over-from", allow_hyphen_values = true)]
+    over_from: Option<String>,
+    /// Last value of --over with its unit.
+    #[arg(long = "over-to", allow_hyphen_values = true)]
+    over_to: Option<String>,
+    /// Number of rows, both ends of --over included.
+    #[arg(long = "over-steps")]
+    over_steps: Option<usize>,
+    /// `up`, `down` or `both` along every row (default from the range's order).
+    #[arg(long, value_enum)]
+    direction: Option<DirectionArg>,
+    /// Mesh cycles integrated per step (default 200).
+    #[arg(long)]
+    cycles: Option<usize>,
+    /// Cycles discarded per step, or `auto` (as `gear sweep --discard`).
+    #[arg(long, value_parser = crate::analysis::Discard::parse)]
+    discard: Option<crate::analysis::Discard>,
+    /// Time steps per mesh cycle (at least 4; default 100).
+    #[arg(long = "points-per-cycle")]
+    points_per_cycle: Option<usize>,
+    /// Time integrator: newmark, rk4 or rk45 (default newmark).
+    #[arg(long, value_parser = integrator_arg)]
+    integrator: Option<crate::analysis::Integrator>,
+    /// Relative tolerance of rk45, a plain number (at least 1e-12, less than 1; default 1e-6).
+    #[arg(long, value_parser = tolerance_arg)]
+    tolerance: Option<f64>,
+    /// Start every step from the static equilibrium.
+    #[arg(long)]
+    no_continuation: bool,
+    /// Dominant spectral lines per step and mesh in the rows' JSON.
+    #[arg(long)]
+    spectrum: bool,
+    /// The largest Lyapunov exponent of every step (about twice the run time).
+    #[arg(long)]
+    lyapunov: bool,
+    /// Dimensionless keys as `gear sweep --dimensionless` (single-mesh models).
+    #[arg(long)]
+    dimensionless: bool,
+    /// Values of --param whose windows every row plots (in its folder under rows/).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    detail: Vec<f64>,
+    /// Directory for map.json, map.csv, the heat maps and the rows' sweeps.
+    #[arg(long)]
+    out: Option<String>,
+    /// Continue an interrupted map in --out (refused for another map).
+    #[arg(long)]
+    resume: bool,
+    /// Run the I-th of N slices of the rows, e.g. `--shard 2/8` (merge with `gear merge`).
+    #[arg(long)]
+    shard: Option<String>,
+    /// Write an sbatch script for a job array of --shards shards and a merge job,
+    /// instead of running the map.
+    #[arg(long = "slurm-script")]
+    slurm_script: Option<String>,
+    /// Number of shards of the Slurm job array.
+    #[arg(long, default_value_t = 4)]
+    shards: usize,
+    /// Slurm partition of the jobs.
+    #[arg(long)]
+    partition: Option<String>,
+    /// Slurm time limit of each job, e.g. `2:00:00`.
+    #[arg(long)]
+    time: Option<String>,
+    /// Print one JSON document instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Override a parameter: `--set backlash=0.08mm` (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
 }
 
 /// Run the `gear` command line on the process arguments; the exit code follows DESIGN.md
@@ -461,6 +570,15 @@ pub fn main() -> ExitCode {
             match clap_mangen::Man::new(Cli::command()).render(&mut out) {
                 Ok(()) => print_out(&String::from_utf8_lossy(&out)),
                 Err(e) => usage_error(&format!("cannot write the manual page: {e}")),
+            }
+        }
+        Command::Map(a) => map_cmd(*a),
+        Command::Merge { out, dirs, json } => {
+            let dirs: Vec<std::path::PathBuf> = dirs.iter().map(Into::into).collect();
+            match crate::map::merge(std::path::Path::new(&out), &dirs) {
+                Ok(f) if json => print_out(&f.json),
+                Ok(f) => print_out(&f.text),
+                Err(e) => map_error(&out, e),
             }
         }
         Command::Build {
@@ -1247,6 +1365,123 @@ fn snapshot(path: &str, snap: Option<&str>, update: bool, set: &[String]) -> Exi
         return ExitCode::SUCCESS;
     }
     ExitCode::from(if unchanged { 0 } else { 1 })
+}
+
+fn map_cmd(a: MapArgs) -> ExitCode {
+    let compiled = match compiled_once(&a.file, &a.set, false) {
+        Ok(c) => c,
+        Err(c) => return c,
+    };
+    let flags = crate::analysis::MapSettings {
+        sweep: crate::analysis::SweepSettings {
+            param: a.param.as_deref().map(crate::analysis::SweepParam::parse),
+            steps: a.steps,
+            direction: a.direction.map(|d| match d {
+                DirectionArg::Up => crate::analysis::Direction::Up,
+                DirectionArg::Down => crate::analysis::Direction::Down,
+                DirectionArg::Both => crate::analysis::Direction::Both,
+            }),
+            cycles: a.cycles,
+            discard: a.discard,
+            points_per_cycle: a.points_per_cycle,
+            integrator: a.integrator,
+            tolerance: a.tolerance,
+            no_continuation: a.no_continuation,
+            spectrum: a.spectrum,
+            detail: a.detail,
+            lyapunov: a.lyapunov,
+            dimensionless: a.dimensionless,
+            ..Default::default()
+        },
+        over: a.over,
+        over_steps: a.over_steps,
+        ..Default::default()
+    };
+    let text = crate::map::RangeText {
+        from: a.from,
+        to: a.to,
+        over_from: a.over_from,
+        over_to: a.over_to,
+    };
+    let spec = match crate::map::command_spec(&compiled, flags, &text) {
+        Ok(s) => s,
+        Err(e) => return sweep_error(&a.file, e, false),
+    };
+    let Some(out) = a.out.as_deref().map(std::path::Path::new) else {
+        if a.resume || a.slurm_script.is_some() {
+            return usage_error("--resume and --slurm-script need the map's folder: give --out");
+        }
+        return map_run(
+            &a.file,
+            &compiled,
+            &spec,
+            None,
+            false,
+            a.shard.as_deref(),
+            a.json,
+        );
+    };
+    if let Some(script) = &a.slurm_script {
+        let args: Vec<String> = std::env::args().skip(2).collect();
+        return crate::map::write_slurm_script(
+            std::path::Path::new(script),
+            out,
+            &crate::map::shard_args(&args),
+            a.shards,
+            (a.partition, a.time),
+        )
+        .map_or_else(|e| usage_error(&e), |m| print_out(&m));
+    }
+    map_run(
+        &a.file,
+        &compiled,
+        &spec,
+        Some(out),
+        a.resume,
+        a.shard.as_deref(),
+        a.json,
+    )
+}
+
+fn map_run(
+    path: &str,
+    compiled: &crate::pipeline::Compiled,
+    spec: &crate::map::MapSpec,
+    out: Option<&std::path::Path>,
+    resume: bool,
+    shard: Option<&str>,
+    json: bool,
+) -> ExitCode {
+    let shard = match shard.map(crate::map::Shard::parse) {
+        None => crate::map::Shard::WHOLE,
+        Some(Ok(s)) => s,
+        Some(Err(e)) => return usage_error(&format!("--shard: {e}")),
+    };
+    let bar = Bar::new();
+    let run = crate::map::MapRun {
+        model: compiled,
+        spec,
+        shard,
+        out,
+        resume,
+        progress: &bar,
+    };
+    match crate::map::run_map(&run) {
+        Ok(f) if json => print_out(&f.json),
+        Ok(f) => print_out(&f.text),
+        Err(e) => map_error(path, e),
+    }
+}
+
+fn map_error(path: &str, e: crate::map::MapError) -> ExitCode {
+    match e {
+        crate::map::MapError::Sweep(e) => sweep_error(path, e, false),
+        e => {
+            let code = e.exit_code();
+            print_diagnostics(path, &e.into_diagnostics());
+            ExitCode::from(code)
+        }
+    }
 }
 
 /// The message and exit code of a sweep error (`files`: the sweep writes into --out).

@@ -87,3 +87,18 @@ pub(crate) const MAN: &str = "\
 Examples:
   gear man > gear.1
   gear man | man -l -";
+
+pub(crate) const MAP: &str = "\
+Examples:
+  gear map models/kahraman_spur.gear --param speed --from 2000rpm --to 3000rpm --steps 3 --over backlash_total --over-from 0.05mm --over-to 0.1mm --over-steps 2 --cycles 20 --discard 10 --out map
+  gear map models/kahraman_spur.gear --param speed --from 2000rpm --to 3000rpm --steps 3 --over backlash_total --over-from 0.05mm --over-to 0.1mm --over-steps 2 --cycles 20 --discard 10 --out shard1 --shard 1/2
+  gear map models/kahraman_spur.gear --param speed --from 500rpm --to 5000rpm --steps 400 --over backlash_total --over-from 0.05mm --over-to 0.3mm --over-steps 50 --out map --slurm-script map.sbatch --shards 16
+
+docs/maps.md shows a worked example and the Slurm job array.";
+
+pub(crate) const MERGE: &str = "\
+Examples:
+  gear merge map shard1 shard2
+  gear merge map shard1 shard2 --json
+
+shard1 and shard2 are the --out folders of `gear map ... --shard 1/2` and `--shard 2/2`.";

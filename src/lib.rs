@@ -91,6 +91,7 @@ pub(crate) mod gear_kind;
 pub(crate) mod help;
 pub(crate) mod limits;
 pub mod lower;
+pub(crate) mod map;
 pub mod model;
 pub mod pipeline;
 pub mod plot;

@@ -165,6 +165,45 @@ fn every_command_describes_its_options_and_its_examples_run() {
             ));
         }
         let dir = scratch(&c);
+        if c == "merge" {
+            // The shards the merge examples name, made as `gear map --help` shows.
+            for shard in ["1", "2"] {
+                let out = format!("shard{shard}");
+                let slice = format!("{shard}/2");
+                let o = gear_in(
+                    &dir,
+                    &[
+                        "map",
+                        "models/kahraman_spur.gear",
+                        "--param",
+                        "speed",
+                        "--from",
+                        "2000rpm",
+                        "--to",
+                        "3000rpm",
+                        "--steps",
+                        "3",
+                        "--over",
+                        "backlash_total",
+                        "--over-from",
+                        "0.05mm",
+                        "--over-to",
+                        "0.1mm",
+                        "--over-steps",
+                        "2",
+                        "--cycles",
+                        "20",
+                        "--discard",
+                        "10",
+                        "--out",
+                        &out,
+                        "--shard",
+                        &slice,
+                    ],
+                );
+                assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            }
+        }
         for args in runs {
             let a: Vec<&str> = args.iter().map(String::as_str).collect();
             let o = gear_in(&dir, &a);

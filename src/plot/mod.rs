@@ -8,12 +8,13 @@
 //! order markers. Data are plotted as given: convert to the unit named in the axis
 //! label first (e.g. DTE in um).
 
+mod map;
 mod png;
 mod signal;
 mod sweep;
 
+pub use map::{class_map, heat_map, ClassMap, HeatMap};
 pub use png::{png_beside_svgs, svg_to_png, PNG_SCALE};
-
 pub use signal::{phase_portrait, poincare_map, spectrum_plot, time_history, OrderMarker, Trace};
 pub use sweep::{bifurcation_diagram, rms_curves, BifurcationSet, Direction, SweepCurve};
 
