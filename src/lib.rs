@@ -67,6 +67,7 @@ pub mod fmt;
 pub mod gear_kind;
 pub mod limits;
 pub mod lower;
+pub(crate) mod lsp;
 pub mod model;
 pub mod pipeline;
 pub mod plot;
@@ -85,6 +86,8 @@ pub mod units;
 #[cfg(test)]
 pub(crate) mod test_models;
 
+/// `gear lsp`: serve the Language Server Protocol on standard input and output.
+pub use lsp::{run_stdio as run_language_server, LspError};
 pub use check::{check_path, check_source, quantity_arg, Options, Outcome};
 pub use diagnostics::Diagnostic;
 pub use model::Model;

@@ -261,6 +261,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Language server for editors (the Language Server Protocol on stdin and stdout).
+    Lsp,
 }
 
 fn main() -> ExitCode {
@@ -282,6 +284,13 @@ fn main() -> ExitCode {
         } => check(&files, format, deny.is_some(), explain, &set),
         Command::Fmt { files, check } => fmt(&files, check),
         Command::Diff { old, new, json } => diff(&old, &new, json),
+        Command::Lsp => match gear::run_language_server() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
         Command::Sweep {
             file,
             param,
