@@ -316,15 +316,20 @@ fn diagnostics_on_open_and_change_equal_gear_check() {
     let speed = got.iter().find(|d| d["code"] == "E0302").expect("E0302 for a force as a speed");
     assert_eq!(speed["range"]["start"], find(BROKEN, "1000 N", 0, 0));
 
-    // A change that fixes everything: no diagnostics, as `gear check` gives none.
+    // A change that fixes the errors: the warning `gear check` still gives (no ground).
     let fixed = BROKEN.replacen("node a { }\nmodel", "model", 1).replace("1000 N", "1000 rpm");
-    assert!(check_json(&path, &fixed).is_empty());
-    assert!(c.change(&uri, 2, &fixed).is_empty());
+    let want = check_json(&path, &fixed);
+    assert_eq!(want.iter().map(|d| d["code"].clone()).collect::<Vec<_>>(), [json!("W0801")]);
+    assert_same_diagnostics(&fixed, &c.change(&uri, 2, &fixed), &want);
+    // Grounded, the model is clean: an empty list clears the editor's diagnostics.
+    let clean = fixed.replacen("node b { }", "node b { }\nbearing g { at = a  krz = 1e6 N*m/rad }", 1);
+    assert!(check_json(&path, &clean).is_empty(), "{:?}", check_json(&path, &clean));
+    assert!(c.change(&uri, 3, &clean).is_empty());
     // A change that breaks the syntax: the parser's one error.
-    let syntax = fixed.replace("teeth = 40", "teeth 40");
+    let syntax = clean.replace("teeth = 40", "teeth 40");
     let want = check_json(&path, &syntax);
     assert_eq!(want.len(), 1);
-    assert_same_diagnostics(&syntax, &c.change(&uri, 3, &syntax), &want);
+    assert_same_diagnostics(&syntax, &c.change(&uri, 4, &syntax), &want);
     // Closing clears them.
     c.notify("textDocument/didClose", json!({ "textDocument": { "uri": uri } }));
     assert!(c.diagnostics(&uri).is_empty());

@@ -142,7 +142,7 @@ fn the_queries_compile_and_capture() {
     let mut matches = cursor.matches(&highlights, tree.root_node(), text.as_bytes());
     use tree_sitter::StreamingIterator;
     while let Some(m) = matches.next() {
-        for c in m.captures {
+        for c in m.captures() {
             if highlights.capture_names()[c.index as usize] == "type.builtin" {
                 units.push(text[c.node.byte_range()].to_string());
             }

@@ -100,7 +100,7 @@ impl Document {
         }
         let symbols = ast
             .as_ref()
-            .map(|f| SymbolIndex::build(f, &text))
+            .map(SymbolIndex::build)
             .unwrap_or_default();
         let names = match (&ast, previous) {
             (None, Some(p)) => p.names.clone(),

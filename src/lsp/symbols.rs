@@ -58,7 +58,7 @@ struct Scope<'a> {
 }
 
 impl SymbolIndex {
-    pub(crate) fn build(file: &File, _text: &str) -> SymbolIndex {
+    pub(crate) fn build(file: &File) -> SymbolIndex {
         let mut index = SymbolIndex::default();
         for st in &file.statements {
             let top = Scope {

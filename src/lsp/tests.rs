@@ -13,8 +13,9 @@ fn positions_count_utf16_code_units() {
     let text = "// µ 𝜔 x\r\nparam a = 1\rparam b = 2\n";
     let idx = LineIndex::new(text);
     let x = text.find('x').unwrap_or(0);
-    assert_eq!(idx.position(text, x), Position::new(0, 7));
-    assert_eq!(idx.offset(text, Position::new(0, 7)), x);
+    // `/`, `/`, ` `, `µ`, ` `, `𝜔` (2), ` `: 8 units before `x`.
+    assert_eq!(idx.position(text, x), Position::new(0, 8));
+    assert_eq!(idx.offset(text, Position::new(0, 8)), x);
     // Inside the surrogate pair: the start of the character.
     let omega = text.find('𝜔').unwrap_or(0);
     assert_eq!(idx.offset(text, Position::new(0, 6)), omega);
@@ -22,7 +23,9 @@ fn positions_count_utf16_code_units() {
     assert_eq!(idx.position(text, b), Position::new(2, 0));
     assert_eq!(idx.offset(text, Position::new(1, 99)), text.find("\rparam b").unwrap_or(0));
     assert_eq!(idx.offset(text, Position::new(9, 0)), text.len());
-    for (i, _) in text.char_indices() {
+    // Every character start round-trips, but the `\n` of `\r\n`: LSP cannot point
+    // between the two, and the line's end is the `\r`.
+    for (i, _) in text.char_indices().filter(|(i, c)| !(*c == '\n' && text[..*i].ends_with('\r'))) {
         assert_eq!(idx.offset(text, idx.position(text, i)), i, "round trip at byte {i}");
     }
 }
@@ -66,6 +69,10 @@ fn completion_context_from_the_text_before_the_cursor() {
     assert_eq!(ctx("gear p {\n  te"), Context::Key("gear".into()));
     assert_eq!(
         ctx("gear p {\n  face_width = 20 "),
+        Context::Unit { kind: Some("gear".into()), prop: Some("face_width".into()) }
+    );
+    assert_eq!(
+        ctx("gear p {\n  face_width = 20m"),
         Context::Unit { kind: Some("gear".into()), prop: Some("face_width".into()) }
     );
     assert_eq!(
