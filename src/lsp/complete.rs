@@ -46,7 +46,9 @@ pub(crate) fn context(text: &str, offset: usize) -> Context {
         };
     }
     let last = trimmed.chars().last().unwrap_or(' ');
-    if last.is_ascii_digit() || last == '.' {
+    // `20 m|` or `20m|`: a unit being written after its number.
+    let unit_attached = code[partial_start..].starts_with(|c: char| c.is_ascii_digit());
+    if last.is_ascii_digit() || last == '.' || unit_attached {
         return Context::Unit {
             kind: item_kind,
             prop: key,

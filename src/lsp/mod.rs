@@ -51,7 +51,7 @@ fn capabilities() -> lt::ServerCapabilities {
         document_formatting_provider: Some(lt::OneOf::Left(true)),
         rename_provider: Some(lt::OneOf::Left(true)),
         completion_provider: Some(lt::CompletionOptions {
-            trigger_characters: Some(vec![" ".into(), "=".into(), "(".into(), ",".into()]),
+            trigger_characters: Some(vec!["=".into(), "(".into(), ",".into()]),
             ..Default::default()
         }),
         ..Default::default()
