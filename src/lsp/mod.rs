@@ -26,7 +26,7 @@ use std::collections::HashMap;
 
 /// Why the server stopped other than by `shutdown` and `exit`.
 #[derive(Debug, thiserror::Error)]
-pub enum LspError {
+pub(crate) enum LspError {
     #[error("the language client broke the protocol: {0}")]
     Protocol(String),
     #[error("the language client closed the connection: {0}")]
@@ -59,7 +59,7 @@ fn capabilities() -> lt::ServerCapabilities {
 }
 
 /// Serve one client on standard input and output until it sends `exit`.
-pub fn run_stdio() -> Result<(), LspError> {
+pub(crate) fn run_stdio() -> Result<(), LspError> {
     let (connection, io_threads) = Connection::stdio();
     let init = serde_json::json!({
         "capabilities": capabilities(),
