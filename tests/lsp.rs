@@ -73,7 +73,10 @@ impl Client {
             next_id: 0,
             notifications: Vec::new(),
         };
-        let init = c.request("initialize", json!({ "processId": null, "rootUri": null, "capabilities": {} }));
+        let init = c.request(
+            "initialize",
+            json!({ "processId": null, "rootUri": null, "capabilities": {} }),
+        );
         let caps = &init["capabilities"];
         for feature in [
             "hoverProvider",
@@ -130,18 +133,22 @@ impl Client {
 
     /// The next `publishDiagnostics` for `uri`.
     fn diagnostics(&mut self, uri: &str) -> Vec<Value> {
-        if let Some(i) = self
-            .notifications
-            .iter()
-            .position(|n| n["method"] == "textDocument/publishDiagnostics" && n["params"]["uri"] == uri)
-        {
+        if let Some(i) = self.notifications.iter().position(|n| {
+            n["method"] == "textDocument/publishDiagnostics" && n["params"]["uri"] == uri
+        }) {
             let n = self.notifications.remove(i);
-            return n["params"]["diagnostics"].as_array().cloned().unwrap_or_default();
+            return n["params"]["diagnostics"]
+                .as_array()
+                .cloned()
+                .unwrap_or_default();
         }
         loop {
             let m = self.receive();
             if m["method"] == "textDocument/publishDiagnostics" && m["params"]["uri"] == uri {
-                return m["params"]["diagnostics"].as_array().cloned().unwrap_or_default();
+                return m["params"]["diagnostics"]
+                    .as_array()
+                    .cloned()
+                    .unwrap_or_default();
             }
             self.notifications.push(m);
         }
@@ -195,7 +202,11 @@ fn position(text: &str, offset: usize) -> Value {
 
 /// The position of the `nth` occurrence of `needle` (0-based), `shift` bytes into it.
 fn find(text: &str, needle: &str, nth: usize, shift: usize) -> Value {
-    let at = text.match_indices(needle).nth(nth).map(|(i, _)| i).expect(needle);
+    let at = text
+        .match_indices(needle)
+        .nth(nth)
+        .map(|(i, _)| i)
+        .expect(needle);
     position(text, at + shift)
 }
 
@@ -254,12 +265,24 @@ fn assert_same_diagnostics(text: &str, lsp: &[Value], check: &[Value]) {
     for (l, c) in lsp.iter().zip(check) {
         assert_eq!(l["code"], c["code"]);
         assert_eq!(l["source"], "gear");
-        assert!(l["message"].as_str().unwrap_or_default().starts_with(c["message"].as_str().unwrap_or("?")));
+        assert!(l["message"]
+            .as_str()
+            .unwrap_or_default()
+            .starts_with(c["message"].as_str().unwrap_or("?")));
         if let Some(h) = c["help"].as_str() {
-            assert!(l["message"].as_str().unwrap_or_default().ends_with(&format!("help: {h}")));
+            assert!(l["message"]
+                .as_str()
+                .unwrap_or_default()
+                .ends_with(&format!("help: {h}")));
         }
-        assert_eq!(l["data"], *c, "data is the `gear check --format json` object");
-        assert_eq!(l["severity"], json!(if c["severity"] == "error" { 1 } else { 2 }));
+        assert_eq!(
+            l["data"], *c,
+            "data is the `gear check --format json` object"
+        );
+        assert_eq!(
+            l["severity"],
+            json!(if c["severity"] == "error" { 1 } else { 2 })
+        );
         let labels = c["labels"].as_array().cloned().unwrap_or_default();
         // Columns of `gear check` count characters from 1; LSP counts UTF-16 units from 0.
         let lsp_pos = |line: &Value, col: &Value| {
@@ -269,15 +292,33 @@ fn assert_same_diagnostics(text: &str, lsp: &[Value], check: &[Value]) {
             let units: usize = text[start..].chars().take(col).map(char::len_utf16).sum();
             json!({ "line": line, "character": units })
         };
-        let primary = labels.iter().find(|x| x["primary"] == true).expect("a primary label");
-        assert_eq!(l["range"]["start"], lsp_pos(&primary["line"], &primary["column"]));
-        assert_eq!(l["range"]["end"], lsp_pos(&primary["end_line"], &primary["end_column"]));
-        let others: Vec<&Value> = labels.iter().filter(|x| !std::ptr::eq(*x, primary)).collect();
-        let related = l["relatedInformation"].as_array().cloned().unwrap_or_default();
+        let primary = labels
+            .iter()
+            .find(|x| x["primary"] == true)
+            .expect("a primary label");
+        assert_eq!(
+            l["range"]["start"],
+            lsp_pos(&primary["line"], &primary["column"])
+        );
+        assert_eq!(
+            l["range"]["end"],
+            lsp_pos(&primary["end_line"], &primary["end_column"])
+        );
+        let others: Vec<&Value> = labels
+            .iter()
+            .filter(|x| !std::ptr::eq(*x, primary))
+            .collect();
+        let related = l["relatedInformation"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default();
         assert_eq!(related.len(), others.len());
         for (r, o) in related.iter().zip(others) {
             assert_eq!(r["message"], o["message"]);
-            assert_eq!(r["location"]["range"]["start"], lsp_pos(&o["line"], &o["column"]));
+            assert_eq!(
+                r["location"]["range"]["start"],
+                lsp_pos(&o["line"], &o["column"])
+            );
         }
     }
 }
@@ -308,22 +349,42 @@ fn diagnostics_on_open_and_change_equal_gear_check() {
     let uri = uri_of(&path);
     let want = check_json(&path, BROKEN);
     assert!(want.len() >= 2, "{want:?}");
-    assert!(want.iter().any(|d| d["labels"].as_array().is_some_and(|l| l.len() > 1)), "a diagnostic with related labels");
+    assert!(
+        want.iter()
+            .any(|d| d["labels"].as_array().is_some_and(|l| l.len() > 1)),
+        "a diagnostic with related labels"
+    );
     let mut c = Client::start();
     let got = c.open(&uri, BROKEN);
     assert_same_diagnostics(BROKEN, &got, &want);
     // The `speed = 1000 N` error sits after `𝜔` on its line: 2 UTF-16 units, 1 character.
-    let speed = got.iter().find(|d| d["code"] == "E0302").expect("E0302 for a force as a speed");
+    let speed = got
+        .iter()
+        .find(|d| d["code"] == "E0302")
+        .expect("E0302 for a force as a speed");
     assert_eq!(speed["range"]["start"], find(BROKEN, "1000 N", 0, 0));
 
     // A change that fixes the errors: the warning `gear check` still gives (no ground).
-    let fixed = BROKEN.replacen("node a { }\nmodel", "model", 1).replace("1000 N", "1000 rpm");
+    let fixed = BROKEN
+        .replacen("node a { }\nmodel", "model", 1)
+        .replace("1000 N", "1000 rpm");
     let want = check_json(&path, &fixed);
-    assert_eq!(want.iter().map(|d| d["code"].clone()).collect::<Vec<_>>(), [json!("W0801")]);
+    assert_eq!(
+        want.iter().map(|d| d["code"].clone()).collect::<Vec<_>>(),
+        [json!("W0801")]
+    );
     assert_same_diagnostics(&fixed, &c.change(&uri, 2, &fixed), &want);
     // Grounded, the model is clean: an empty list clears the editor's diagnostics.
-    let clean = fixed.replacen("node b { }", "node b { }\nbearing g { at = a  krz = 1e6 N*m/rad }", 1);
-    assert!(check_json(&path, &clean).is_empty(), "{:?}", check_json(&path, &clean));
+    let clean = fixed.replacen(
+        "node b { }",
+        "node b { }\nbearing g { at = a  krz = 1e6 N*m/rad }",
+        1,
+    );
+    assert!(
+        check_json(&path, &clean).is_empty(),
+        "{:?}",
+        check_json(&path, &clean)
+    );
     assert!(c.change(&uri, 3, &clean).is_empty());
     // A change that breaks the syntax: the parser's one error.
     let syntax = clean.replace("teeth = 40", "teeth 40");
@@ -331,7 +392,10 @@ fn diagnostics_on_open_and_change_equal_gear_check() {
     assert_eq!(want.len(), 1);
     assert_same_diagnostics(&syntax, &c.change(&uri, 4, &syntax), &want);
     // Closing clears them.
-    c.notify("textDocument/didClose", json!({ "textDocument": { "uri": uri } }));
+    c.notify(
+        "textDocument/didClose",
+        json!({ "textDocument": { "uri": uri } }),
+    );
     assert!(c.diagnostics(&uri).is_empty());
     c.finish();
     let _ = std::fs::remove_dir_all(&dir);
@@ -339,7 +403,10 @@ fn diagnostics_on_open_and_change_equal_gear_check() {
 
 fn hover_text(c: &mut Client, uri: &str, pos: Value) -> String {
     let h = c.at("textDocument/hover", uri, pos, json!({}));
-    h["contents"]["value"].as_str().unwrap_or_default().to_string()
+    h["contents"]["value"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string()
 }
 
 /// The mean stiffness `gear build --emit summary` prints for a mesh (N/m), as text.
@@ -366,7 +433,10 @@ fn hover_definition_references_on_a_shipped_model() {
     let text = std::fs::read_to_string(&path).expect("model");
     let uri = uri_of(&path);
     let mut c = Client::start();
-    assert!(c.open(&uri, &text).is_empty(), "the shipped model checks clean");
+    assert!(
+        c.open(&uri, &text).is_empty(),
+        "the shipped model checks clean"
+    );
 
     // A mesh: its mean stiffness as `gear build` assembles it (helical_analytic: the mean
     // of the sampled k_l(u)), and its contact ratio.
@@ -376,17 +446,31 @@ fn hover_definition_references_on_a_shipped_model() {
     assert!(h.contains("eps_alpha"), "{h}");
     // A gear: mass and inertias derived from its blank, pitch radius, speed.
     let h = hover_text(&mut c, &uri, find(&text, "gear pinion {", 0, 6));
-    assert!(h.contains("- mass: ") && h.contains("polar inertia") && h.contains("speed: 3000 rpm"), "{h}");
-    assert!(h.contains("pitch_radius = 39.9067 mm"), "the --explain derivation: {h}");
+    assert!(
+        h.contains("- mass: ") && h.contains("polar inertia") && h.contains("speed: 3000 rpm"),
+        "{h}"
+    );
+    assert!(
+        h.contains("pitch_radius = 39.9067 mm"),
+        "the --explain derivation: {h}"
+    );
     // A param: as written and in SI.
     let h = hover_text(&mut c, &uri, find(&text, "face_width = B", 0, 13));
     assert!(h.contains("40 mm = 0.04 m (SI)"), "{h}");
     // A property key: the schema's documentation with unit and default.
     let h = hover_text(&mut c, &uri, find(&text, "pressure_angle = alpha_n", 0, 2));
-    assert!(h.contains("**mesh.pressure_angle**") && h.contains("default `20 deg`"), "{h}");
+    assert!(
+        h.contains("**mesh.pressure_angle**") && h.contains("default `20 deg`"),
+        "{h}"
+    );
 
     // Definition of `steel` from `material = steel` in gear `pinion`.
-    let d = c.at("textDocument/definition", &uri, find(&text, "material = steel", 0, 12), json!({}));
+    let d = c.at(
+        "textDocument/definition",
+        &uri,
+        find(&text, "material = steel", 0, 12),
+        json!({}),
+    );
     assert_eq!(d[0]["range"]["start"], find(&text, "material steel", 0, 9));
     assert_eq!(d[0]["uri"], json!(uri));
     // References of `k_r`: the declaration and four uses.
@@ -396,8 +480,18 @@ fn hover_definition_references_on_a_shipped_model() {
         find(&text, "param k_r", 0, 7),
         json!({ "context": { "includeDeclaration": true } }),
     );
-    let starts: Vec<Value> = r.as_array().cloned().unwrap_or_default().iter().map(|l| l["range"]["start"].clone()).collect();
-    let want: Vec<Value> = text.match_indices("k_r").filter(|(i, _)| !text[*i..].starts_with("k_r_")).map(|(i, _)| position(&text, i)).collect();
+    let starts: Vec<Value> = r
+        .as_array()
+        .cloned()
+        .unwrap_or_default()
+        .iter()
+        .map(|l| l["range"]["start"].clone())
+        .collect();
+    let want: Vec<Value> = text
+        .match_indices("k_r")
+        .filter(|(i, _)| !text[*i..].starts_with("k_r_"))
+        .map(|(i, _)| position(&text, i))
+        .collect();
     assert_eq!(starts.len(), 5);
     assert_eq!(starts, want);
     c.finish();
@@ -412,11 +506,22 @@ fn templates_and_their_instances() {
     assert!(c.open(&uri, &text).is_empty());
     // `star1` in `use star(p = star1, ...)` is the gear the template makes there: its
     // definition is that `use` and the template's `gear {p}`.
-    let d = c.at("textDocument/definition", &uri, find(&text, "p = star1", 0, 5), json!({}));
-    assert_eq!(d[0]["range"]["start"], find(&text, "use star(p = star1", 0, 0));
+    let d = c.at(
+        "textDocument/definition",
+        &uri,
+        find(&text, "p = star1", 0, 5),
+        json!({}),
+    );
+    assert_eq!(
+        d[0]["range"]["start"],
+        find(&text, "use star(p = star1", 0, 0)
+    );
     assert_eq!(d[1]["range"]["start"], find(&text, "gear {p} {", 0, 5));
     let h = hover_text(&mut c, &uri, find(&text, "p = star1", 0, 5));
-    assert!(h.contains("**gear** `star1`") && h.contains("speed:"), "{h}");
+    assert!(
+        h.contains("**gear** `star1`") && h.contains("speed:"),
+        "{h}"
+    );
     // The template `star`: declared once, used five times.
     let r = c.at(
         "textDocument/references",
@@ -455,42 +560,86 @@ fn completion_outline_formatting_rename() {
     assert!(c.open(&uri, &text).is_empty());
 
     // Item kinds and keywords at the start of a top-level line.
-    let l = labels(&c.at("textDocument/completion", &uri, find(&text, "\nmesh ", 0, 1), json!({})));
+    let l = labels(&c.at(
+        "textDocument/completion",
+        &uri,
+        find(&text, "\nmesh ", 0, 1),
+        json!({}),
+    ));
     for k in ["gear", "mesh", "shaft", "bearing", "param", "template"] {
         assert!(l.iter().any(|x| x == k), "{k} in {l:?}");
     }
     // The properties of the item kind being edited, with their form.
     let gear_body = text.find("gear pinion {").expect("gear pinion");
-    let in_gear = text[gear_body..].find('\n').map(|i| gear_body + i + 1).expect("body");
-    let items = c.at("textDocument/completion", &uri, position(&text, in_gear), json!({}));
-    let fw = items.as_array().and_then(|a| a.iter().find(|i| i["label"] == "face_width")).cloned().expect("face_width");
+    let in_gear = text[gear_body..]
+        .find('\n')
+        .map(|i| gear_body + i + 1)
+        .expect("body");
+    let items = c.at(
+        "textDocument/completion",
+        &uri,
+        position(&text, in_gear),
+        json!({}),
+    );
+    let fw = items
+        .as_array()
+        .and_then(|a| a.iter().find(|i| i["label"] == "face_width"))
+        .cloned()
+        .expect("face_width");
     assert_eq!(fw["detail"], "a length (m)");
-    assert!(!labels(&items).contains(&"stiffness".to_string()), "not a gear property");
+    assert!(
+        !labels(&items).contains(&"stiffness".to_string()),
+        "not a gear property"
+    );
     // Units after a number, of the property's dimension.
     let edited = text.replacen("face_width = b", "face_width = 20 ", 1);
     c.change(&uri, 2, &edited);
     let at = edited.find("face_width = 20 ").expect("edit") + "face_width = 20 ".len();
-    let l = labels(&c.at("textDocument/completion", &uri, position(&edited, at), json!({})));
+    let l = labels(&c.at(
+        "textDocument/completion",
+        &uri,
+        position(&edited, at),
+        json!({}),
+    ));
     assert_eq!(l, ["m", "mm", "um"]);
     // Names in scope of the kind a reference takes: `pinion = ` offers the gears.
     let edited = text.replacen("pinion = pinion", "pinion = ", 1);
     c.change(&uri, 3, &edited);
     let at = edited.find("pinion = \n").expect("edit") + "pinion = ".len();
-    let l = labels(&c.at("textDocument/completion", &uri, position(&edited, at), json!({})));
+    let l = labels(&c.at(
+        "textDocument/completion",
+        &uri,
+        position(&edited, at),
+        json!({}),
+    ));
     assert_eq!(l, ["pinion", "wheel"]);
     c.change(&uri, 4, &text);
 
     // The outline: every item, under its name, with its kind.
-    let symbols = c.request("textDocument/documentSymbol", json!({ "textDocument": { "uri": uri } }));
+    let symbols = c.request(
+        "textDocument/documentSymbol",
+        json!({ "textDocument": { "uri": uri } }),
+    );
     let names: Vec<(String, String)> = symbols
         .as_array()
         .cloned()
         .unwrap_or_default()
         .iter()
-        .map(|s| (s["name"].as_str().unwrap_or("").to_string(), s["detail"].as_str().unwrap_or("").to_string()))
+        .map(|s| {
+            (
+                s["name"].as_str().unwrap_or("").to_string(),
+                s["detail"].as_str().unwrap_or("").to_string(),
+            )
+        })
         .collect();
-    assert!(names.contains(&("spur_mesh".into(), "mesh".into())), "{names:?}");
-    assert!(names.contains(&("pinion".into(), "gear".into())), "{names:?}");
+    assert!(
+        names.contains(&("spur_mesh".into(), "mesh".into())),
+        "{names:?}"
+    );
+    assert!(
+        names.contains(&("pinion".into(), "gear".into())),
+        "{names:?}"
+    );
 
     // Formatting: the canonical text `gear fmt` writes.
     let messy = text.replacen("teeth = ", "teeth =      ", 1);
@@ -504,8 +653,16 @@ fn completion_outline_formatting_rename() {
 
     // Rename the param `b` everywhere; the result checks as before.
     c.change(&uri, 6, &text);
-    let r = c.at("textDocument/rename", &uri, find(&text, "param b ", 0, 6), json!({ "newName": "face" }));
-    let edits = r["changes"][uri.as_str()].as_array().cloned().unwrap_or_default();
+    let r = c.at(
+        "textDocument/rename",
+        &uri,
+        find(&text, "param b ", 0, 6),
+        json!({ "newName": "face" }),
+    );
+    let edits = r["changes"][uri.as_str()]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
     let uses = text.match_indices(" b\n").count() + 1;
     assert_eq!(edits.len(), uses, "{r}");
     let renamed = apply(&text, &edits);
@@ -517,7 +674,13 @@ fn completion_outline_formatting_rename() {
         "textDocument/rename",
         json!({ "textDocument": { "uri": uri }, "position": find(&text, "param b ", 0, 6), "newName": "T" }),
     );
-    assert!(r["error"]["message"].as_str().unwrap_or_default().contains("already declared"), "{r}");
+    assert!(
+        r["error"]["message"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("already declared"),
+        "{r}"
+    );
     c.finish();
     let _ = std::fs::remove_dir_all(&dir);
 }

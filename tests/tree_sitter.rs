@@ -38,7 +38,10 @@ fn gear_texts() -> Vec<(String, String)> {
         .iter()
         .filter_map(|p| {
             let bytes = std::fs::read(p).ok()?;
-            Some((p.display().to_string(), String::from_utf8_lossy(&bytes).into_owned()))
+            Some((
+                p.display().to_string(),
+                String::from_utf8_lossy(&bytes).into_owned(),
+            ))
         })
         .collect();
     let mut docs = vec![root().join("README.md")];
@@ -117,20 +120,37 @@ fn every_gear_text_the_compiler_accepts_parses_without_error() {
         parsed += 1;
         if let Some(n) = first_problem(tree.root_node()) {
             let p = n.start_position();
-            failures.push(format!("{name}:{}:{}: {} `{}`", p.row + 1, p.column + 1, n.kind(), &text[n.byte_range()]));
+            failures.push(format!(
+                "{name}:{}:{}: {} `{}`",
+                p.row + 1,
+                p.column + 1,
+                n.kind(),
+                &text[n.byte_range()]
+            ));
         }
     }
     let _ = std::fs::remove_dir_all(&scratch_dir);
-    assert!(failures.is_empty(), "{} of {parsed} texts:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {parsed} texts:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
     // Every shipped model is among them, and the corpus of syntax errors is not.
     assert!(parsed >= 100, "{parsed} parsed");
-    assert!(rejected.iter().all(|n| n.contains("tests/bad/") || n.contains("docs/errors/")), "{rejected:?}");
+    assert!(
+        rejected
+            .iter()
+            .all(|n| n.contains("tests/bad/") || n.contains("docs/errors/")),
+        "{rejected:?}"
+    );
 }
 
 #[test]
 fn the_queries_compile_and_capture() {
     let language: tree_sitter::Language = tree_sitter_gear::LANGUAGE.into();
-    let highlights = Query::new(&language, tree_sitter_gear::HIGHLIGHTS_QUERY).expect("highlights.scm");
+    let highlights =
+        Query::new(&language, tree_sitter_gear::HIGHLIGHTS_QUERY).expect("highlights.scm");
     let folds = Query::new(&language, tree_sitter_gear::FOLDS_QUERY).expect("folds.scm");
     assert!(highlights.capture_names().contains(&"type.builtin"));
     assert_eq!(folds.capture_names(), &["fold"]);
@@ -149,6 +169,10 @@ fn the_queries_compile_and_capture() {
         }
     }
     assert_eq!(units, ["mm", "kg*m^2"]);
-    let props = tree.root_node().named_child(0).and_then(|i| i.child_by_field_name("body")).map(|b| b.named_child_count());
+    let props = tree
+        .root_node()
+        .named_child(0)
+        .and_then(|i| i.child_by_field_name("body"))
+        .map(|b| b.named_child_count());
     assert_eq!(props, Some(3), "{}", tree.root_node().to_sexp());
 }

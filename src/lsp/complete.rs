@@ -16,11 +16,21 @@ pub(crate) enum Context {
     /// A property key inside an item of this kind.
     Key(String),
     /// An argument name of constructor `ctor` in a value of `kind.prop`.
-    Argument { kind: String, prop: String, ctor: String },
+    Argument {
+        kind: String,
+        prop: String,
+        ctor: String,
+    },
     /// After a number: a unit, of the dimension of `kind.prop` when known.
-    Unit { kind: Option<String>, prop: Option<String> },
+    Unit {
+        kind: Option<String>,
+        prop: Option<String>,
+    },
     /// A value of `kind.prop`.
-    Value { kind: Option<String>, prop: Option<String> },
+    Value {
+        kind: Option<String>,
+        prop: Option<String>,
+    },
 }
 
 /// The context at byte `offset` of `text`.
@@ -81,7 +91,8 @@ fn floor_boundary(text: &str, mut i: usize) -> usize {
 fn property_key(code: &str) -> Option<String> {
     let (key, _) = code.split_once('=')?;
     let key = key.trim();
-    (!key.is_empty() && key.chars().all(|c| c.is_alphanumeric() || c == '_')).then(|| key.to_string())
+    (!key.is_empty() && key.chars().all(|c| c.is_alphanumeric() || c == '_'))
+        .then(|| key.to_string())
 }
 
 /// The constructor whose argument list is open at the end of `code`: `ratio(zeta = 1, `.
@@ -115,9 +126,7 @@ fn enclosing_item_kind(before: &str) -> Option<String> {
             match c {
                 '"' => in_string = !in_string,
                 '/' if !in_string && line[i..].starts_with("//") => break,
-                '{' if !in_string && !is_interpolation(line, i) => {
-                    open.push(lineno_start + i)
-                }
+                '{' if !in_string && !is_interpolation(line, i) => open.push(lineno_start + i),
                 '}' if !in_string && !closes_interpolation(line, i) => {
                     open.pop();
                 }
@@ -137,14 +146,21 @@ fn enclosing_item_kind(before: &str) -> Option<String> {
 /// Whether the `{` at byte `i` opens a `{p}` interpolation in a name.
 fn is_interpolation(line: &str, i: usize) -> bool {
     let rest = &line[i + 1..];
-    let name_len = rest.chars().take_while(|c| c.is_alphanumeric() || *c == '_').count();
+    let name_len = rest
+        .chars()
+        .take_while(|c| c.is_alphanumeric() || *c == '_')
+        .count();
     name_len > 0 && rest[name_len..].starts_with('}')
 }
 
 /// Whether the `}` at byte `i` closes a `{p}` interpolation.
 fn closes_interpolation(line: &str, i: usize) -> bool {
     let head = &line[..i];
-    let name_len = head.chars().rev().take_while(|c| c.is_alphanumeric() || *c == '_').count();
+    let name_len = head
+        .chars()
+        .rev()
+        .take_while(|c| c.is_alphanumeric() || *c == '_')
+        .count();
     name_len > 0 && head[..head.len() - name_len].ends_with('{')
 }
 
@@ -208,7 +224,11 @@ fn top_level() -> Vec<CompletionItem> {
 }
 
 fn property(owner: &str, p: &Prop) -> CompletionItem {
-    let mut c = item(p.name, CompletionItemKind::PROPERTY, schema::describe(&p.ty));
+    let mut c = item(
+        p.name,
+        CompletionItemKind::PROPERTY,
+        schema::describe(&p.ty),
+    );
     c.documentation = markdown(super::hover::prop_text(owner, p));
     c.insert_text = Some(format!("{} = ", p.name));
     c
@@ -221,10 +241,13 @@ fn prop_of(kind: Option<&str>, prop: Option<&str>) -> Option<&'static Prop> {
 fn ctors(ty: &'static Ty) -> &'static [Ctor] {
     match ty {
         Ty::Ctor(cs) => cs,
-        Ty::Either(tys) => tys.iter().find_map(|t| match t {
-            Ty::Ctor(cs) => Some(*cs),
-            _ => None,
-        }).unwrap_or(&[]),
+        Ty::Either(tys) => tys
+            .iter()
+            .find_map(|t| match t {
+                Ty::Ctor(cs) => Some(*cs),
+                _ => None,
+            })
+            .unwrap_or(&[]),
         _ => &[],
     }
 }
@@ -247,14 +270,23 @@ fn dim_of(ty: &Ty) -> Option<crate::units::Dim> {
 fn units(prop: Option<&Prop>) -> Vec<CompletionItem> {
     let dim = prop.and_then(|p| dim_of(&p.ty)).filter(|d| !d.is_none());
     let symbols: Vec<&str> = match dim {
-        Some(d) => d.example_units().split(", ").filter(|u| !u.is_empty()).collect(),
+        Some(d) => d
+            .example_units()
+            .split(", ")
+            .filter(|u| !u.is_empty())
+            .collect(),
         None => crate::units::known_symbols(),
     };
     symbols
         .into_iter()
         .map(|u| {
             let detail = match crate::units::parse_unit(u) {
-                Ok(unit) => format!("{} = {} {}", u, crate::render::number(unit.factor), unit.dim.si_unit()),
+                Ok(unit) => format!(
+                    "{} = {} {}",
+                    u,
+                    crate::render::number(unit.factor),
+                    unit.dim.si_unit()
+                ),
                 Err(_) => "unit".into(),
             };
             item(u, CompletionItemKind::UNIT, detail)
@@ -278,7 +310,11 @@ fn values(doc: &Document, prop: Option<&'static Prop>) -> Vec<CompletionItem> {
     }
     if let Some(t) = ty {
         for c in ctors(t) {
-            let mut ci = item(c.name, CompletionItemKind::CONSTRUCTOR, format!("{}(...)", c.name));
+            let mut ci = item(
+                c.name,
+                CompletionItemKind::CONSTRUCTOR,
+                format!("{}(...)", c.name),
+            );
             ci.documentation = markdown(c.doc.to_string());
             out.push(ci);
         }
@@ -287,7 +323,11 @@ fn values(doc: &Document, prop: Option<&'static Prop>) -> Vec<CompletionItem> {
         let (label_kind, detail, item_kind) = match kind {
             DefKind::Param => (CompletionItemKind::CONSTANT, "param".to_string(), None),
             DefKind::Item(k) => (CompletionItemKind::VARIABLE, k.clone(), Some(k.as_str())),
-            DefKind::Station(owner) => (CompletionItemKind::FIELD, format!("station of {owner}"), Some("node")),
+            DefKind::Station(owner) => (
+                CompletionItemKind::FIELD,
+                format!("station of {owner}"),
+                Some("node"),
+            ),
             DefKind::Template | DefKind::TemplateParam(_) => continue,
         };
         let fits = match (refs, item_kind) {

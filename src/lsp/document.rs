@@ -65,7 +65,10 @@ impl LineIndex {
     }
 
     pub(crate) fn range(&self, text: &str, span: Span) -> Range {
-        Range::new(self.position(text, span.start), self.position(text, span.end))
+        Range::new(
+            self.position(text, span.start),
+            self.position(text, span.end),
+        )
     }
 }
 
@@ -91,17 +94,18 @@ pub(crate) struct Document {
 impl Document {
     /// The document for `text`; `previous` gives the names in scope while `text` does not
     /// parse.
-    pub(crate) fn new(text: String, path: Option<&PathBuf>, previous: Option<&Document>) -> Document {
+    pub(crate) fn new(
+        text: String,
+        path: Option<&PathBuf>,
+        previous: Option<&Document>,
+    ) -> Document {
         let lines = LineIndex::new(&text);
         let ast = crate::syntax::parse(&text).ok();
         let mut outcome = crate::check::check_source(&text, &crate::check::Options::default());
         if let Some(p) = path {
             crate::check::load_tables_beside(&mut outcome, p);
         }
-        let symbols = ast
-            .as_ref()
-            .map(SymbolIndex::build)
-            .unwrap_or_default();
+        let symbols = ast.as_ref().map(SymbolIndex::build).unwrap_or_default();
         let names = match (&ast, previous) {
             (None, Some(p)) => p.names.clone(),
             _ => names_in_scope(&symbols, outcome.model.as_ref()),
@@ -138,7 +142,11 @@ pub(crate) fn file_path(uri: &str) -> Option<PathBuf> {
     let mut i = 0;
     while i < bytes.len() {
         let hex = |b: u8| (b as char).to_digit(16);
-        match (bytes[i], bytes.get(i + 1).copied().and_then(hex), bytes.get(i + 2).copied().and_then(hex)) {
+        match (
+            bytes[i],
+            bytes.get(i + 1).copied().and_then(hex),
+            bytes.get(i + 2).copied().and_then(hex),
+        ) {
             (b'%', Some(h), Some(l)) => {
                 out.push((h * 16 + l) as u8);
                 i += 3;
@@ -154,11 +162,18 @@ pub(crate) fn file_path(uri: &str) -> Option<PathBuf> {
 
 /// Parameters, items and stations written in the file, then the items and nodes that
 /// template instances add (`star1_node`), each name once.
-fn names_in_scope(symbols: &SymbolIndex, model: Option<&crate::model::Model>) -> Vec<(String, DefKind)> {
+fn names_in_scope(
+    symbols: &SymbolIndex,
+    model: Option<&crate::model::Model>,
+) -> Vec<(String, DefKind)> {
     let mut seen = std::collections::BTreeSet::new();
     let mut out = Vec::new();
     for d in &symbols.defs {
-        if matches!(d.kind, DefKind::Param | DefKind::Item(_) | DefKind::Station(_)) && seen.insert(d.key.clone()) {
+        if matches!(
+            d.kind,
+            DefKind::Param | DefKind::Item(_) | DefKind::Station(_)
+        ) && seen.insert(d.key.clone())
+        {
             out.push((d.key.clone(), d.kind.clone()));
         }
     }

@@ -12,7 +12,12 @@ use std::collections::HashMap;
 /// One checker diagnostic for the client: the primary label's range, the code, the
 /// message with its notes and help, every other label as related information, and as
 /// `data` the very object `gear check --format json` prints for it.
-pub(crate) fn diagnostic(doc: &Document, uri: &lt::Uri, name: &str, d: &Diagnostic) -> lt::Diagnostic {
+pub(crate) fn diagnostic(
+    doc: &Document,
+    uri: &lt::Uri,
+    name: &str,
+    d: &Diagnostic,
+) -> lt::Diagnostic {
     let span = d.primary_span().unwrap_or_default();
     let mut message = d.message.clone();
     for n in &d.notes {
@@ -70,7 +75,11 @@ pub(crate) fn definition(doc: &Document, offset: usize) -> Vec<Span> {
     if let Some(it) = model.items.get(&o.key) {
         return it.origin.into_iter().chain([it.name_span]).collect();
     }
-    model.nodes.get(&o.key).map(|n| vec![n.span]).unwrap_or_default()
+    model
+        .nodes
+        .get(&o.key)
+        .map(|n| vec![n.span])
+        .unwrap_or_default()
 }
 
 /// Every occurrence of the name under `offset` (its declaration when asked for).
@@ -88,7 +97,9 @@ pub(crate) fn references(doc: &Document, offset: usize, declaration: bool) -> Ve
 /// Whether `name` can be written as a parameter or item name.
 fn is_identifier(name: &str) -> bool {
     let mut chars = name.chars();
-    chars.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+    chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
         && !matches!(name, "param" | "template" | "use")
 }
@@ -96,13 +107,18 @@ fn is_identifier(name: &str) -> bool {
 /// The edits that rename the parameter, item, station or template under `offset`.
 pub(crate) fn rename(doc: &Document, offset: usize, new_name: &str) -> Result<Vec<Span>, String> {
     if !is_identifier(new_name) {
-        return Err(format!("`{new_name}` is not a name: use letters, digits and `_`, starting with a letter"));
+        return Err(format!(
+            "`{new_name}` is not a name: use letters, digits and `_`, starting with a letter"
+        ));
     }
     let Some(o) = doc.symbols.at(offset) else {
         return Err("there is no parameter or item name here".into());
     };
     let Some(def) = doc.symbols.def(&o.key) else {
-        return Err(format!("`{}` is not declared in this file (a template instance is renamed in its `use`)", o.key));
+        return Err(format!(
+            "`{}` is not declared in this file (a template instance is renamed in its `use`)",
+            o.key
+        ));
     };
     let taken = doc
         .symbols
@@ -115,7 +131,12 @@ pub(crate) fn rename(doc: &Document, offset: usize, new_name: &str) -> Result<Ve
     Ok(doc.symbols.occurrences_of(&o.key).map(|x| x.span).collect())
 }
 
-pub(crate) fn edits(doc: &Document, uri: &lt::Uri, spans: &[Span], new_text: &str) -> lt::WorkspaceEdit {
+pub(crate) fn edits(
+    doc: &Document,
+    uri: &lt::Uri,
+    spans: &[Span],
+    new_text: &str,
+) -> lt::WorkspaceEdit {
     let edits = spans
         .iter()
         .map(|s| lt::TextEdit::new(doc.range(*s), new_text.to_string()))
@@ -143,7 +164,14 @@ fn symbol_kind(kind: &str) -> lt::SymbolKind {
 
 /// One outline entry as the protocol's `DocumentSymbol` (written out here: the type's
 /// deprecated field would otherwise have to be named).
-fn symbol(doc: &Document, name: String, detail: &str, kind: lt::SymbolKind, full: Span, sel: Span) -> serde_json::Value {
+fn symbol(
+    doc: &Document,
+    name: String,
+    detail: &str,
+    kind: lt::SymbolKind,
+    full: Span,
+    sel: Span,
+) -> serde_json::Value {
     serde_json::json!({
         "name": name,
         "detail": detail,
@@ -167,26 +195,65 @@ pub(crate) fn outline(doc: &Document) -> Vec<serde_json::Value> {
         return Vec::new();
     };
     let item = |it: &crate::syntax::ast::Item| {
-        let s = symbol(doc, it.name.source_text(), &it.kind.text, symbol_kind(&it.kind.text), it.span, it.name.span);
+        let s = symbol(
+            doc,
+            it.name.source_text(),
+            &it.kind.text,
+            symbol_kind(&it.kind.text),
+            it.span,
+            it.name.span,
+        );
         let stations: Vec<serde_json::Value> = doc
             .symbols
             .defs
             .iter()
-            .filter(|d| matches!(&d.kind, DefKind::Station(_)) && d.span.start >= it.span.start && d.span.end <= it.span.end)
-            .map(|d| symbol(doc, d.key.clone(), "station", lt::SymbolKind::FIELD, d.full, d.span))
+            .filter(|d| {
+                matches!(&d.kind, DefKind::Station(_))
+                    && d.span.start >= it.span.start
+                    && d.span.end <= it.span.end
+            })
+            .map(|d| {
+                symbol(
+                    doc,
+                    d.key.clone(),
+                    "station",
+                    lt::SymbolKind::FIELD,
+                    d.full,
+                    d.span,
+                )
+            })
             .collect();
         with_children(s, stations)
     };
     ast.statements
         .iter()
         .map(|st| match st {
-            Statement::Param(p) => {
-                symbol(doc, p.name.text.clone(), &crate::fmt::inline(&p.value), lt::SymbolKind::CONSTANT, p.span, p.name.span)
-            }
+            Statement::Param(p) => symbol(
+                doc,
+                p.name.text.clone(),
+                &crate::fmt::inline(&p.value),
+                lt::SymbolKind::CONSTANT,
+                p.span,
+                p.name.span,
+            ),
             Statement::Item(it) => item(it),
-            Statement::Use(u) => symbol(doc, format!("use {}", u.template.text), "template instance", lt::SymbolKind::OBJECT, u.span, u.template.span),
+            Statement::Use(u) => symbol(
+                doc,
+                format!("use {}", u.template.text),
+                "template instance",
+                lt::SymbolKind::OBJECT,
+                u.span,
+                u.template.span,
+            ),
             Statement::Template(t) => {
-                let s = symbol(doc, t.name.text.clone(), "template", lt::SymbolKind::CLASS, t.span, t.name.span);
+                let s = symbol(
+                    doc,
+                    t.name.text.clone(),
+                    "template",
+                    lt::SymbolKind::CLASS,
+                    t.span,
+                    t.name.span,
+                );
                 let children: Vec<serde_json::Value> = t
                     .body
                     .iter()

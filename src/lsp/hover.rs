@@ -236,7 +236,14 @@ fn mesh_lines(s: &mut String, model: &Model, graph: Option<&ElementGraph>, name:
     let Some(m) = model.meshes.get(name) else {
         return;
     };
-    let _ = writeln!(s, "- {} mesh: `{}` -> `{}`, ratio {}", m.kind, m.pinion, m.gear, number(m.ratio));
+    let _ = writeln!(
+        s,
+        "- {} mesh: `{}` -> `{}`, ratio {}",
+        m.kind,
+        m.pinion,
+        m.gear,
+        number(m.ratio)
+    );
     let speed = model.body_speed(&m.pinion);
     if let (Some(w), Some(g)) = (speed, model.gears.get(&m.pinion)) {
         let f = w.abs() / (2.0 * std::f64::consts::PI) * g.teeth as f64;

@@ -43,7 +43,9 @@ impl From<lsp_server::ProtocolError> for LspError {
 fn capabilities() -> lt::ServerCapabilities {
     lt::ServerCapabilities {
         position_encoding: Some(lt::PositionEncodingKind::UTF16),
-        text_document_sync: Some(lt::TextDocumentSyncCapability::Kind(lt::TextDocumentSyncKind::FULL)),
+        text_document_sync: Some(lt::TextDocumentSyncCapability::Kind(
+            lt::TextDocumentSyncKind::FULL,
+        )),
         hover_provider: Some(lt::HoverProviderCapability::Simple(true)),
         definition_provider: Some(lt::OneOf::Left(true)),
         references_provider: Some(lt::OneOf::Left(true)),
@@ -145,7 +147,10 @@ impl Server<'_> {
             return Vec::new();
         };
         let path = file_path(uri.as_str());
-        let name = path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| uri.as_str().to_string());
+        let name = path
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| uri.as_str().to_string());
         doc.outcome
             .diagnostics
             .iter()
@@ -221,16 +226,27 @@ impl Server<'_> {
                 let doc = self.document(&pos.text_document.uri)?;
                 let spans = features::rename(doc, at(doc, pos), &p.new_name)
                     .map_err(|m| Failure(ErrorCode::RequestFailed, m))?;
-                to_value(features::edits(doc, &pos.text_document.uri, &spans, &p.new_name))
+                to_value(features::edits(
+                    doc,
+                    &pos.text_document.uri,
+                    &spans,
+                    &p.new_name,
+                ))
             }
-            other => Err(Failure(ErrorCode::MethodNotFound, format!("`{other}` is not supported"))),
+            other => Err(Failure(
+                ErrorCode::MethodNotFound,
+                format!("`{other}` is not supported"),
+            )),
         }
     }
 
     fn document(&self, uri: &lt::Uri) -> Result<&Document, Failure> {
-        self.documents
-            .get(uri.as_str())
-            .ok_or_else(|| Failure(ErrorCode::InvalidParams, format!("`{}` is not open", uri.as_str())))
+        self.documents.get(uri.as_str()).ok_or_else(|| {
+            Failure(
+                ErrorCode::InvalidParams,
+                format!("`{}` is not open", uri.as_str()),
+            )
+        })
     }
 }
 
@@ -249,10 +265,13 @@ fn to_value<T: serde::Serialize>(v: T) -> Result<serde_json::Value, Failure> {
     serde_json::to_value(v).map_err(|e| Failure(ErrorCode::InternalError, e.to_string()))
 }
 
-fn locations(doc: &Document, uri: &lt::Uri, spans: &[crate::syntax::ast::Span]) -> Vec<lt::Location> {
+fn locations(
+    doc: &Document,
+    uri: &lt::Uri,
+    spans: &[crate::syntax::ast::Span],
+) -> Vec<lt::Location> {
     spans
         .iter()
         .map(|s| lt::Location::new(uri.clone(), doc.range(*s)))
         .collect()
 }
-

@@ -76,7 +76,12 @@ impl SymbolIndex {
                     index.define(&t.name.text, DefKind::Template, t.name.span, t.span);
                     for p in &t.params {
                         let key = format!("{}::{}", t.name.text, p.text);
-                        index.define(&key, DefKind::TemplateParam(t.name.text.clone()), p.span, p.span);
+                        index.define(
+                            &key,
+                            DefKind::TemplateParam(t.name.text.clone()),
+                            p.span,
+                            p.span,
+                        );
                     }
                     let inner = Scope {
                         template: Some((&t.name.text, &t.params)),
@@ -93,7 +98,9 @@ impl SymbolIndex {
                 Statement::Item(i) => index.item(i, top),
             }
         }
-        index.occurrences.sort_by_key(|o| (o.span.start, o.span.end));
+        index
+            .occurrences
+            .sort_by_key(|o| (o.span.start, o.span.end));
         index
     }
 
@@ -131,7 +138,12 @@ impl SymbolIndex {
 
     fn item(&mut self, it: &Item, scope: Scope<'_>) {
         match it.name.as_plain() {
-            Some(n) => self.define(n, DefKind::Item(it.kind.text.clone()), it.name.span, it.span),
+            Some(n) => self.define(
+                n,
+                DefKind::Item(it.kind.text.clone()),
+                it.name.span,
+                it.span,
+            ),
             None => self.interpolations(&it.name, scope),
         }
         for p in &it.props {
@@ -223,7 +235,10 @@ impl SymbolIndex {
     }
 
     /// Every occurrence of `key`, in source order.
-    pub(crate) fn occurrences_of<'a>(&'a self, key: &'a str) -> impl Iterator<Item = &'a Occurrence> + 'a {
+    pub(crate) fn occurrences_of<'a>(
+        &'a self,
+        key: &'a str,
+    ) -> impl Iterator<Item = &'a Occurrence> + 'a {
         self.occurrences.iter().filter(move |o| o.key == key)
     }
 }

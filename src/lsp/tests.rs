@@ -21,19 +21,32 @@ fn positions_count_utf16_code_units() {
     assert_eq!(idx.offset(text, Position::new(0, 6)), omega);
     let b = text.find("param b").unwrap_or(0);
     assert_eq!(idx.position(text, b), Position::new(2, 0));
-    assert_eq!(idx.offset(text, Position::new(1, 99)), text.find("\rparam b").unwrap_or(0));
+    assert_eq!(
+        idx.offset(text, Position::new(1, 99)),
+        text.find("\rparam b").unwrap_or(0)
+    );
     assert_eq!(idx.offset(text, Position::new(9, 0)), text.len());
     // Every character start round-trips, but the `\n` of `\r\n`: LSP cannot point
     // between the two, and the line's end is the `\r`.
-    for (i, _) in text.char_indices().filter(|(i, c)| !(*c == '\n' && text[..*i].ends_with('\r'))) {
-        assert_eq!(idx.offset(text, idx.position(text, i)), i, "round trip at byte {i}");
+    for (i, _) in text
+        .char_indices()
+        .filter(|(i, c)| !(*c == '\n' && text[..*i].ends_with('\r')))
+    {
+        assert_eq!(
+            idx.offset(text, idx.position(text, i)),
+            i,
+            "round trip at byte {i}"
+        );
     }
 }
 
 #[test]
 fn file_uris_decode_to_paths() {
     let p = file_path("file:///tmp/my%20models/pair.gear");
-    assert_eq!(p.as_deref(), Some(std::path::Path::new("/tmp/my models/pair.gear")));
+    assert_eq!(
+        p.as_deref(),
+        Some(std::path::Path::new("/tmp/my models/pair.gear"))
+    );
     assert_eq!(file_path("untitled:Untitled-1"), None);
 }
 
@@ -56,8 +69,14 @@ fn the_index_finds_every_occurrence() {
     assert!(w.iter().all(|s| &PAIR[s.start..s.end] == "w"));
     let p: Vec<_> = doc.symbols.occurrences_of("p").collect();
     assert_eq!(p.len(), 3, "gear p, pinion = p, reference = p");
-    assert_eq!(doc.symbols.def("left").map(|d| d.kind.clone()), Some(DefKind::Station("s".into())));
-    assert_eq!(doc.symbols.def("steel").map(|d| d.kind.clone()), Some(DefKind::Item("material".into())));
+    assert_eq!(
+        doc.symbols.def("left").map(|d| d.kind.clone()),
+        Some(DefKind::Station("s".into()))
+    );
+    assert_eq!(
+        doc.symbols.def("steel").map(|d| d.kind.clone()),
+        Some(DefKind::Item("material".into()))
+    );
     // `axis = z` and `dofs = torsional` are words, not names.
     assert!(doc.symbols.occurrences_of("z").next().is_none());
 }
@@ -69,21 +88,37 @@ fn completion_context_from_the_text_before_the_cursor() {
     assert_eq!(ctx("gear p {\n  te"), Context::Key("gear".into()));
     assert_eq!(
         ctx("gear p {\n  face_width = 20 "),
-        Context::Unit { kind: Some("gear".into()), prop: Some("face_width".into()) }
+        Context::Unit {
+            kind: Some("gear".into()),
+            prop: Some("face_width".into())
+        }
     );
     assert_eq!(
         ctx("gear p {\n  face_width = 20m"),
-        Context::Unit { kind: Some("gear".into()), prop: Some("face_width".into()) }
+        Context::Unit {
+            kind: Some("gear".into()),
+            prop: Some("face_width".into())
+        }
     );
     assert_eq!(
         ctx("mesh m {\n  pinion = "),
-        Context::Value { kind: Some("mesh".into()), prop: Some("pinion".into()) }
+        Context::Value {
+            kind: Some("mesh".into()),
+            prop: Some("pinion".into())
+        }
     );
     assert_eq!(
         ctx("mesh m {\n  damping = ratio("),
-        Context::Argument { kind: "mesh".into(), prop: "damping".into(), ctor: "ratio".into() }
+        Context::Argument {
+            kind: "mesh".into(),
+            prop: "damping".into(),
+            ctor: "ratio".into()
+        }
     );
     // A `{p}` name in a template does not open a block.
-    assert_eq!(ctx("template t(p) {\n  gear {p}_x {\n  at = {p}_n\n  "), Context::Key("gear".into()));
+    assert_eq!(
+        ctx("template t(p) {\n  gear {p}_x {\n  at = {p}_n\n  "),
+        Context::Key("gear".into())
+    );
     assert_eq!(ctx("template t(p) {\n  "), Context::TopLevel);
 }
