@@ -7,7 +7,6 @@ use super::symbols::DefKind;
 use crate::diagnostics::{Diagnostic, Severity, SourceFile};
 use crate::syntax::ast::{Span, Statement, TemplateEntry};
 use lsp_types as lt;
-use std::collections::HashMap;
 
 /// One checker diagnostic for the client: the primary label's range, the code, the
 /// message with its notes and help, every other label as related information, and as
@@ -131,22 +130,22 @@ pub(crate) fn rename(doc: &Document, offset: usize, new_name: &str) -> Result<Ve
     Ok(doc.symbols.occurrences_of(&o.key).map(|x| x.span).collect())
 }
 
+/// The rename as a `WorkspaceEdit` (`changes` keyed by the document's URI), written out:
+/// `lsp_types::WorkspaceEdit` keys a `HashMap` by `Uri`, whose hash cache is interior
+/// mutability.
 pub(crate) fn edits(
     doc: &Document,
     uri: &lt::Uri,
     spans: &[Span],
     new_text: &str,
-) -> lt::WorkspaceEdit {
-    let edits = spans
+) -> serde_json::Value {
+    let edits: Vec<lt::TextEdit> = spans
         .iter()
         .map(|s| lt::TextEdit::new(doc.range(*s), new_text.to_string()))
         .collect();
-    let mut changes = HashMap::new();
-    changes.insert(uri.clone(), edits);
-    lt::WorkspaceEdit {
-        changes: Some(changes),
-        ..Default::default()
-    }
+    let mut changes = serde_json::Map::new();
+    changes.insert(uri.as_str().to_string(), serde_json::json!(edits));
+    serde_json::json!({ "changes": changes })
 }
 
 fn symbol_kind(kind: &str) -> lt::SymbolKind {
