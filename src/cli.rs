@@ -380,6 +380,9 @@ enum Command {
     /// The manual page (roff) on standard output.
     #[command(after_help = examples::MAN)]
     Man,
+    /// Language server for editors (the Language Server Protocol on stdin and stdout).
+    #[command(after_help = examples::LSP)]
+    Lsp,
 }
 
 /// `gear map`'s flags: the sweep's, the rows' range, the shard and the Slurm script.
@@ -495,6 +498,13 @@ pub fn main() -> ExitCode {
         } => check(&files, format, deny.is_some(), explain, &set),
         Command::Fmt { files, check } => fmt(&files, check),
         Command::Diff { old, new, json } => diff(&old, &new, json),
+        Command::Lsp => match crate::lsp::run_stdio() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
         Command::Sweep {
             file,
             param,

@@ -102,3 +102,12 @@ Examples:
   gear merge map shard1 shard2 --json
 
 shard1 and shard2 are the --out folders of `gear map ... --shard 1/2` and `--shard 2/2`.";
+
+pub(crate) const LSP: &str = "\
+Examples:
+  gear lsp
+  nvim models/kahraman_spur.gear   (with the nvim-lspconfig snippet of README's Editors section)
+  code models/kahraman_spur.gear   (with editors/vscode installed)
+
+An editor starts `gear lsp` and speaks the Language Server Protocol with it on stdin and
+stdout; README's Editors section shows VS Code, Neovim and Helix set-ups.";

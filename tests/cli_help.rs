@@ -158,6 +158,19 @@ fn every_command_describes_its_options_and_its_examples_run() {
             }
         }
         let runs = examples(&help);
+        let editor_lines = section(&help, "Examples:")
+            .iter()
+            .filter(|l| !l.trim().is_empty())
+            .count();
+        if c == "lsp" {
+            // The server waits for an editor on stdin: tests/lsp.rs drives it as a client.
+            if !(2..=4).contains(&editor_lines) {
+                failures.push(format!(
+                    "gear lsp: {editor_lines} examples, want two or three"
+                ));
+            }
+            continue;
+        }
         if !(2..=4).contains(&runs.len()) {
             failures.push(format!(
                 "gear {c}: {} examples, want two or three",
