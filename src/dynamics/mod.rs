@@ -31,6 +31,7 @@ pub mod rk;
 #[doc(hidden)]
 pub mod synthetic;
 pub mod system;
+pub(crate) mod tangent;
 
 #[cfg(test)]
 mod validation_tests;

@@ -1,0 +1,202 @@
+//! The tangent steps against central finite differences of the step map and against the
+//! closed-form monodromy `exp(A T)` of a damped linear oscillator.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::super::mesh_law::{ContactState, Stiffness, TransmissionError};
+use super::super::newmark::NewmarkParams;
+use super::super::rk::Rk4Options;
+use super::super::system::{SecondOrderSystem, State};
+use super::super::{synthetic, SdofBacklash};
+use super::{NewmarkTangent, Rk4Tangent, TangentStep};
+
+fn sdof(omega: f64) -> SecondOrderSystem {
+    SdofBacklash {
+        zeta: 0.05,
+        load: 0.1,
+        frequency_ratio: omega,
+        stiffness: Stiffness::Harmonic {
+            mean: 1.0,
+            amplitudes: vec![0.2],
+            phases: vec![],
+        },
+        error: TransmissionError::None,
+        inside_ratio: 0.0,
+    }
+    .system()
+    .unwrap()
+}
+
+fn rk4(sys: &SecondOrderSystem, h: f64) -> Rk4Tangent<'_> {
+    Rk4Tangent::new(sys, h, Rk4Options::default()).unwrap()
+}
+
+fn newmark(sys: &SecondOrderSystem, h: f64) -> NewmarkTangent<'_> {
+    NewmarkTangent::new(sys, h, NewmarkParams::default()).unwrap()
+}
+
+/// `steps` steps from `(t, y)`: the end state, the tangent and the contact states seen.
+fn run<S: TangentStep>(
+    s: &mut S,
+    t: f64,
+    y: &[f64],
+    steps: usize,
+) -> (Vec<f64>, DMatrix<f64>, Vec<Vec<ContactState>>) {
+    let n = y.len() / 2;
+    let mut st = State::new(
+        t,
+        DVector::from_column_slice(&y[..n]),
+        DVector::from_column_slice(&y[n..]),
+    );
+    s.start(&st).unwrap();
+    let mut seen = Vec::new();
+    for _ in 0..steps {
+        s.step(&mut st).unwrap();
+        seen.push(s.contact().to_vec());
+    }
+    let mut out = st.q.as_slice().to_vec();
+    out.extend_from_slice(st.v.as_slice());
+    (out, s.tangent().clone(), seen)
+}
+
+/// Largest entry-wise difference between the tangent and central differences of the
+/// step map, relative to the largest tangent entry; also checks that no perturbed run
+/// crosses a contact boundary the unperturbed run does not (where the map has a kink).
+fn fd_error<S: TangentStep>(
+    make: &dyn Fn() -> S,
+    t: f64,
+    y: &[f64],
+    steps: usize,
+    scale: &[f64],
+) -> f64 {
+    let (_, tangent, seen) = run(&mut make(), t, y, steps);
+    let mut worst: f64 = 0.0;
+    let norm = tangent.amax();
+    for j in 0..y.len() {
+        let eps = 1e-6 * scale[j];
+        let mut yp = y.to_vec();
+        let mut ym = y.to_vec();
+        yp[j] += eps;
+        ym[j] -= eps;
+        let (fp, _, sp) = run(&mut make(), t, &yp, steps);
+        let (fm, _, sm) = run(&mut make(), t, &ym, steps);
+        assert_eq!(sp, seen, "perturbation crossed a contact boundary");
+        assert_eq!(sm, seen, "perturbation crossed a contact boundary");
+        for i in 0..y.len() {
+            let fd = (fp[i] - fm[i]) / (2.0 * eps);
+            // Compare d y_i / d y_j in the units of the state (scaled columns).
+            let err = (fd - tangent[(i, j)]).abs() * scale[j] / scale[i];
+            worst = worst.max(err / (norm * scale[j] / scale[i]).max(1e-300));
+        }
+    }
+    worst
+}
+
+#[test]
+fn sdof_backlash_tangent_matches_finite_differences_in_and_out_of_contact() {
+    let sys = sdof(0.9);
+    let h = 2.0 * std::f64::consts::PI / 0.9 / 100.0;
+    // Drive side (lambda = 1.3 > 1), in the gap (lambda = 0.2) and on the back side
+    // (lambda = -1.4), with velocities small enough that 5 steps stay in that state.
+    for (y, state) in [
+        ([1.3, 0.01], ContactState::Drive),
+        ([0.2, 0.05], ContactState::Open),
+        ([-1.4, -0.01], ContactState::Back),
+    ] {
+        for err in [
+            fd_error(&|| rk4(&sys, h), 0.3, &y, 5, &[1.0, 1.0]),
+            fd_error(&|| newmark(&sys, h), 0.3, &y, 5, &[1.0, 1.0]),
+        ] {
+            assert!(err < 1e-6, "{state:?}: relative error {err:e}");
+        }
+        let (_, _, seen) = run(&mut rk4(&sys, h), 0.3, &y, 5);
+        assert!(seen.iter().all(|s| s[0] == state));
+    }
+}
+
+#[test]
+fn sdof_backlash_tangent_through_a_contact_change() {
+    // Over 40 steps from the gap the oscillator hits the drive flank: the tangent
+    // carries the change of contact state (finite differences agree away from the
+    // instant of the impact, which the perturbations here do not move across a step).
+    let sys = sdof(0.9);
+    let h = 2.0 * std::f64::consts::PI / 0.9 / 100.0;
+    let y = [0.5, 0.3];
+    let (_, _, seen) = run(&mut rk4(&sys, h), 0.0, &y, 40);
+    assert!(seen.iter().any(|s| s[0] == ContactState::Open));
+    assert!(seen.iter().any(|s| s[0] == ContactState::Drive));
+    for err in [
+        fd_error(&|| rk4(&sys, h), 0.0, &y, 40, &[1.0, 1.0]),
+        fd_error(&|| newmark(&sys, h), 0.0, &y, 40, &[1.0, 1.0]),
+    ] {
+        assert!(err < 1e-6, "relative error {err:e}");
+    }
+}
+
+#[test]
+fn eight_dof_face_gear_with_friction_and_clearances_matches_finite_differences() {
+    // Paper 001's 8-DOF face-gear pair: one mesh with friction and harmonic error, six
+    // bearing clearances (some in contact, some open at this start).
+    let sys = synthetic::face_gear_8dof(true);
+    let n = sys.ndof();
+    let hc: Vec<f64> = sys.meshes[0].coupling.to_dense(n).iter().copied().collect();
+    let norm2: f64 = hc.iter().map(|x| x * x).sum();
+    let mut y = vec![0.0; 2 * n];
+    for i in 0..n {
+        y[i] = hc[i] * 1.2e-4 / norm2;
+    }
+    y[1] = 3e-6; // y_p inside its clearance of 1e-5
+    let h = 1e-6;
+    let scale: Vec<f64> = (0..2 * n)
+        .map(|i| if i < n { 1e-5 } else { 1e-5 * 1e4 })
+        .collect();
+    let (_, _, seen) = run(&mut rk4(&sys, h), 0.0, &y, 3);
+    assert!(seen[0].contains(&ContactState::Open));
+    assert!(seen[0].contains(&ContactState::Drive));
+    for err in [
+        fd_error(&|| rk4(&sys, h), 0.0, &y, 3, &scale),
+        fd_error(&|| newmark(&sys, h), 0.0, &y, 3, &scale),
+    ] {
+        assert!(err < 1e-6, "relative error {err:e}");
+    }
+}
+
+/// `exp(A T)` of `x'' + 2 zeta w x' + w^2 x = 0` in closed form (underdamped).
+fn oscillator_exp(w: f64, zeta: f64, t: f64) -> DMatrix<f64> {
+    let wd = w * (1.0 - zeta * zeta).sqrt();
+    let (s, c) = (wd * t).sin_cos();
+    let e = (-zeta * w * t).exp();
+    let r = zeta * w / wd;
+    DMatrix::from_row_slice(
+        2,
+        2,
+        &[
+            e * (c + r * s),
+            e * s / wd,
+            -e * w * w * s / wd,
+            e * (c - r * s),
+        ],
+    )
+}
+
+#[test]
+fn linear_oscillator_monodromy_is_exp_at() {
+    let (w, zeta) = (3.0, 0.02);
+    let sys = SecondOrderSystem::new(
+        DMatrix::from_element(1, 1, 2.0),
+        DMatrix::from_element(1, 1, 2.0 * 2.0 * zeta * w),
+        DMatrix::from_element(1, 1, 2.0 * w * w),
+    )
+    .unwrap();
+    let period = 1.7;
+    let steps = 2000;
+    let h = period / steps as f64;
+    let exact = oscillator_exp(w, zeta, period);
+    let (_, phi, _) = run(&mut rk4(&sys, h), 0.0, &[0.1, 0.0], steps);
+    // RK4: global error O((w h)^4) ~ 1e-10 here.
+    assert!((&phi - &exact).amax() < 1e-9, "{phi} vs {exact}");
+    let (_, phi, _) = run(&mut newmark(&sys, h), 0.0, &[0.1, 0.0], steps);
+    // Average acceleration: the phase error is w T (w h)^2 / 12 ~ 6e-6 here.
+    let bound = w * period * (w * h).powi(2) / 12.0 * 2.0;
+    assert!((&phi - &exact).amax() < bound, "{phi} vs {exact}");
+}
