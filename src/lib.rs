@@ -58,6 +58,7 @@
 pub mod analysis;
 pub mod assemble;
 pub mod check;
+pub(crate) mod continuation;
 pub mod diagnostics;
 pub mod diff;
 pub mod dynamics;

@@ -1,0 +1,328 @@
+//! Pseudo-arclength continuation of periodic orbits (Keller): the unknowns are the start
+//! state and the parameter, `z = (x0, lambda)`, scaled to `z^ = (x0 / s, lambda / s_l)`
+//! (a displacement scale `s` for `q`, `s 2 pi / T` for `v`, the parameter range for
+//! `lambda`). From a point with unit tangent `tau` the predictor is `z^ + ds tau`, the
+//! corrector Newton's method on
+//!
+//! ```text
+//! G(x0, lambda) = phi_T(x0; lambda) - x0 = 0,   tau . (z^ - z^_pred) = 0,
+//! ```
+//!
+//! with the Jacobian `[[Phi - I, G_lambda], [tau^T]]` (the monodromy `Phi` from the
+//! tangent steps, `G_lambda` by central differences in the parameter). The tangent at a
+//! new point is the null vector of `[Phi - I, G_lambda]`, oriented along the previous
+//! one, so the branch turns through folds. The step grows after quick corrections and is
+//! halved after a failed one or a sharp turn of the tangent.
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use super::floquet::{multipliers, spectral_radius, unstable, Unstable};
+use super::shooting::{scaled_norm, ElementStats, PeriodProblem, Scheme, MAX_ITERATIONS};
+use crate::dynamics::SecondOrderSystem;
+
+/// The system at one parameter value.
+pub(crate) struct Setting {
+    pub(crate) system: SecondOrderSystem,
+    pub(crate) scheme: Scheme,
+    pub(crate) step: f64,
+    pub(crate) steps: usize,
+    /// The reference speed (rad/s) at this value.
+    pub(crate) speed: f64,
+}
+
+impl Setting {
+    pub(crate) fn problem(&self) -> PeriodProblem<'_> {
+        PeriodProblem {
+            system: &self.system,
+            scheme: self.scheme,
+            step: self.step,
+            steps: self.steps,
+        }
+    }
+}
+
+/// A one-parameter family of periodic problems.
+pub(crate) trait Family: Sync {
+    fn at(&self, lambda: f64) -> Result<Setting, String>;
+}
+
+/// One point of a branch.
+#[derive(Debug, Clone)]
+pub(crate) struct Point {
+    pub(crate) lambda: f64,
+    pub(crate) speed: f64,
+    pub(crate) x: DVector<f64>,
+    /// Unit tangent in scaled coordinates (`2n + 1` entries, the parameter last).
+    pub(crate) tangent: DVector<f64>,
+    pub(crate) multipliers: Vec<Complex<f64>>,
+    pub(crate) elements: Vec<ElementStats>,
+    pub(crate) stable: bool,
+    pub(crate) unstable: Unstable,
+    /// Sign of `det [[Phi - I, G_lambda], [tau^T]]` (changes at a branch point).
+    pub(crate) augmented_sign: f64,
+    pub(crate) newton_iterations: usize,
+}
+
+/// Why a branch could not be computed.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ContinueError(pub(crate) String);
+
+impl std::fmt::Display for ContinueError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// The scales of the unknowns.
+#[derive(Debug, Clone)]
+pub(crate) struct Scales {
+    pub(crate) x: DVector<f64>,
+    pub(crate) lambda: f64,
+}
+
+impl Scales {
+    pub(crate) fn of(x: &DVector<f64>, period: f64, range: f64, floor: f64) -> Scales {
+        let n = x.len() / 2;
+        let sq = scaled_norm(x, period).max(floor).max(f64::MIN_POSITIVE);
+        let sv = sq * std::f64::consts::TAU / period;
+        Scales {
+            x: DVector::from_fn(2 * n, |i, _| if i < n { sq } else { sv }),
+            lambda: range.abs().max(f64::MIN_POSITIVE),
+        }
+    }
+    fn to_scaled(&self, x: &DVector<f64>, lambda: f64) -> DVector<f64> {
+        let n2 = x.len();
+        DVector::from_fn(n2 + 1, |i, _| {
+            if i < n2 {
+                x[i] / self.x[i]
+            } else {
+                lambda / self.lambda
+            }
+        })
+    }
+    fn from_scaled(&self, z: &DVector<f64>) -> (DVector<f64>, f64) {
+        let n2 = z.len() - 1;
+        (
+            DVector::from_fn(n2, |i, _| z[i] * self.x[i]),
+            z[n2] * self.lambda,
+        )
+    }
+}
+
+/// The residual, Jacobian and orbit data at one `(x, lambda)`.
+struct Evaluation {
+    residual: DVector<f64>,
+    /// `[D^-1 (Phi - I) D, D^-1 G_lambda s_l]`, `2n x (2n + 1)`.
+    jacobian: DMatrix<f64>,
+    monodromy: DMatrix<f64>,
+    elements: Vec<ElementStats>,
+    speed: f64,
+    period: f64,
+}
+
+fn evaluate(
+    family: &dyn Family,
+    sc: &Scales,
+    x: &DVector<f64>,
+    lambda: f64,
+) -> Result<Evaluation, ContinueError> {
+    let err = |e: String| ContinueError(format!("at {lambda}: {e}"));
+    let setting = family.at(lambda).map_err(err)?;
+    let p = setting.problem();
+    let run = p.run(x).map_err(|e| err(e.to_string()))?;
+    let d = 1e-6 * sc.lambda;
+    let plus = family.at(lambda + d).map_err(err)?;
+    let minus = family.at(lambda - d).map_err(err)?;
+    let ep = plus.problem().advance(x, 1).map_err(|e| err(e.to_string()))?;
+    let em = minus.problem().advance(x, 1).map_err(|e| err(e.to_string()))?;
+    let g_lambda = (ep - em) / (2.0 * d);
+    let n2 = x.len();
+    let mut jacobian = DMatrix::zeros(n2, n2 + 1);
+    for i in 0..n2 {
+        for j in 0..n2 {
+            let id = if i == j { 1.0 } else { 0.0 };
+            jacobian[(i, j)] = (run.monodromy[(i, j)] - id) * sc.x[j] / sc.x[i];
+        }
+        jacobian[(i, n2)] = g_lambda[i] * sc.lambda / sc.x[i];
+    }
+    let residual = DVector::from_fn(n2, |i, _| (run.end[i] - x[i]) / sc.x[i]);
+    Ok(Evaluation {
+        residual,
+        jacobian,
+        monodromy: run.monodromy,
+        elements: run.elements,
+        speed: setting.speed,
+        period: p.period(),
+    })
+}
+
+/// `[J; tau^T]`.
+fn augmented(j: &DMatrix<f64>, tau: &DVector<f64>) -> DMatrix<f64> {
+    let (r, c) = j.shape();
+    let mut a = DMatrix::zeros(r + 1, c);
+    a.rows_mut(0, r).copy_from(j);
+    a.row_mut(r).copy_from(&tau.transpose());
+    a
+}
+
+/// Residual size at which a corrected point is accepted (scaled units).
+const TOLERANCE: f64 = 1e-10;
+
+/// Newton's method from the scaled predictor `z_pred` on the hyperplane through it
+/// normal to `tau`; the point with its tangent (oriented along `tau`).
+pub(crate) fn correct(
+    family: &dyn Family,
+    sc: &Scales,
+    z_pred: &DVector<f64>,
+    tau: &DVector<f64>,
+) -> Result<Point, ContinueError> {
+    let mut z = z_pred.clone();
+    let n2 = z.len() - 1;
+    for it in 0..MAX_ITERATIONS.min(12) {
+        let (x, lambda) = sc.from_scaled(&z);
+        let ev = evaluate(family, sc, &x, lambda)?;
+        let h = tau.dot(&(&z - z_pred));
+        let size = ev.residual.amax().max(h.abs());
+        let a = augmented(&ev.jacobian, tau);
+        if size <= TOLERANCE * (1.0 + z.rows(0, n2).amax()) {
+            return point_of(ev, a, x, lambda, tau, it);
+        }
+        let mut rhs = DVector::zeros(n2 + 1);
+        rhs.rows_mut(0, n2).copy_from(&(-&ev.residual));
+        rhs[n2] = -h;
+        let dz = a
+            .lu()
+            .solve(&rhs)
+            .ok_or_else(|| ContinueError("the continuation Jacobian is singular".into()))?;
+        if !dz.iter().all(|v| v.is_finite()) {
+            return Err(ContinueError("the corrector diverged".into()));
+        }
+        z += dz;
+    }
+    Err(ContinueError(
+        "the corrector did not converge; the branch may end or turn too sharply".into(),
+    ))
+}
+
+fn point_of(
+    ev: Evaluation,
+    a: DMatrix<f64>,
+    x: DVector<f64>,
+    lambda: f64,
+    tau: &DVector<f64>,
+    iterations: usize,
+) -> Result<Point, ContinueError> {
+    let n1 = a.nrows();
+    let mut e = DVector::zeros(n1);
+    e[n1 - 1] = 1.0;
+    let lu = a.lu();
+    let augmented_sign = lu.determinant().signum();
+    let t = lu
+        .solve(&e)
+        .ok_or_else(|| ContinueError("the branch tangent is undefined (singular Jacobian)".into()))?;
+    let mut t = t.normalize();
+    if t.dot(tau) < 0.0 {
+        t = -t;
+    }
+    let mu = multipliers(&ev.monodromy)
+        .ok_or_else(|| ContinueError("the Floquet multipliers did not converge".into()))?;
+    let _ = ev.period;
+    Ok(Point {
+        lambda,
+        speed: ev.speed,
+        x,
+        tangent: t,
+        stable: spectral_radius(&mu) < 1.0,
+        unstable: unstable(&mu),
+        multipliers: mu,
+        elements: ev.elements,
+        augmented_sign,
+        newton_iterations: iterations,
+    })
+}
+
+/// Settings of one continuation run.
+#[derive(Debug, Clone)]
+pub(crate) struct ArcOptions {
+    pub(crate) from: f64,
+    pub(crate) to: f64,
+    pub(crate) start: f64,
+    pub(crate) max_points: usize,
+    /// Periods integrated from the guess before Newton's method.
+    pub(crate) settle_periods: usize,
+}
+
+/// The first point: the orbit at `start`, from `guess` integrated `settle` periods, by
+/// Newton at fixed parameter (the hyperplane `lambda = start`).
+pub(crate) fn first_point(
+    family: &dyn Family,
+    opts: &ArcOptions,
+    guess: &DVector<f64>,
+    floor: f64,
+) -> Result<(Point, Scales), ContinueError> {
+    let setting = family.at(opts.start).map_err(ContinueError)?;
+    let p = setting.problem();
+    let x = p
+        .advance(guess, opts.settle_periods.max(1))
+        .map_err(|e| ContinueError(format!("settling at {}: {e}", opts.start)))?;
+    let sc = Scales::of(&x, p.period(), opts.to - opts.from, floor);
+    let n2 = x.len();
+    let mut tau = DVector::zeros(n2 + 1);
+    tau[n2] = if opts.to >= opts.from { 1.0 } else { -1.0 };
+    let z = sc.to_scaled(&x, opts.start);
+    let pt = correct(family, &sc, &z, &tau)?;
+    Ok((pt, sc))
+}
+
+/// The step control of the arclength.
+const DS_START: f64 = 0.01;
+const DS_MAX: f64 = 0.05;
+const DS_MIN: f64 = 1e-6;
+/// Smallest cosine between successive tangents accepted without halving the step.
+const TURN_COS: f64 = 0.95;
+
+/// The next point after `p` along its tangent, with the step `ds` adapted (in place).
+pub(crate) fn next_point(
+    family: &dyn Family,
+    sc: &Scales,
+    p: &Point,
+    ds: &mut f64,
+) -> Result<Point, ContinueError> {
+    let z0 = sc.to_scaled(&p.x, p.lambda);
+    loop {
+        let pred = &z0 + &p.tangent * *ds;
+        match correct(family, sc, &pred, &p.tangent) {
+            Ok(q) if q.tangent.dot(&p.tangent) >= TURN_COS || *ds <= 64.0 * DS_MIN => {
+                if q.newton_iterations <= 3 {
+                    *ds = (*ds * 1.5).min(DS_MAX);
+                } else if q.newton_iterations > 6 {
+                    *ds = (*ds * 0.5).max(DS_MIN);
+                }
+                return Ok(q);
+            }
+            Ok(_) | Err(_) if *ds > DS_MIN => *ds *= 0.5,
+            Ok(q) => return Ok(q),
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// The point at scaled arclength `s` from `p` along its tangent (for bisection).
+pub(crate) fn point_at(
+    family: &dyn Family,
+    sc: &Scales,
+    p: &Point,
+    s: f64,
+) -> Result<Point, ContinueError> {
+    let z0 = sc.to_scaled(&p.x, p.lambda);
+    correct(family, sc, &(&z0 + &p.tangent * s), &p.tangent)
+}
+
+/// The scaled arclength from `a` to `b` along `a`'s tangent.
+pub(crate) fn distance_along(sc: &Scales, a: &Point, b: &Point) -> f64 {
+    let za = sc.to_scaled(&a.x, a.lambda);
+    let zb = sc.to_scaled(&b.x, b.lambda);
+    a.tangent.dot(&(zb - za))
+}
+
+pub(crate) const START_STEP: f64 = DS_START;

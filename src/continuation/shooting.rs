@@ -1,0 +1,257 @@
+//! Periodic orbits by shooting on the model's own integrator: Newton on
+//! `r(x0) = phi_T(x0) - x0` with the monodromy `d phi_T / d x0` from the tangent steps
+//! ([`crate::dynamics::tangent`]).
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::dynamics::newmark::NewmarkParams;
+use crate::dynamics::rk::Rk4Options;
+use crate::dynamics::tangent::{NewmarkTangent, Rk4Tangent, TangentStep};
+use crate::dynamics::{ContactState, DynamicsError, SecondOrderSystem, State};
+
+/// Which of the model's fixed-step integrators the orbit is computed with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Scheme {
+    Rk4,
+    Newmark,
+}
+
+/// One shooting problem: a system, its integrator and the period as a number of steps.
+pub(crate) struct PeriodProblem<'a> {
+    pub(crate) system: &'a SecondOrderSystem,
+    pub(crate) scheme: Scheme,
+    /// The time step (the period is `steps * step`).
+    pub(crate) step: f64,
+    pub(crate) steps: usize,
+}
+
+/// The statistics of one element (mesh or clearance) over one period, sampled at the
+/// start of every step (the phases a `simulate` run's kept window samples).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ElementStats {
+    pub(crate) rms: f64,
+    pub(crate) min: f64,
+    pub(crate) max: f64,
+    /// Fractions of the samples on the drive side, in the gap and on the back side.
+    pub(crate) contact: [f64; 3],
+}
+
+/// One period from a start state.
+pub(crate) struct PeriodRun {
+    pub(crate) end: DVector<f64>,
+    /// `d end / d start` (`2n x 2n`).
+    pub(crate) monodromy: DMatrix<f64>,
+    pub(crate) elements: Vec<ElementStats>,
+}
+
+fn state_index(s: ContactState) -> usize {
+    match s {
+        ContactState::Drive => 0,
+        ContactState::Open => 1,
+        ContactState::Back => 2,
+    }
+}
+
+impl PeriodProblem<'_> {
+    pub(crate) fn ndof(&self) -> usize {
+        self.system.ndof()
+    }
+
+    pub(crate) fn period(&self) -> f64 {
+        self.step * self.steps as f64
+    }
+
+    /// One period from `x0 = [q0; v0]` at `t = 0`, with the monodromy.
+    pub(crate) fn run(&self, x0: &DVector<f64>) -> Result<PeriodRun, DynamicsError> {
+        match self.scheme {
+            Scheme::Rk4 => {
+                let mut s = Rk4Tangent::new(self.system, self.step, Rk4Options::default())?;
+                self.run_with(&mut s, x0)
+            }
+            Scheme::Newmark => {
+                let mut s = NewmarkTangent::new(self.system, self.step, NewmarkParams::default())?;
+                self.run_with(&mut s, x0)
+            }
+        }
+    }
+
+    fn run_with<S: TangentStep>(
+        &self,
+        stepper: &mut S,
+        x0: &DVector<f64>,
+    ) -> Result<PeriodRun, DynamicsError> {
+        let n = self.ndof();
+        let mut state = State::new(
+            0.0,
+            x0.rows(0, n).into_owned(),
+            x0.rows(n, n).into_owned(),
+        );
+        let count = self.system.meshes.len() + self.system.clearances.len();
+        let mut samples = vec![Vec::with_capacity(self.steps); count];
+        let mut states = vec![[0usize; 3]; count];
+        stepper.start(&state)?;
+        for k in 0..self.steps {
+            let (q, v) = (state.q.as_slice(), state.v.as_slice());
+            for (i, (s, c)) in samples.iter_mut().zip(states.iter_mut()).enumerate() {
+                if let Some(e) = self.system.element_eval(i, state.t, q, v) {
+                    s.push(e.deflection);
+                    c[state_index(e.state)] += 1;
+                }
+            }
+            // The grid times of `simulate`: t = k h, not an accumulated sum.
+            stepper.step(&mut state)?;
+            state.t = (k + 1) as f64 * self.step;
+        }
+        let elements = samples
+            .iter()
+            .zip(&states)
+            .map(|(x, c)| stats_of(x, c))
+            .collect();
+        let mut end = DVector::zeros(2 * n);
+        end.rows_mut(0, n).copy_from(&state.q);
+        end.rows_mut(n, n).copy_from(&state.v);
+        Ok(PeriodRun {
+            end,
+            monodromy: stepper.tangent().clone(),
+            elements,
+        })
+    }
+
+    /// The end state of one period without the tangent (`k` periods: settling).
+    pub(crate) fn advance(&self, x0: &DVector<f64>, periods: usize) -> Result<DVector<f64>, DynamicsError> {
+        use crate::dynamics::{Newmark, Rk4};
+        let n = self.ndof();
+        let mut state = State::new(
+            0.0,
+            x0.rows(0, n).into_owned(),
+            x0.rows(n, n).into_owned(),
+        );
+        let total = self.steps * periods;
+        match self.scheme {
+            Scheme::Rk4 => {
+                let mut s = Rk4::new(self.system, self.step, Rk4Options::default())?;
+                for k in 0..total {
+                    s.step(&mut state)?;
+                    state.t = ((k + 1) % self.steps) as f64 * self.step;
+                }
+            }
+            Scheme::Newmark => {
+                let mut s = Newmark::new(self.system, self.step, NewmarkParams::default())?;
+                s.start(&state)?;
+                for k in 0..total {
+                    s.step(&mut state)?;
+                    state.t = ((k + 1) % self.steps) as f64 * self.step;
+                }
+            }
+        }
+        let mut end = DVector::zeros(2 * n);
+        end.rows_mut(0, n).copy_from(&state.q);
+        end.rows_mut(n, n).copy_from(&state.v);
+        Ok(end)
+    }
+}
+
+fn stats_of(x: &[f64], c: &[usize; 3]) -> ElementStats {
+    let cnt = x.len().max(1) as f64;
+    let mean = x.iter().sum::<f64>() / cnt;
+    let rms = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / cnt).sqrt();
+    let (min, max) = x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let total = (c[0] + c[1] + c[2]).max(1) as f64;
+    ElementStats {
+        rms,
+        min,
+        max,
+        contact: [c[0] as f64 / total, c[1] as f64 / total, c[2] as f64 / total],
+    }
+}
+
+/// The size of a shooting residual relative to the state: displacements and velocities
+/// times `T / 2 pi` in one unit.
+pub(crate) fn scaled_norm(x: &DVector<f64>, period: f64) -> f64 {
+    let n = x.len() / 2;
+    let w = period / std::f64::consts::TAU;
+    let q = x.rows(0, n).amax();
+    let v = x.rows(n, n).amax() * w;
+    q.max(v)
+}
+
+/// A converged periodic orbit.
+pub(crate) struct Orbit {
+    pub(crate) start: DVector<f64>,
+    pub(crate) run: PeriodRun,
+    pub(crate) iterations: usize,
+}
+
+/// Why shooting failed, in words.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum ShootError {
+    Dynamics(DynamicsError),
+    Singular,
+    NotConverged { iterations: usize, residual: f64 },
+}
+
+impl std::fmt::Display for ShootError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ShootError::Dynamics(e) => write!(f, "{e}"),
+            ShootError::Singular => write!(
+                f,
+                "the shooting Jacobian (monodromy minus identity) is singular: a multiplier is exactly 1 (a free rigid-body motion, or a fold of the branch)"
+            ),
+            ShootError::NotConverged {
+                iterations,
+                residual,
+            } => write!(
+                f,
+                "Newton's method on the periodic orbit did not converge in {iterations} iterations (relative residual {residual:.3e}); start nearer the orbit (run more cycles) or use a smaller step"
+            ),
+        }
+    }
+}
+
+impl From<DynamicsError> for ShootError {
+    fn from(e: DynamicsError) -> Self {
+        ShootError::Dynamics(e)
+    }
+}
+
+/// Relative residual at which an orbit counts as converged.
+pub(crate) const TOLERANCE: f64 = 1e-10;
+/// Newton iterations allowed.
+pub(crate) const MAX_ITERATIONS: usize = 30;
+
+/// Newton on `phi_T(x0) - x0 = 0` from `guess`.
+pub(crate) fn shoot(p: &PeriodProblem<'_>, guess: &DVector<f64>) -> Result<Orbit, ShootError> {
+    let mut x = guess.clone();
+    let period = p.period();
+    let mut last = f64::INFINITY;
+    // Relative to the guess as well: the orbit may be the trivial x = 0.
+    let floor = scaled_norm(guess, period).max(f64::MIN_POSITIVE);
+    for it in 0..MAX_ITERATIONS {
+        let run = p.run(&x)?;
+        let r = &run.end - &x;
+        let scale = scaled_norm(&x, period).max(floor);
+        let rel = scaled_norm(&r, period) / scale;
+        if rel <= TOLERANCE {
+            return Ok(Orbit {
+                start: x,
+                run,
+                iterations: it,
+            });
+        }
+        last = rel;
+        let n2 = x.len();
+        let j = &run.monodromy - DMatrix::identity(n2, n2);
+        let dx = j.lu().solve(&(-r)).ok_or(ShootError::Singular)?;
+        if !dx.iter().all(|v| v.is_finite()) {
+            return Err(ShootError::Singular);
+        }
+        x += dx;
+    }
+    Err(ShootError::NotConverged {
+        iterations: MAX_ITERATIONS,
+        residual: last,
+    })
+}
