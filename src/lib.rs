@@ -86,6 +86,7 @@ pub mod units;
 #[cfg(test)]
 pub(crate) mod test_models;
 
+pub use continuation::command::{run_continue, ContinueArgs, ContinueFailure};
 pub use check::{check_path, check_source, quantity_arg, Options, Outcome};
 pub use diagnostics::Diagnostic;
 pub use model::Model;

@@ -243,6 +243,48 @@ enum Command {
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
+    /// Periodic orbits followed by pseudo-arclength continuation (shooting on the
+    /// model's integrator): Floquet multipliers, stability, folds, period doublings,
+    /// Neimark-Sacker and grazing points.
+    Continue {
+        file: String,
+        /// `speed`, `frequency_ratio` or the name of a `param`.
+        #[arg(long)]
+        param: Option<String>,
+        /// Range of the parameter with its unit, e.g. `1500rpm`, `0.5`.
+        #[arg(long, allow_hyphen_values = true)]
+        from: Option<String>,
+        #[arg(long, allow_hyphen_values = true)]
+        to: Option<String>,
+        /// Where the branch starts (default --from), integrated from the static equilibrium.
+        #[arg(long, allow_hyphen_values = true)]
+        start: Option<String>,
+        /// Mesh periods per orbit (a period-N branch; default 1).
+        #[arg(long)]
+        period: Option<usize>,
+        /// Most points computed (default 200).
+        #[arg(long = "max-points")]
+        max_points: Option<usize>,
+        /// Fixed-step integrator: rk4 (default) or newmark.
+        #[arg(long, value_parser = integrator_arg)]
+        integrator: Option<gear::analysis::Integrator>,
+        /// Time steps per mesh period (default 100).
+        #[arg(long = "points-per-cycle")]
+        points_per_cycle: Option<usize>,
+        /// DTE divided by the half backlash of the only mesh; keys without unit.
+        #[arg(long)]
+        dimensionless: bool,
+        /// Directory for JSON, CSV and SVG plots.
+        #[arg(long)]
+        out: Option<String>,
+        /// A sweep's --out directory whose steps are drawn over the branch.
+        #[arg(long)]
+        overlay: Option<String>,
+        #[arg(long)]
+        json: bool,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+    },
     /// Every `analysis` block of the file.
     Run {
         file: String,
@@ -328,6 +370,38 @@ fn main() -> ExitCode {
             };
             let range = [from, to];
             sweep_cmd(&file, flags, &range, out.as_deref(), resume, json, &set)
+        }
+        Command::Continue {
+            file,
+            param,
+            from,
+            to,
+            start,
+            period,
+            max_points,
+            integrator,
+            points_per_cycle,
+            dimensionless,
+            out,
+            overlay,
+            json,
+            set,
+        } => {
+            let args = gear::ContinueArgs {
+                param,
+                from,
+                to,
+                start,
+                period,
+                max_points,
+                integrator,
+                points_per_cycle,
+                dimensionless,
+                out: out.map(Into::into),
+                overlay: overlay.map(Into::into),
+                json,
+            };
+            continue_cmd(&file, &args, &set)
         }
         Command::Run {
             file,
@@ -1045,6 +1119,33 @@ fn sweep_cmd(
         Ok(r) if json => print_json(&r.to_json()),
         Ok(r) => print_out(&r.render()),
         Err(e) => sweep_error(path, e, out.is_some()),
+    }
+}
+
+/// `gear continue`: the branch, with a progress bar of the points.
+fn continue_cmd(path: &str, args: &gear::ContinueArgs, set: &[String]) -> ExitCode {
+    let compiled = match compiled_once(path, set, false) {
+        Ok(c) => c,
+        Err(c) => return c,
+    };
+    let bar = Bar::new();
+    let started = std::sync::atomic::AtomicBool::new(false);
+    let progress = |done: usize, total: usize| {
+        use gear::results::Progress;
+        if !started.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            bar.start(total as u64, 0);
+        }
+        bar.bar().set_position(done as u64);
+    };
+    let r = gear::run_continue(&compiled, args, &progress);
+    bar.bar().finish_and_clear();
+    match r {
+        Ok(text) if args.json => print_json(&text),
+        Ok(text) => print_out(&text),
+        Err(e) => {
+            eprintln!("error: {}", e.message());
+            ExitCode::from(e.exit_code())
+        }
     }
 }
 

@@ -268,7 +268,7 @@ pub fn mesh_natural_frequency(sys: &System) -> Result<(f64, f64), String> {
 }
 
 /// How each step's system is obtained.
-enum Source<'a> {
+pub(crate) enum Source<'a> {
     /// Speed and frequency-ratio sweeps: the compiled system at every value.
     Fixed(&'a Compiled),
     /// A param sweep: the model compiled again from memory at every value, with the
@@ -283,7 +283,7 @@ enum Source<'a> {
 impl Source<'_> {
     /// The system and reference speed (rad/s) at the sweep's value `v`; a param sweep
     /// builds its system into `owned`, which holds it for the caller.
-    fn at<'s>(
+    pub(crate) fn at<'s>(
         &'s self,
         v: f64,
         to_speed: &(dyn Fn(f64) -> f64 + Sync),
@@ -608,15 +608,15 @@ pub fn run_sweep(
 /// What a sweep's parameter is: where each step's system comes from, the unit of the
 /// values, the reference speed (rad/s) at a value, and omega_n of the first mesh for a
 /// frequency-ratio sweep.
-struct SweepAxis<'a> {
-    source: Source<'a>,
-    unit: String,
-    to_speed: Box<dyn Fn(f64) -> f64 + Sync>,
-    natural_frequency: Option<f64>,
+pub(crate) struct SweepAxis<'a> {
+    pub(crate) source: Source<'a>,
+    pub(crate) unit: String,
+    pub(crate) to_speed: Box<dyn Fn(f64) -> f64 + Sync>,
+    pub(crate) natural_frequency: Option<f64>,
 }
 
 impl<'a> SweepAxis<'a> {
-    fn of(model: &'a Compiled, spec: &SweepSpec) -> Result<SweepAxis<'a>, SweepError> {
+    pub(crate) fn of(model: &'a Compiled, spec: &SweepSpec) -> Result<SweepAxis<'a>, SweepError> {
         Ok(match &spec.param {
             SweepParam::Speed => SweepAxis {
                 source: Source::Fixed(model),

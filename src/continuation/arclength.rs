@@ -28,6 +28,8 @@ pub(crate) struct Setting {
     pub(crate) steps: usize,
     /// The reference speed (rad/s) at this value.
     pub(crate) speed: f64,
+    /// The free rigid-body motions taken out of the unknowns.
+    pub(crate) reduction: Option<super::shooting::Reduction>,
 }
 
 impl Setting {
@@ -37,6 +39,7 @@ impl Setting {
             scheme: self.scheme,
             step: self.step,
             steps: self.steps,
+            reduction: self.reduction.as_ref(),
         }
     }
 }

@@ -9,7 +9,9 @@
 
 pub(crate) mod arclength;
 pub(crate) mod bifurcation;
+pub(crate) mod command;
 pub(crate) mod floquet;
+pub(crate) mod model;
 pub(crate) mod shooting;
 
 use nalgebra::DVector;

@@ -17,12 +17,99 @@ pub(crate) enum Scheme {
 }
 
 /// One shooting problem: a system, its integrator and the period as a number of steps.
+/// The unknowns are the full state `[q; v]`, or with a [`Reduction`] the coordinates of
+/// the state without its free rigid-body motions.
 pub(crate) struct PeriodProblem<'a> {
     pub(crate) system: &'a SecondOrderSystem,
     pub(crate) scheme: Scheme,
     /// The time step (the period is `steps * step`).
     pub(crate) step: f64,
     pub(crate) steps: usize,
+    pub(crate) reduction: Option<&'a Reduction>,
+}
+
+/// The free rigid-body motions removed from the unknowns. With `M`-orthonormal rigid modes
+/// `R` (`K R = 0` with every mesh at its mean stiffness, `H_i . R = 0`, `C R = 0`) and an
+/// `M`-orthonormal basis `Q` of the rest (`Q^T M R = 0`), the deflection coordinates
+/// `b = Q^T M q` (and `Q^T M v`) obey equations in which the rigid motion does not appear:
+/// shooting on them finds the orbit, whatever the rigid rotation does, and the monodromy
+/// `Q^T M Phi Q` (block-wise) has the multipliers without the rigid ones (1, twice per mode).
+#[derive(Debug, Clone)]
+pub(crate) struct Reduction {
+    /// `Q` (`n x (n - r)`).
+    basis: DMatrix<f64>,
+    /// `Q^T M` (`(n - r) x n`).
+    coordinates: DMatrix<f64>,
+}
+
+impl Reduction {
+    /// The reduction of `sys`, `None` without free rigid-body motions; an error when a
+    /// rigid motion is damped or the meshes move it (no isolated orbit then).
+    pub(crate) fn of(sys: &SecondOrderSystem) -> Result<Option<Reduction>, String> {
+        let n = sys.ndof();
+        let mut k = sys.stiffness.clone();
+        for m in &sys.meshes {
+            let h = m.coupling.to_dense(n);
+            k += &h * h.transpose() * m.law.stiffness.mean().abs().max(m.law.max_stiffness());
+        }
+        for c in &sys.clearances {
+            let h = c.coupling.to_dense(n);
+            k += &h * h.transpose() * c.law.max_stiffness();
+        }
+        let chol = nalgebra::Cholesky::new(sys.mass.clone())
+            .ok_or("the mass matrix is not positive definite")?;
+        let l = chol.l();
+        let linv = l.clone().try_inverse().ok_or("the mass matrix is singular")?;
+        let sym = &linv * &k * linv.transpose();
+        let eig = nalgebra::SymmetricEigen::new((&sym + sym.transpose()) * 0.5);
+        let largest = eig.eigenvalues.iter().fold(0.0f64, |a, &v| a.max(v.abs()));
+        let rigid: Vec<usize> = (0..n)
+            .filter(|&i| eig.eigenvalues[i].abs() <= 1e-10 * largest.max(f64::MIN_POSITIVE))
+            .collect();
+        if rigid.is_empty() {
+            return Ok(None);
+        }
+        let shapes = linv.transpose() * &eig.eigenvectors;
+        for &r in &rigid {
+            let phi = shapes.column(r);
+            let c = &sys.velocity * phi;
+            let scale = sys.velocity.amax().max(f64::MIN_POSITIVE) * phi.amax();
+            if c.amax() > 1e-9 * scale {
+                return Err("the model has a free rigid-body motion that is damped (its speed settles over time): the response is not periodic in the deflection coordinates alone".into());
+            }
+        }
+        let keep: Vec<usize> = (0..n).filter(|i| !rigid.contains(i)).collect();
+        let basis = DMatrix::from_fn(n, keep.len(), |i, j| shapes[(i, keep[j])]);
+        let coordinates = basis.transpose() * &sys.mass;
+        Ok(Some(Reduction { basis, coordinates }))
+    }
+
+    fn lift(&self, y: &DVector<f64>) -> DVector<f64> {
+        let (n, m) = self.basis.shape();
+        let mut x = DVector::zeros(2 * n);
+        x.rows_mut(0, n).copy_from(&(&self.basis * y.rows(0, m)));
+        x.rows_mut(n, n).copy_from(&(&self.basis * y.rows(m, m)));
+        x
+    }
+
+    fn project(&self, x: &DVector<f64>) -> DVector<f64> {
+        let (n, m) = self.basis.shape();
+        let mut y = DVector::zeros(2 * m);
+        y.rows_mut(0, m).copy_from(&(&self.coordinates * x.rows(0, n)));
+        y.rows_mut(m, m).copy_from(&(&self.coordinates * x.rows(n, n)));
+        y
+    }
+
+    fn reduce(&self, phi: &DMatrix<f64>) -> DMatrix<f64> {
+        let (n, m) = self.basis.shape();
+        let mut out = DMatrix::zeros(2 * m, 2 * m);
+        for (bi, bj) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+            let block = phi.view((bi * n, bj * n), (n, n));
+            let r = &self.coordinates * block * &self.basis;
+            out.view_mut((bi * m, bj * m), (m, m)).copy_from(&r);
+        }
+        out
+    }
 }
 
 /// The statistics of one element (mesh or clearance) over one period, sampled at the
@@ -61,8 +148,29 @@ impl PeriodProblem<'_> {
         self.step * self.steps as f64
     }
 
-    /// One period from `x0 = [q0; v0]` at `t = 0`, with the monodromy.
-    pub(crate) fn run(&self, x0: &DVector<f64>) -> Result<PeriodRun, DynamicsError> {
+    /// The full state of the unknowns `y`.
+    pub(crate) fn lift(&self, y: &DVector<f64>) -> DVector<f64> {
+        self.reduction.map_or_else(|| y.clone(), |r| r.lift(y))
+    }
+
+    /// The unknowns of the full state `x`.
+    pub(crate) fn project(&self, x: &DVector<f64>) -> DVector<f64> {
+        self.reduction.map_or_else(|| x.clone(), |r| r.project(x))
+    }
+
+    /// One period from the unknowns `y` (the state `x0 = [q0; v0]` at `t = 0`), with the
+    /// monodromy, both in the unknowns' coordinates.
+    pub(crate) fn run(&self, y: &DVector<f64>) -> Result<PeriodRun, DynamicsError> {
+        let x0 = self.lift(y);
+        let mut run = self.run_full(&x0)?;
+        if let Some(r) = self.reduction {
+            run.end = r.project(&run.end);
+            run.monodromy = r.reduce(&run.monodromy);
+        }
+        Ok(run)
+    }
+
+    fn run_full(&self, x0: &DVector<f64>) -> Result<PeriodRun, DynamicsError> {
         match self.scheme {
             Scheme::Rk4 => {
                 let mut s = Rk4Tangent::new(self.system, self.step, Rk4Options::default())?;
@@ -118,8 +226,9 @@ impl PeriodProblem<'_> {
     }
 
     /// The end state of one period without the tangent (`k` periods: settling).
-    pub(crate) fn advance(&self, x0: &DVector<f64>, periods: usize) -> Result<DVector<f64>, DynamicsError> {
+    pub(crate) fn advance(&self, y: &DVector<f64>, periods: usize) -> Result<DVector<f64>, DynamicsError> {
         use crate::dynamics::{Newmark, Rk4};
+        let x0 = self.lift(y);
         let n = self.ndof();
         let mut state = State::new(
             0.0,
@@ -147,7 +256,7 @@ impl PeriodProblem<'_> {
         let mut end = DVector::zeros(2 * n);
         end.rows_mut(0, n).copy_from(&state.q);
         end.rows_mut(n, n).copy_from(&state.v);
-        Ok(end)
+        Ok(self.project(&end))
     }
 }
 

@@ -39,6 +39,7 @@ fn mathieu_radius(delta: f64, eps: f64, ppc: usize, scheme: Scheme) -> f64 {
         scheme,
         step: std::f64::consts::TAU / ppc as f64,
         steps: ppc,
+        reduction: None,
     };
     let orbit = shoot(&p, &DVector::from_vec(vec![1e-3, 0.0])).unwrap();
     assert!(orbit.start.amax() < 1e-12, "the orbit is x = 0");
@@ -109,6 +110,7 @@ fn mathieu_first_tongue_from_floquet_multipliers() {
         scheme: Scheme::Rk4,
         step: std::f64::consts::TAU / 400.0,
         steps: 400,
+        reduction: None,
     };
     let o = shoot(&p, &DVector::from_vec(vec![0.0, 0.0])).unwrap();
     let mu = multipliers(&o.run.monodromy).unwrap();
@@ -146,6 +148,7 @@ impl Family for Sdof {
             step: std::f64::consts::TAU / lambda / 100.0,
             steps: 100,
             speed: lambda,
+            reduction: None,
         })
     }
 }
@@ -177,4 +180,158 @@ fn sdof_backlash_branch_turns_through_two_folds() {
         eprintln!("{} at {:.6} mu {:?}", f.kind.name(), f.point.lambda, f.multiplier);
     }
     assert_eq!(folds.len(), 2, "{folds:?}");
+}
+
+/// A shipped or test model, compiled.
+fn compiled(rel: &str) -> crate::pipeline::Compiled {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
+    crate::pipeline::Compiled::from_path(&path, &crate::Options::default())
+        .unwrap()
+        .unwrap_or_else(|f| panic!("{:?}", f.diagnostics))
+}
+
+fn ratio_spec(from: f64, to: f64, ppc: usize) -> super::model::ContinueSpec {
+    super::model::ContinueSpec {
+        param: crate::analysis::SweepParam::FrequencyRatio,
+        from,
+        to,
+        points_per_cycle: ppc,
+        max_points: 400,
+        ..Default::default()
+    }
+}
+
+/// The stable orbit at `v` nearest the branch: Newton at fixed `v` from the state
+/// interpolated between the two stable branch points around `v` on one stable segment;
+/// the RMS of the first mesh's DTE of every such orbit.
+fn stable_rms_at(
+    family: &dyn Family,
+    points: &[super::arclength::Point],
+    v: f64,
+) -> Vec<f64> {
+    let mut out = Vec::new();
+    for w in points.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        if !(a.stable && b.stable) || (a.lambda - v) * (b.lambda - v) > 0.0 {
+            continue;
+        }
+        let s = if b.lambda == a.lambda { 0.0 } else { (v - a.lambda) / (b.lambda - a.lambda) };
+        let guess = &a.x + (&b.x - &a.x) * s;
+        let setting = family.at(v).unwrap();
+        if let Ok(o) = shoot(&setting.problem(), &guess) {
+            out.push(o.run.elements[0].rms);
+        }
+    }
+    out
+}
+
+#[test]
+fn sdof_backlash_model_branch_against_the_brute_force_sweep() {
+    use crate::sweep::{run_sweep, Direction, SweepParam, SweepSpec};
+    let model = compiled("tests/sweep_models/sdof_backlash.gear");
+    // The sweep of tests/sweep.rs: the reference grid (Omega 0.1..2.5, 300 values),
+    // steps 60..=140, RK4, 100 points per cycle, 100 cycles with 50 discarded.
+    let h = 2.4 / 299.0;
+    let sweep_spec = SweepSpec {
+        param: SweepParam::FrequencyRatio,
+        from: 0.1 + 60.0 * h,
+        to: 0.1 + 140.0 * h,
+        steps: 81,
+        direction: Direction::Both,
+        cycles: 100,
+        discard: 50,
+        points_per_cycle: 100,
+        integrator: crate::simulate::Integrator::Rk4,
+        ..SweepSpec::default()
+    };
+    let sweep = run_sweep(&model, &sweep_spec, None, &|_| {}).unwrap();
+    let spec = ratio_spec(0.5, 1.3, 100);
+    let r = super::model::continue_model(&model, &spec, &|_| {}).unwrap();
+    let b = &r.branch;
+    assert!(b.stopped.is_none(), "{:?}", b.stopped);
+    let folds: Vec<f64> = b
+        .bifurcations
+        .iter()
+        .filter(|f| f.kind == Kind::Fold)
+        .map(|f| f.point.lambda)
+        .collect();
+    assert_eq!(folds.len(), 2, "{folds:?}");
+    // Each fold lies between the last step before and the first after a sweep's jump.
+    let jump = |dir: &str| {
+        let j = sweep.jumps.iter().find(|j| j.direction == dir).unwrap();
+        (j.from.min(j.to), j.from.max(j.to))
+    };
+    let (up, down) = (jump("up"), jump("down"));
+    assert!(folds.iter().any(|&f| up.0 < f && f < up.1), "up jump {up:?}, folds {folds:?}");
+    assert!(folds.iter().any(|&f| down.0 < f && f < down.1), "down jump {down:?}, folds {folds:?}");
+    // Between the folds (in arclength order) the branch is unstable.
+    let (f_lo, f_hi) = (folds[0].min(folds[1]), folds[0].max(folds[1]));
+    let first_fold = b.points.iter().position(|p| p.tangent[p.tangent.len() - 1] < 0.0).unwrap();
+    let back = b.points[first_fold..].iter().position(|p| p.tangent[p.tangent.len() - 1] > 0.0).unwrap() + first_fold;
+    for p in &b.points[first_fold..back] {
+        assert!(p.lambda > f_lo - 1e-9 && p.lambda < f_hi + 1e-9);
+        assert!(!p.stable, "{} on the middle branch is stable", p.lambda);
+    }
+    // The sweep's RMS equals a stable orbit's at every settled step (the steps next to
+    // the jumps, where the transient after the jump is still decaying, excepted).
+    let family = super::model::family_of(&model, &spec).unwrap();
+    let mut checked = 0;
+    for run in &sweep.runs {
+        for s in &run.steps {
+            if (s.value - up.0).abs() < 2.5 * h || (s.value - down.1).abs() < 2.5 * h {
+                continue;
+            }
+            let got = s.meshes[0].rms_dte_m;
+            let orbits = stable_rms_at(&family, &b.points, s.value);
+            let best = orbits.iter().map(|o| (o - got).abs()).fold(f64::INFINITY, f64::min);
+            assert!(best < 1e-4, "{:?} {}: sweep {got}, orbits {orbits:?}", run.direction, s.value);
+            checked += 1;
+        }
+    }
+    assert!(checked > 140, "{checked}");
+}
+
+#[test]
+fn linear_model_branch_equals_the_base_excited_oscillator() {
+    // tests/sweep_models/sdof_linear.gear: m = k = 1, zeta = 0.05, error 0.01 m: the DTE
+    // amplitude is Omega^2 E / sqrt((1 - Omega^2)^2 + (2 zeta Omega)^2) (base excitation,
+    // e.g. Inman, Engineering Vibration), RMS = amplitude / sqrt 2.
+    let model = compiled("tests/sweep_models/sdof_linear.gear");
+    let r = super::model::continue_model(&model, &ratio_spec(0.5, 1.5, 200), &|_| {}).unwrap();
+    assert!(r.branch.points.len() > 10);
+    assert!(r.branch.bifurcations.is_empty());
+    for p in &r.branch.points {
+        let w = p.lambda;
+        let (zeta, e) = (0.05, 0.01);
+        let amp = w * w * e / ((1.0 - w * w).powi(2) + (2.0 * zeta * w).powi(2)).sqrt();
+        let want = amp / 2f64.sqrt();
+        let got = p.elements[0].rms;
+        assert!((got - want).abs() < 1e-6 * want.max(1e-3) * 10.0, "Omega {w}: {got} vs {want}");
+        assert!(p.stable);
+    }
+}
+
+#[test]
+fn kahraman_hill_tongue_from_the_multipliers() {
+    // models/kahraman_spur.gear: in contact the mesh is its Hill spring; an earlier session
+    // found the tongue at 0.489-0.501 omega_n from a sweep's divergence rate: largest
+    // multiplier 1.057 per mesh period at 1764.2 rpm, 0.88 at 1740.8 rpm
+    // (docs/validation.md).
+    let model = compiled("models/kahraman_spur.gear");
+    let rpm = |v: f64| v * std::f64::consts::TAU / 60.0;
+    let spec = super::model::ContinueSpec {
+        param: crate::analysis::SweepParam::Speed,
+        from: rpm(1700.0),
+        to: rpm(1800.0),
+        ..Default::default()
+    };
+    let family = super::model::family_of(&model, &spec).unwrap();
+    for (speed, want, tol) in [(1764.2, 1.057, 0.002), (1740.8, 0.88, 0.01)] {
+        let setting = family.at(rpm(speed)).unwrap();
+        let p = setting.problem();
+        let o = shoot(&p, &p.project(&DVector::zeros(2 * setting.system.ndof()))).unwrap();
+        assert!(o.run.elements[0].contact[0] == 1.0, "the orbit stays in contact");
+        let mu = spectral_radius(&multipliers(&o.run.monodromy).unwrap());
+        assert!((mu - want).abs() < tol, "{speed} rpm: {mu} vs {want}");
+    }
 }

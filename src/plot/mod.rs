@@ -10,6 +10,7 @@
 
 mod signal;
 mod sweep;
+pub(crate) mod continuation;
 
 pub use signal::{phase_portrait, poincare_map, spectrum_plot, time_history, OrderMarker, Trace};
 pub use sweep::{bifurcation_diagram, rms_curves, BifurcationSet, Direction, SweepCurve};

@@ -1,0 +1,214 @@
+//! `gear continue`: the command's logic (the command line only parses flags and prints).
+
+use std::path::{Path, PathBuf};
+
+use super::model::{continue_model, ContinueResult, ContinueSpec};
+use crate::analysis::{Integrator, SweepParam};
+use crate::pipeline::Compiled;
+use crate::plot::continuation::{continuation_curves, BranchCurve, Mark, Overlay};
+use crate::plot::Figure;
+
+/// The flags of `gear continue`, as given (values with their units as text).
+#[derive(Debug, Clone, Default)]
+pub struct ContinueArgs {
+    pub param: Option<String>,
+    pub from: Option<String>,
+    pub to: Option<String>,
+    pub start: Option<String>,
+    pub period: Option<usize>,
+    pub max_points: Option<usize>,
+    pub integrator: Option<Integrator>,
+    pub points_per_cycle: Option<usize>,
+    pub dimensionless: bool,
+    pub out: Option<PathBuf>,
+    pub overlay: Option<PathBuf>,
+    pub json: bool,
+}
+
+/// Why `gear continue` failed: a usage error (exit 2) or a failure of the computation
+/// on this model (exit 1).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ContinueFailure {
+    Usage(String),
+    Failed(String),
+}
+
+impl ContinueFailure {
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            ContinueFailure::Usage(_) => 2,
+            ContinueFailure::Failed(_) => 1,
+        }
+    }
+    pub fn message(&self) -> &str {
+        match self {
+            ContinueFailure::Usage(m) | ContinueFailure::Failed(m) => m,
+        }
+    }
+}
+
+fn value_of(text: &Option<String>, flag: &str, dim: crate::units::Dim) -> Result<Option<f64>, ContinueFailure> {
+    text.as_deref()
+        .map(|t| crate::quantity_arg(t, dim).map_err(|e| ContinueFailure::Usage(format!("--{flag} {e}"))))
+        .transpose()
+}
+
+/// The spec of `args` for `model`.
+pub fn continue_spec(model: &Compiled, args: &ContinueArgs) -> Result<ContinueSpec, ContinueFailure> {
+    let usage = ContinueFailure::Usage;
+    let param = args
+        .param
+        .as_deref()
+        .map(SweepParam::parse)
+        .ok_or_else(|| usage("give --param (speed, frequency_ratio or a param's name)".into()))?;
+    let dim = crate::lower::analysis::param_dim(&model.model, &param).map_err(usage)?;
+    let from = value_of(&args.from, "from", dim)?.ok_or_else(|| usage("give --from".into()))?;
+    let to = value_of(&args.to, "to", dim)?.ok_or_else(|| usage("give --to".into()))?;
+    let start = value_of(&args.start, "start", dim)?;
+    if !(from.is_finite() && to.is_finite()) || from == to {
+        return Err(usage("--from and --to must be two different finite values".into()));
+    }
+    if let Some(s) = start {
+        if s < from.min(to) || s > from.max(to) {
+            return Err(usage("--start must lie between --from and --to".into()));
+        }
+    }
+    let d = ContinueSpec::default();
+    let spec = ContinueSpec {
+        param,
+        from,
+        to,
+        start,
+        period: args.period.unwrap_or(d.period),
+        max_points: args.max_points.unwrap_or(d.max_points),
+        integrator: args.integrator.unwrap_or(d.integrator),
+        points_per_cycle: args.points_per_cycle.unwrap_or(d.points_per_cycle),
+        dimensionless: args.dimensionless,
+        ..d
+    };
+    if spec.period == 0 || spec.period > 64 {
+        return Err(usage("--period must be 1 to 64 mesh periods".into()));
+    }
+    if spec.points_per_cycle < 4 || spec.points_per_cycle > 100_000 {
+        return Err(usage("--points-per-cycle must be 4 to 100000".into()));
+    }
+    if spec.max_points == 0 || spec.max_points > 100_000 {
+        return Err(usage("--max-points must be 1 to 100000".into()));
+    }
+    Ok(spec)
+}
+
+/// Runs `gear continue` on `model`: the text (or JSON) to print; with `--out`, the
+/// files written once the branch is complete (nothing is written on failure).
+pub fn run_continue(
+    model: &Compiled,
+    args: &ContinueArgs,
+    on_point: &dyn Fn(usize, usize),
+) -> Result<String, ContinueFailure> {
+    let spec = continue_spec(model, args)?;
+    let overlay = match &args.overlay {
+        Some(dir) => Some(read_overlay(dir).map_err(ContinueFailure::Usage)?),
+        None => None,
+    };
+    let total = spec.max_points;
+    let r = continue_model(model, &spec, &|k| on_point(k, total)).map_err(ContinueFailure::Failed)?;
+    if let Some(dir) = &args.out {
+        write_files(&r, dir, overlay.as_ref()).map_err(ContinueFailure::Usage)?;
+    }
+    Ok(if args.json { r.to_json() } else { r.render() })
+}
+
+/// A sweep's steps from its `--out` folder: (label, values, RMS per mesh, max per mesh).
+type OverlayData = Vec<(String, Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>)>;
+
+fn read_overlay(dir: &Path) -> Result<OverlayData, String> {
+    let path = dir.join("sweep.csv");
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("--overlay: cannot read `{}`: {e}", path.display()))?;
+    let (up, down) = crate::sweep::read_csv(&text, &Default::default())
+        .map_err(|e| format!("--overlay `{}`: {e}", path.display()))?;
+    let mut out = Vec::new();
+    for (label, steps) in [("up sweep", up), ("down sweep", down)] {
+        if steps.is_empty() {
+            continue;
+        }
+        let meshes = steps[0].meshes.len();
+        let values = steps.iter().map(|s| s.value).collect();
+        let per = |f: &dyn Fn(&crate::sweep::MeshStep) -> f64| -> Vec<Vec<f64>> {
+            (0..meshes)
+                .map(|i| steps.iter().map(|s| s.meshes.get(i).map_or(f64::NAN, f)).collect())
+                .collect()
+        };
+        out.push((label.to_string(), values, per(&|m| m.rms_dte_m), per(&|m| m.max_dte_m)));
+    }
+    Ok(out)
+}
+
+fn write_files(r: &ContinueResult, dir: &Path, overlay: Option<&OverlayData>) -> Result<(), String> {
+    let rms = plot(r, overlay, false)?;
+    let max = plot(r, overlay, true)?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
+    for (name, text) in [
+        ("continue.json", r.to_json()),
+        ("points.csv", r.points_csv()),
+        ("bifurcations.csv", r.bifurcations_csv()),
+        ("rms_dte.svg", rms),
+        ("max_dte.svg", max),
+    ] {
+        let p = dir.join(name);
+        crate::post::write_atomic(&p, text.as_bytes())
+            .map_err(|e| format!("cannot write `{}`: {e}", p.display()))?;
+    }
+    Ok(())
+}
+
+/// The figure of the RMS (or, with `max`, the largest) DTE of every mesh.
+fn plot(r: &ContinueResult, overlay: Option<&OverlayData>, max: bool) -> Result<String, String> {
+    let b = &r.branch;
+    let (factor, unit) = if r.spec.dimensionless { (1.0 / r.scale, "") } else { (1e6, " (um)") };
+    let param: Vec<f64> = b.points.iter().map(|p| r.out_value(p.lambda)).collect();
+    let stable: Vec<bool> = b.points.iter().map(|p| p.stable).collect();
+    let pick = |e: &super::shooting::ElementStats| if max { e.max } else { e.rms };
+    let values: Vec<Vec<f64>> = (0..r.mesh_names.len())
+        .map(|i| b.points.iter().map(|p| p.elements.get(i).map_or(f64::NAN, |e| pick(e) * factor)).collect())
+        .collect();
+    let curves: Vec<BranchCurve<'_>> = r
+        .mesh_names
+        .iter()
+        .zip(&values)
+        .map(|(m, v)| BranchCurve { mesh: m, param: &param, values: v, stable: &stable })
+        .collect();
+    let marks: Vec<Mark> = b
+        .bifurcations
+        .iter()
+        .filter_map(|x| {
+            let e = x.point.elements.first()?;
+            Some(Mark {
+                param: r.out_value(x.point.lambda),
+                value: pick(e) * factor,
+                cross: matches!(x.kind, super::bifurcation::Kind::Fold | super::bifurcation::Kind::BranchPoint),
+            })
+        })
+        .collect();
+    let sweep_values: Vec<(String, &Vec<f64>, Vec<f64>)> = overlay
+        .into_iter()
+        .flatten()
+        .map(|(label, x, rms, mx)| {
+            let series = if max { mx } else { rms };
+            let first = series.first().map_or_else(Vec::new, |s| s.iter().map(|v| v * factor).collect());
+            (format!("{label} ({})", r.mesh_names.first().map_or("", |s| s.as_str())), x, first)
+        })
+        .collect();
+    let overlays: Vec<Overlay<'_>> = sweep_values
+        .iter()
+        .map(|(l, x, y)| Overlay { label: l, param: x, values: y })
+        .collect();
+    let what = if max { "Largest DTE" } else { "RMS DTE" };
+    let unit_x = if r.unit.is_empty() { String::new() } else { format!(" ({})", r.unit) };
+    let fig = Figure::new(
+        &format!("{what} along the period-{} branch", r.spec.period),
+        &format!("{}{unit_x}", r.spec.param.name()),
+        &format!("{what}{unit}"),
+    );
+    continuation_curves(&fig, &curves, &marks, &overlays).map_err(|e| e.to_string())
+}

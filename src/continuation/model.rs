@@ -1,0 +1,420 @@
+//! Continuation of a compiled model: the periodic problem at each value of the sweep's
+//! parameter axis (speed, frequency ratio or a param), the shooting period, and the
+//! branch as results (JSON, CSV, text).
+
+use std::f64::consts::TAU;
+
+use nalgebra::DVector;
+
+use super::arclength::{ArcOptions, ContinueError, Family, Point, Setting};
+use super::bifurcation::{Bifurcation, Kind};
+use super::shooting::Scheme;
+use super::{continue_branch, Branch};
+use crate::analysis::{Integrator, SweepParam, SweepSpec};
+use crate::pipeline::Compiled;
+use crate::sweep::SweepAxis;
+
+/// What to continue.
+#[derive(Debug, Clone)]
+pub struct ContinueSpec {
+    pub param: SweepParam,
+    /// Range and start in SI (rad/s for speed).
+    pub from: f64,
+    pub to: f64,
+    pub start: Option<f64>,
+    /// Mesh periods per orbit (a period-N branch).
+    pub period: usize,
+    pub max_points: usize,
+    pub integrator: Integrator,
+    pub points_per_cycle: usize,
+    /// Periods integrated from the static equilibrium before the first Newton solve.
+    pub settle: usize,
+    pub dimensionless: bool,
+}
+
+impl Default for ContinueSpec {
+    fn default() -> Self {
+        ContinueSpec {
+            param: SweepParam::Speed,
+            from: 0.0,
+            to: 0.0,
+            start: None,
+            period: 1,
+            max_points: 200,
+            integrator: Integrator::Rk4,
+            points_per_cycle: 100,
+            settle: 100,
+            dimensionless: false,
+        }
+    }
+}
+
+/// The periodic problem of a compiled model along a sweep axis.
+pub(crate) struct ModelFamily<'a> {
+    axis: SweepAxis<'a>,
+    scheme: Scheme,
+    points_per_cycle: usize,
+    period: usize,
+}
+
+/// Mesh periods in the least common period of the excitation frequencies `w` (the
+/// first is the reference), or `None` when there is none of at most `MAX_COMMON`.
+pub(crate) fn common_periods(w: &[f64]) -> Option<usize> {
+    let w0 = *w.first()?;
+    (1..=MAX_COMMON).find(|&k| {
+        w.iter().all(|&wi| {
+            let x = k as f64 * wi / w0;
+            (x - x.round()).abs() <= 1e-9 * x.abs().max(1.0)
+        })
+    })
+}
+
+/// Longest common period searched, in mesh periods.
+const MAX_COMMON: usize = 400;
+
+impl ModelFamily<'_> {
+    fn setting(&self, lambda: f64) -> Result<Setting, String> {
+        let mut owned = None;
+        let (sys, speed) = self
+            .axis
+            .source
+            .at(lambda, &*self.axis.to_speed, &mut owned)
+            .map_err(|e| e.to_string())?;
+        let dm = crate::simulate::dynamic_model(sys, speed).map_err(|d| {
+            d.first()
+                .map(|d| d.message.clone())
+                .unwrap_or_else(|| "the dynamic system cannot be built".into())
+        })?;
+        let first = dm.meshes.first().map(|m| m.mesh_frequency).unwrap_or(0.0);
+        if !(first > 0.0 && first.is_finite()) {
+            return Err("the model has no mesh turning at a nonzero speed: the system is not periodic in time".into());
+        }
+        let mut w: Vec<f64> = dm.meshes.iter().map(|m| m.mesh_frequency).collect();
+        w.extend(
+            dm.system
+                .load
+                .terms
+                .iter()
+                .map(|t| t.frequency.abs())
+                .filter(|f| *f > 0.0),
+        );
+        let common = common_periods(&w).ok_or_else(|| {
+            "the mesh frequencies and the harmonic loads have no common period (of at most 400 mesh periods): the response is not periodic".to_string()
+        })?;
+        if dm.system.load.custom.is_some() {
+            return Err("a load given as a function of time has no known period".into());
+        }
+        let period = TAU / first;
+        let reduction = super::shooting::Reduction::of(&dm.system)?;
+        Ok(Setting {
+            reduction,
+            system: dm.system,
+            scheme: self.scheme,
+            step: period / self.points_per_cycle as f64,
+            steps: self.points_per_cycle * common * self.period,
+            speed,
+        })
+    }
+}
+
+impl Family for ModelFamily<'_> {
+    fn at(&self, lambda: f64) -> Result<Setting, String> {
+        self.setting(lambda)
+    }
+}
+
+/// The result of `gear continue`.
+pub struct ContinueResult {
+    pub(crate) spec: ContinueSpec,
+    pub(crate) unit: String,
+    pub(crate) mesh_names: Vec<String>,
+    pub(crate) element_names: Vec<String>,
+    /// Deflection per dimensionless unit (the half backlash) with `--dimensionless`.
+    pub(crate) scale: f64,
+    pub(crate) branch: Branch,
+}
+
+/// The periodic problem of `model` along the axis of `spec`.
+pub(crate) fn family_of<'a>(model: &'a Compiled, spec: &ContinueSpec) -> Result<ModelFamily<'a>, String> {
+    let sweep_spec = SweepSpec {
+        param: spec.param.clone(),
+        from: spec.from,
+        to: spec.to,
+        ..SweepSpec::default()
+    };
+    let axis = SweepAxis::of(model, &sweep_spec).map_err(|e| e.to_string())?;
+    let scheme = match spec.integrator {
+        Integrator::Rk4 => Scheme::Rk4,
+        Integrator::Newmark => Scheme::Newmark,
+        Integrator::Rk45 => {
+            return Err("continuation needs a fixed-step integrator: give --integrator rk4 or newmark".into())
+        }
+    };
+    if spec.period == 0 || spec.points_per_cycle < 4 {
+        return Err("--period must be at least 1 and --points-per-cycle at least 4".into());
+    }
+    let family = ModelFamily {
+        axis,
+        scheme,
+        points_per_cycle: spec.points_per_cycle,
+        period: spec.period,
+    };
+    Ok(family)
+}
+
+/// Follows the periodic branch of `model` over `spec`, calling `on_point` per point.
+pub fn continue_model(
+    model: &Compiled,
+    spec: &ContinueSpec,
+    on_point: &dyn Fn(usize),
+) -> Result<ContinueResult, String> {
+    let family = family_of(model, spec)?;
+    let unit = family.axis.unit.clone();
+    let start = spec.start.unwrap_or(spec.from);
+    let mut owned = None;
+    let (sys, speed) = family
+        .axis
+        .source
+        .at(start, &*family.axis.to_speed, &mut owned)
+        .map_err(|e| e.to_string())?;
+    let dm = crate::simulate::dynamic_model(sys, speed).map_err(|d| {
+        d.first()
+            .map(|d| d.message.clone())
+            .unwrap_or_else(|| "the dynamic system cannot be built".into())
+    })?;
+    let n = dm.system.ndof();
+    let mut full = DVector::zeros(2 * n);
+    if let Some(q) = &dm.static_state {
+        full.rows_mut(0, n).copy_from_slice(q);
+    }
+    let guess = family
+        .setting(start)
+        .map(|s| s.problem().project(&full))?;
+    let floor = dm
+        .meshes
+        .iter()
+        .map(|m| m.half_backlash_m)
+        .fold(0.0, f64::max);
+    let mesh_names: Vec<String> = dm.meshes.iter().map(|m| m.name.clone()).collect();
+    let element_names: Vec<String> = dm
+        .system
+        .element_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let scale = if spec.dimensionless {
+        let s = crate::dynamics::MeshScales::for_single_mesh(&dm.system)
+            .map_err(|e| format!("--dimensionless: {e}"))?;
+        s.deflection(1.0)
+    } else {
+        1.0
+    };
+    let opts = ArcOptions {
+        from: spec.from,
+        to: spec.to,
+        start,
+        max_points: spec.max_points,
+        settle_periods: spec.settle,
+    };
+    let count = std::sync::atomic::AtomicUsize::new(0);
+    let branch = continue_branch(&family, &opts, &guess, floor, &|_p: &Point| {
+        let k = count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        on_point(k + 1);
+    })
+    .map_err(|e: ContinueError| e.0)?;
+    Ok(ContinueResult {
+        spec: spec.clone(),
+        unit,
+        mesh_names,
+        element_names,
+        scale,
+        branch,
+    })
+}
+
+impl ContinueResult {
+    pub(crate) fn out_value(&self, lambda: f64) -> f64 {
+        match self.spec.param {
+            SweepParam::Speed => lambda * 60.0 / TAU,
+            _ => lambda,
+        }
+    }
+
+    fn dte_key(&self, what: &str) -> String {
+        if self.spec.dimensionless {
+            format!("{what}_dte")
+        } else {
+            format!("{what}_dte_m")
+        }
+    }
+
+    fn point_json(&self, p: &Point) -> serde_json::Value {
+        use serde_json::json;
+        let meshes: Vec<serde_json::Value> = self
+            .mesh_names
+            .iter()
+            .zip(&p.elements)
+            .map(|(name, e)| {
+                let mut m = serde_json::Map::new();
+                m.insert("name".into(), json!(name));
+                m.insert(self.dte_key("rms"), json!(e.rms / self.scale));
+                m.insert(self.dte_key("p2p"), json!((e.max - e.min) / self.scale));
+                m.insert(self.dte_key("min"), json!(e.min / self.scale));
+                m.insert(self.dte_key("max"), json!(e.max / self.scale));
+                m.insert(
+                    "contact".into(),
+                    json!({"drive": e.contact[0], "open": e.contact[1], "back": e.contact[2]}),
+                );
+                serde_json::Value::Object(m)
+            })
+            .collect();
+        json!({
+            "value": self.out_value(p.lambda),
+            "speed_rpm": p.speed * 60.0 / TAU,
+            "stable": p.stable,
+            "multipliers": p.multipliers.iter().take(MULTIPLIERS_SHOWN).map(|m| json!([m.re, m.im])).collect::<Vec<_>>(),
+            "meshes": meshes,
+        })
+    }
+
+    fn bifurcation_json(&self, b: &Bifurcation) -> serde_json::Value {
+        use serde_json::json;
+        let mut v = json!({
+            "kind": b.kind.name(),
+            "value": self.out_value(b.point.lambda),
+            "speed_rpm": b.point.speed * 60.0 / TAU,
+            "multiplier": [b.multiplier.re, b.multiplier.im],
+        });
+        if let (Kind::Grazing, Some(e)) = (b.kind, b.element) {
+            v["mesh"] = json!(self.element_names.get(e).cloned().unwrap_or_default());
+        }
+        v
+    }
+
+    /// The JSON document of issue 13.
+    pub fn to_json(&self) -> String {
+        use serde_json::json;
+        let b = &self.branch;
+        let doc = json!({
+            "param": self.spec.param.name(),
+            "unit": self.unit,
+            "branches": [{
+                "period": self.spec.period,
+                "points": b.points.iter().map(|p| self.point_json(p)).collect::<Vec<_>>(),
+                "bifurcations": b.bifurcations.iter().map(|x| self.bifurcation_json(x)).collect::<Vec<_>>(),
+            }],
+        });
+        serde_json::to_string_pretty(&doc).unwrap_or_default()
+    }
+
+    /// One row per point and mesh.
+    pub fn points_csv(&self) -> String {
+        let mut s = format!(
+            "point,{},speed_rpm,stable,largest_multiplier,mesh,{},{},{},{},drive,open,back\n",
+            self.spec.param.name(),
+            self.dte_key("rms"),
+            self.dte_key("p2p"),
+            self.dte_key("min"),
+            self.dte_key("max")
+        );
+        for (i, p) in self.branch.points.iter().enumerate() {
+            let mu = p.multipliers.first().map_or(0.0, |m| m.norm());
+            for (name, e) in self.mesh_names.iter().zip(&p.elements) {
+                s += &format!(
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                    i + 1,
+                    self.out_value(p.lambda),
+                    p.speed * 60.0 / TAU,
+                    p.stable,
+                    mu,
+                    name,
+                    e.rms / self.scale,
+                    (e.max - e.min) / self.scale,
+                    e.min / self.scale,
+                    e.max / self.scale,
+                    e.contact[0],
+                    e.contact[1],
+                    e.contact[2]
+                );
+            }
+        }
+        s
+    }
+
+    /// One row per bifurcation.
+    pub fn bifurcations_csv(&self) -> String {
+        let mut s = format!(
+            "kind,{},speed_rpm,multiplier_re,multiplier_im,mesh\n",
+            self.spec.param.name()
+        );
+        for b in &self.branch.bifurcations {
+            let mesh = match (b.kind, b.element) {
+                (Kind::Grazing, Some(e)) => self.element_names.get(e).cloned().unwrap_or_default(),
+                _ => String::new(),
+            };
+            s += &format!(
+                "{},{},{},{},{},{}\n",
+                b.kind.name(),
+                self.out_value(b.point.lambda),
+                b.point.speed * 60.0 / TAU,
+                b.multiplier.re,
+                b.multiplier.im,
+                mesh
+            );
+        }
+        s
+    }
+
+    /// The text summary.
+    pub fn render(&self) -> String {
+        let r = crate::render::number;
+        let b = &self.branch;
+        let name = self.spec.param.name();
+        let unit = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        let mut s = format!(
+            "continuation over {name}: {} points, period {} ({} stable, {} unstable)\n",
+            b.points.len(),
+            self.spec.period,
+            b.points.iter().filter(|p| p.stable).count(),
+            b.points.iter().filter(|p| !p.stable).count()
+        );
+        if let (Some(a), Some(z)) = (b.points.first(), b.points.last()) {
+            s += &format!(
+                "from {}{unit} to {}{unit}\n",
+                r(self.out_value(a.lambda)),
+                r(self.out_value(z.lambda))
+            );
+        }
+        for x in &b.bifurcations {
+            let mesh = match (x.kind, x.element) {
+                (Kind::Grazing, Some(e)) => format!(
+                    " (`{}`)",
+                    self.element_names.get(e).cloned().unwrap_or_default()
+                ),
+                _ => String::new(),
+            };
+            let (re, im) = (x.multiplier.re, x.multiplier.im);
+            let sign = if im < 0.0 { '-' } else { '+' };
+            s += &format!(
+                "{:<16} at {} = {}{unit}{mesh}, multiplier {} {sign} {}i (|mu| {})\n",
+                x.kind.name(),
+                name,
+                r(self.out_value(x.point.lambda)),
+                r(re),
+                r(im.abs()),
+                r(x.multiplier.norm())
+            );
+        }
+        if let Some(why) = &b.stopped {
+            s += &format!("the branch stopped early: {why}\n");
+        }
+        s
+    }
+}
+
+/// Multipliers listed per point, largest first.
+const MULTIPLIERS_SHOWN: usize = 6;
