@@ -108,7 +108,7 @@ pub(crate) fn between(family: &dyn Family, sc: &Scales, a: &Point, b: &Point) ->
         }
     }
     for e in 0..a.elements.len().min(b.elements.len()) {
-        if visits(a, e) != visits(b, e) {
+        if a.elements[e].has_gap && visits(a, e) != visits(b, e) {
             tests.push((Kind::Grazing, Some(e)));
         }
     }

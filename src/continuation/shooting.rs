@@ -121,6 +121,9 @@ pub(crate) struct ElementStats {
     pub(crate) max: f64,
     /// Fractions of the samples on the drive side, in the gap and on the back side.
     pub(crate) contact: [f64; 3],
+    /// The element has a gap (backlash or clearance): only then do its contact states
+    /// change its law, and only then is a change of them a grazing point.
+    pub(crate) has_gap: bool,
 }
 
 /// One period from a start state.
@@ -210,10 +213,17 @@ impl PeriodProblem<'_> {
             stepper.step(&mut state)?;
             state.t = (k + 1) as f64 * self.step;
         }
+        let gaps: Vec<bool> = self
+            .system
+            .elements()
+            .iter()
+            .map(|e| e.law.half_backlash() > 0.0)
+            .collect();
         let elements = samples
             .iter()
             .zip(&states)
-            .map(|(x, c)| stats_of(x, c))
+            .zip(gaps)
+            .map(|((x, c), has_gap)| stats_of(x, c, has_gap))
             .collect();
         let mut end = DVector::zeros(2 * n);
         end.rows_mut(0, n).copy_from(&state.q);
@@ -260,7 +270,7 @@ impl PeriodProblem<'_> {
     }
 }
 
-fn stats_of(x: &[f64], c: &[usize; 3]) -> ElementStats {
+fn stats_of(x: &[f64], c: &[usize; 3], has_gap: bool) -> ElementStats {
     let cnt = x.len().max(1) as f64;
     let mean = x.iter().sum::<f64>() / cnt;
     let rms = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / cnt).sqrt();
@@ -273,6 +283,7 @@ fn stats_of(x: &[f64], c: &[usize; 3]) -> ElementStats {
         min,
         max,
         contact: [c[0] as f64 / total, c[1] as f64 / total, c[2] as f64 / total],
+        has_gap,
     }
 }
 

@@ -173,12 +173,6 @@ fn sdof_backlash_branch_turns_through_two_folds() {
         .filter(|f| f.kind == Kind::Fold)
         .map(|f| f.point.lambda)
         .collect();
-    for p in &b.points {
-        eprintln!("{:.6} rms {:.6} stable {} mu {:.4}", p.lambda, p.elements[0].rms, p.stable, p.multipliers[0].norm());
-    }
-    for f in &b.bifurcations {
-        eprintln!("{} at {:.6} mu {:?}", f.kind.name(), f.point.lambda, f.multiplier);
-    }
     assert_eq!(folds.len(), 2, "{folds:?}");
 }
 
@@ -306,7 +300,7 @@ fn linear_model_branch_equals_the_base_excited_oscillator() {
         let amp = w * w * e / ((1.0 - w * w).powi(2) + (2.0 * zeta * w).powi(2)).sqrt();
         let want = amp / 2f64.sqrt();
         let got = p.elements[0].rms;
-        assert!((got - want).abs() < 1e-6 * want.max(1e-3) * 10.0, "Omega {w}: {got} vs {want}");
+        assert!((got - want).abs() < 1e-6 * want, "Omega {w}: {got} vs {want}");
         assert!(p.stable);
     }
 }
@@ -316,8 +310,16 @@ fn kahraman_hill_tongue_from_the_multipliers() {
     // models/kahraman_spur.gear: in contact the mesh is its Hill spring; an earlier session
     // found the tongue at 0.489-0.501 omega_n from a sweep's divergence rate: largest
     // multiplier 1.057 per mesh period at 1764.2 rpm, 0.88 at 1740.8 rpm
-    // (docs/validation.md).
-    let model = compiled("models/kahraman_spur.gear");
+    // (docs/validation.md). Those multipliers are the Hill equation's: the mesh's law on
+    // either flank, here without backlash (`backlash_total = 0`), so that the orbit, of
+    // whatever amplitude, is the Hill equation's.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/kahraman_spur.gear");
+    let opts = crate::Options {
+        overrides: vec![("backlash_total".into(), "0 mm".into())],
+    };
+    let model = crate::pipeline::Compiled::from_path(&path, &opts)
+        .unwrap()
+        .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
     let rpm = |v: f64| v * std::f64::consts::TAU / 60.0;
     let spec = super::model::ContinueSpec {
         param: crate::analysis::SweepParam::Speed,
@@ -330,7 +332,7 @@ fn kahraman_hill_tongue_from_the_multipliers() {
         let setting = family.at(rpm(speed)).unwrap();
         let p = setting.problem();
         let o = shoot(&p, &p.project(&DVector::zeros(2 * setting.system.ndof()))).unwrap();
-        assert!(o.run.elements[0].contact[0] == 1.0, "the orbit stays in contact");
+        assert!(o.run.elements[0].contact[1] == 0.0, "never open: {:?}", o.run.elements[0]);
         let mu = spectral_radius(&multipliers(&o.run.monodromy).unwrap());
         assert!((mu - want).abs() < tol, "{speed} rpm: {mu} vs {want}");
     }
