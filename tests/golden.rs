@@ -126,6 +126,28 @@ const RUNS: &[Run] = &[
             "{out}",
         ],
     },
+    Run {
+        name: "continue",
+        args: &[
+            "continue",
+            "{model}",
+            "--param",
+            "speed",
+            "--from",
+            "1000rpm",
+            "--to",
+            "1010rpm",
+            "--max-points",
+            "2",
+            "--points-per-cycle",
+            "16",
+            "--integrator",
+            "newmark",
+            "--json",
+            "--out",
+            "{out}",
+        ],
+    },
 ];
 
 fn root() -> &'static Path {

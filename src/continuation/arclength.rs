@@ -272,7 +272,10 @@ pub(crate) fn first_point(
     let n2 = x.len();
     let mut tau = DVector::zeros(n2 + 1);
     tau[n2] = if opts.to >= opts.from { 1.0 } else { -1.0 };
-    let z = sc.to_scaled(&x, opts.start);
+    // Newton at fixed parameter first (plain shooting), then the point with its tangent.
+    let orbit = super::shooting::shoot(&p, &x)
+        .map_err(|e| ContinueError(format!("the first orbit, at {}: {e}", opts.start)))?;
+    let z = sc.to_scaled(&orbit.start, opts.start);
     let pt = correct(family, &sc, &z, &tau)?;
     Ok((pt, sc))
 }
@@ -329,3 +332,26 @@ pub(crate) fn distance_along(sc: &Scales, a: &Point, b: &Point) -> f64 {
 }
 
 pub(crate) const START_STEP: f64 = DS_START;
+
+/// The point of the branch at `lambda = bound`, between `a` and `b` (which lie on either
+/// side of it): Newton on the hyperplane `lambda = bound` from the interpolated state.
+pub(crate) fn point_on(
+    family: &dyn Family,
+    sc: &Scales,
+    a: &Point,
+    b: &Point,
+    bound: f64,
+) -> Result<Point, ContinueError> {
+    let s = (bound - a.lambda) / (b.lambda - a.lambda);
+    let x = &a.x + (&b.x - &a.x) * s;
+    let z = sc.to_scaled(&x, bound);
+    let n = z.len();
+    let mut e = DVector::zeros(n);
+    e[n - 1] = if b.lambda >= a.lambda { 1.0 } else { -1.0 };
+    let mut p = correct(family, sc, &z, &e)?;
+    // The tangent of the branch, oriented as `b`'s.
+    if p.tangent.dot(&b.tangent) < 0.0 {
+        p.tangent = -p.tangent;
+    }
+    Ok(p)
+}

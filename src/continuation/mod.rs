@@ -57,6 +57,12 @@ pub(crate) fn continue_branch(
         bifurcations.extend(bifurcation::between(family, &sc, last, &next));
         let outside = next.lambda < lo || next.lambda > hi;
         if outside {
+            // The branch ends on the range's end: the point at lambda = that end.
+            let bound = if next.lambda > hi { hi } else { lo };
+            if let Ok(end) = arclength::point_on(family, &sc, last, &next, bound) {
+                on_point(&end);
+                points.push(end);
+            }
             break;
         }
         on_point(&next);

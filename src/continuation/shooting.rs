@@ -301,7 +301,6 @@ pub(crate) fn scaled_norm(x: &DVector<f64>, period: f64) -> f64 {
 pub(crate) struct Orbit {
     pub(crate) start: DVector<f64>,
     pub(crate) run: PeriodRun,
-    pub(crate) iterations: usize,
 }
 
 /// Why shooting failed, in words.
@@ -349,17 +348,13 @@ pub(crate) fn shoot(p: &PeriodProblem<'_>, guess: &DVector<f64>) -> Result<Orbit
     let mut last = f64::INFINITY;
     // Relative to the guess as well: the orbit may be the trivial x = 0.
     let floor = scaled_norm(guess, period).max(f64::MIN_POSITIVE);
-    for it in 0..MAX_ITERATIONS {
+    for _ in 0..MAX_ITERATIONS {
         let run = p.run(&x)?;
         let r = &run.end - &x;
         let scale = scaled_norm(&x, period).max(floor);
         let rel = scaled_norm(&r, period) / scale;
         if rel <= TOLERANCE {
-            return Ok(Orbit {
-                start: x,
-                run,
-                iterations: it,
-            });
+            return Ok(Orbit { start: x, run });
         }
         last = rel;
         let n2 = x.len();

@@ -121,6 +121,7 @@ pub(crate) trait TangentStep {
     /// `d(q, v)_now / d(q0, v0)`, `2n x 2n`.
     fn tangent(&self) -> &DMatrix<f64>;
     /// The contact state of every element at the end of the last step.
+    #[cfg(test)]
     fn contact(&self) -> &[ContactState];
 }
 
@@ -218,6 +219,7 @@ impl TangentStep for Rk4Tangent<'_> {
         &self.x
     }
 
+    #[cfg(test)]
     fn contact(&self) -> &[ContactState] {
         &self.states
     }
@@ -334,6 +336,7 @@ impl TangentStep for NewmarkTangent<'_> {
         &self.x
     }
 
+    #[cfg(test)]
     fn contact(&self) -> &[ContactState] {
         &self.states
     }
