@@ -136,8 +136,14 @@ fn evaluate(
     let d = 1e-6 * sc.lambda;
     let plus = family.at(lambda + d).map_err(err)?;
     let minus = family.at(lambda - d).map_err(err)?;
-    let ep = plus.problem().advance(x, 1).map_err(|e| err(e.to_string()))?;
-    let em = minus.problem().advance(x, 1).map_err(|e| err(e.to_string()))?;
+    let ep = plus
+        .problem()
+        .advance(x, 1)
+        .map_err(|e| err(e.to_string()))?;
+    let em = minus
+        .problem()
+        .advance(x, 1)
+        .map_err(|e| err(e.to_string()))?;
     let g_lambda = (ep - em) / (2.0 * d);
     let n2 = x.len();
     let mut jacobian = DMatrix::zeros(n2, n2 + 1);
@@ -220,9 +226,9 @@ fn point_of(
     e[n1 - 1] = 1.0;
     let lu = a.lu();
     let augmented_sign = lu.determinant().signum();
-    let t = lu
-        .solve(&e)
-        .ok_or_else(|| ContinueError("the branch tangent is undefined (singular Jacobian)".into()))?;
+    let t = lu.solve(&e).ok_or_else(|| {
+        ContinueError("the branch tangent is undefined (singular Jacobian)".into())
+    })?;
     let mut t = t.normalize();
     if t.dot(tau) < 0.0 {
         t = -t;
@@ -268,13 +274,14 @@ pub(crate) fn first_point(
     let x = p
         .advance(guess, opts.settle_periods.max(1))
         .map_err(|e| ContinueError(format!("settling at {}: {e}", opts.start)))?;
-    let sc = Scales::of(&x, p.period(), opts.to - opts.from, floor);
     let n2 = x.len();
     let mut tau = DVector::zeros(n2 + 1);
     tau[n2] = if opts.to >= opts.from { 1.0 } else { -1.0 };
     // Newton at fixed parameter first (plain shooting), then the point with its tangent.
     let orbit = super::shooting::shoot(&p, &x)
         .map_err(|e| ContinueError(format!("the first orbit, at {}: {e}", opts.start)))?;
+    // The unknowns are scaled by the size of the orbit's end state.
+    let sc = Scales::of(&orbit.run.end, p.period(), opts.to - opts.from, floor);
     let z = sc.to_scaled(&orbit.start, opts.start);
     let pt = correct(family, &sc, &z, &tau)?;
     Ok((pt, sc))

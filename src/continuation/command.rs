@@ -47,14 +47,23 @@ impl ContinueFailure {
     }
 }
 
-fn value_of(text: &Option<String>, flag: &str, dim: crate::units::Dim) -> Result<Option<f64>, ContinueFailure> {
+fn value_of(
+    text: &Option<String>,
+    flag: &str,
+    dim: crate::units::Dim,
+) -> Result<Option<f64>, ContinueFailure> {
     text.as_deref()
-        .map(|t| crate::quantity_arg(t, dim).map_err(|e| ContinueFailure::Usage(format!("--{flag} {e}"))))
+        .map(|t| {
+            crate::quantity_arg(t, dim).map_err(|e| ContinueFailure::Usage(format!("--{flag} {e}")))
+        })
         .transpose()
 }
 
 /// The spec of `args` for `model`.
-pub fn continue_spec(model: &Compiled, args: &ContinueArgs) -> Result<ContinueSpec, ContinueFailure> {
+pub fn continue_spec(
+    model: &Compiled,
+    args: &ContinueArgs,
+) -> Result<ContinueSpec, ContinueFailure> {
     let usage = ContinueFailure::Usage;
     let param = args
         .param
@@ -66,7 +75,9 @@ pub fn continue_spec(model: &Compiled, args: &ContinueArgs) -> Result<ContinueSp
     let to = value_of(&args.to, "to", dim)?.ok_or_else(|| usage("give --to".into()))?;
     let start = value_of(&args.start, "start", dim)?;
     if !(from.is_finite() && to.is_finite()) || from == to {
-        return Err(usage("--from and --to must be two different finite values".into()));
+        return Err(usage(
+            "--from and --to must be two different finite values".into(),
+        ));
     }
     if let Some(s) = start {
         if s < from.min(to) || s > from.max(to) {
@@ -111,7 +122,8 @@ pub fn run_continue(
         None => None,
     };
     let total = spec.max_points;
-    let r = continue_model(model, &spec, &|k| on_point(k, total)).map_err(ContinueFailure::Failed)?;
+    let r =
+        continue_model(model, &spec, &|k| on_point(k, total)).map_err(ContinueFailure::Failed)?;
     if let Some(dir) = &args.out {
         write_files(&r, dir, overlay.as_ref()).map_err(ContinueFailure::Usage)?;
     }
@@ -136,15 +148,29 @@ fn read_overlay(dir: &Path) -> Result<OverlayData, String> {
         let values = steps.iter().map(|s| s.value).collect();
         let per = |f: &dyn Fn(&crate::sweep::MeshStep) -> f64| -> Vec<Vec<f64>> {
             (0..meshes)
-                .map(|i| steps.iter().map(|s| s.meshes.get(i).map_or(f64::NAN, f)).collect())
+                .map(|i| {
+                    steps
+                        .iter()
+                        .map(|s| s.meshes.get(i).map_or(f64::NAN, f))
+                        .collect()
+                })
                 .collect()
         };
-        out.push((label.to_string(), values, per(&|m| m.rms_dte_m), per(&|m| m.max_dte_m)));
+        out.push((
+            label.to_string(),
+            values,
+            per(&|m| m.rms_dte_m),
+            per(&|m| m.max_dte_m),
+        ));
     }
     Ok(out)
 }
 
-fn write_files(r: &ContinueResult, dir: &Path, overlay: Option<&OverlayData>) -> Result<(), String> {
+fn write_files(
+    r: &ContinueResult,
+    dir: &Path,
+    overlay: Option<&OverlayData>,
+) -> Result<(), String> {
     let rms = plot(r, overlay, false)?;
     let max = plot(r, overlay, true)?;
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
@@ -165,18 +191,32 @@ fn write_files(r: &ContinueResult, dir: &Path, overlay: Option<&OverlayData>) ->
 /// The figure of the RMS (or, with `max`, the largest) DTE of every mesh.
 fn plot(r: &ContinueResult, overlay: Option<&OverlayData>, max: bool) -> Result<String, String> {
     let b = &r.branch;
-    let (factor, unit) = if r.spec.dimensionless { (1.0 / r.scale, "") } else { (1e6, " (um)") };
+    let (factor, unit) = if r.spec.dimensionless {
+        (1.0 / r.scale, "")
+    } else {
+        (1e6, " (um)")
+    };
     let param: Vec<f64> = b.points.iter().map(|p| r.out_value(p.lambda)).collect();
     let stable: Vec<bool> = b.points.iter().map(|p| p.stable).collect();
     let pick = |e: &super::shooting::ElementStats| if max { e.max } else { e.rms };
     let values: Vec<Vec<f64>> = (0..r.mesh_names.len())
-        .map(|i| b.points.iter().map(|p| p.elements.get(i).map_or(f64::NAN, |e| pick(e) * factor)).collect())
+        .map(|i| {
+            b.points
+                .iter()
+                .map(|p| p.elements.get(i).map_or(f64::NAN, |e| pick(e) * factor))
+                .collect()
+        })
         .collect();
     let curves: Vec<BranchCurve<'_>> = r
         .mesh_names
         .iter()
         .zip(&values)
-        .map(|(m, v)| BranchCurve { mesh: m, param: &param, values: v, stable: &stable })
+        .map(|(m, v)| BranchCurve {
+            mesh: m,
+            param: &param,
+            values: v,
+            stable: &stable,
+        })
         .collect();
     let marks: Vec<Mark> = b
         .bifurcations
@@ -186,7 +226,10 @@ fn plot(r: &ContinueResult, overlay: Option<&OverlayData>, max: bool) -> Result<
             Some(Mark {
                 param: r.out_value(x.point.lambda),
                 value: pick(e) * factor,
-                cross: matches!(x.kind, super::bifurcation::Kind::Fold | super::bifurcation::Kind::BranchPoint),
+                cross: matches!(
+                    x.kind,
+                    super::bifurcation::Kind::Fold | super::bifurcation::Kind::BranchPoint
+                ),
             })
         })
         .collect();
@@ -195,16 +238,33 @@ fn plot(r: &ContinueResult, overlay: Option<&OverlayData>, max: bool) -> Result<
         .flatten()
         .map(|(label, x, rms, mx)| {
             let series = if max { mx } else { rms };
-            let first = series.first().map_or_else(Vec::new, |s| s.iter().map(|v| v * factor).collect());
-            (format!("{label} ({})", r.mesh_names.first().map_or("", |s| s.as_str())), x, first)
+            let first = series
+                .first()
+                .map_or_else(Vec::new, |s| s.iter().map(|v| v * factor).collect());
+            (
+                format!(
+                    "{label} ({})",
+                    r.mesh_names.first().map_or("", |s| s.as_str())
+                ),
+                x,
+                first,
+            )
         })
         .collect();
     let overlays: Vec<Overlay<'_>> = sweep_values
         .iter()
-        .map(|(l, x, y)| Overlay { label: l, param: x, values: y })
+        .map(|(l, x, y)| Overlay {
+            label: l,
+            param: x,
+            values: y,
+        })
         .collect();
     let what = if max { "Largest DTE" } else { "RMS DTE" };
-    let unit_x = if r.unit.is_empty() { String::new() } else { format!(" ({})", r.unit) };
+    let unit_x = if r.unit.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", r.unit)
+    };
     let fig = Figure::new(
         &format!("{what} along the period-{} branch", r.spec.period),
         &format!("{}{unit_x}", r.spec.param.name()),

@@ -67,7 +67,8 @@ mod tests {
     fn rotation_matrix_has_its_pair() {
         // [[cos a, -sin a], [sin a, cos a]] * r has eigenvalues r e^{+-ia}.
         let (a, r) = (0.7f64, 1.1);
-        let m = DMatrix::from_row_slice(2, 2, &[r * a.cos(), -r * a.sin(), r * a.sin(), r * a.cos()]);
+        let m =
+            DMatrix::from_row_slice(2, 2, &[r * a.cos(), -r * a.sin(), r * a.sin(), r * a.cos()]);
         let mu = multipliers(&m).unwrap();
         assert!((mu[0].norm() - r).abs() < 1e-14);
         assert!((mu[0].im.abs() - r * a.sin()).abs() < 1e-14);

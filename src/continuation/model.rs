@@ -135,7 +135,10 @@ pub struct ContinueResult {
 }
 
 /// The periodic problem of `model` along the axis of `spec`.
-pub(crate) fn family_of<'a>(model: &'a Compiled, spec: &ContinueSpec) -> Result<ModelFamily<'a>, String> {
+pub(crate) fn family_of<'a>(
+    model: &'a Compiled,
+    spec: &ContinueSpec,
+) -> Result<ModelFamily<'a>, String> {
     let sweep_spec = SweepSpec {
         param: spec.param.clone(),
         from: spec.from,
@@ -147,7 +150,10 @@ pub(crate) fn family_of<'a>(model: &'a Compiled, spec: &ContinueSpec) -> Result<
         Integrator::Rk4 => Scheme::Rk4,
         Integrator::Newmark => Scheme::Newmark,
         Integrator::Rk45 => {
-            return Err("continuation needs a fixed-step integrator: give --integrator rk4 or newmark".into())
+            return Err(
+                "continuation needs a fixed-step integrator: give --integrator rk4 or newmark"
+                    .into(),
+            )
         }
     };
     if spec.period == 0 || spec.points_per_cycle < 4 {
@@ -187,9 +193,7 @@ pub fn continue_model(
     if let Some(q) = &dm.static_state {
         full.rows_mut(0, n).copy_from_slice(q);
     }
-    let guess = family
-        .setting(start)
-        .map(|s| s.problem().project(&full))?;
+    let guess = family.setting(start).map(|s| s.problem().project(&full))?;
     let floor = dm
         .meshes
         .iter()

@@ -59,7 +59,10 @@ impl Reduction {
         let chol = nalgebra::Cholesky::new(sys.mass.clone())
             .ok_or("the mass matrix is not positive definite")?;
         let l = chol.l();
-        let linv = l.clone().try_inverse().ok_or("the mass matrix is singular")?;
+        let linv = l
+            .clone()
+            .try_inverse()
+            .ok_or("the mass matrix is singular")?;
         let sym = &linv * &k * linv.transpose();
         let eig = nalgebra::SymmetricEigen::new((&sym + sym.transpose()) * 0.5);
         let largest = eig.eigenvalues.iter().fold(0.0f64, |a, &v| a.max(v.abs()));
@@ -95,8 +98,10 @@ impl Reduction {
     fn project(&self, x: &DVector<f64>) -> DVector<f64> {
         let (n, m) = self.basis.shape();
         let mut y = DVector::zeros(2 * m);
-        y.rows_mut(0, m).copy_from(&(&self.coordinates * x.rows(0, n)));
-        y.rows_mut(m, m).copy_from(&(&self.coordinates * x.rows(n, n)));
+        y.rows_mut(0, m)
+            .copy_from(&(&self.coordinates * x.rows(0, n)));
+        y.rows_mut(m, m)
+            .copy_from(&(&self.coordinates * x.rows(n, n)));
         y
     }
 
@@ -192,11 +197,7 @@ impl PeriodProblem<'_> {
         x0: &DVector<f64>,
     ) -> Result<PeriodRun, DynamicsError> {
         let n = self.ndof();
-        let mut state = State::new(
-            0.0,
-            x0.rows(0, n).into_owned(),
-            x0.rows(n, n).into_owned(),
-        );
+        let mut state = State::new(0.0, x0.rows(0, n).into_owned(), x0.rows(n, n).into_owned());
         let count = self.system.meshes.len() + self.system.clearances.len();
         let mut samples = vec![Vec::with_capacity(self.steps); count];
         let mut states = vec![[0usize; 3]; count];
@@ -236,15 +237,15 @@ impl PeriodProblem<'_> {
     }
 
     /// The end state of one period without the tangent (`k` periods: settling).
-    pub(crate) fn advance(&self, y: &DVector<f64>, periods: usize) -> Result<DVector<f64>, DynamicsError> {
+    pub(crate) fn advance(
+        &self,
+        y: &DVector<f64>,
+        periods: usize,
+    ) -> Result<DVector<f64>, DynamicsError> {
         use crate::dynamics::{Newmark, Rk4};
         let x0 = self.lift(y);
         let n = self.ndof();
-        let mut state = State::new(
-            0.0,
-            x0.rows(0, n).into_owned(),
-            x0.rows(n, n).into_owned(),
-        );
+        let mut state = State::new(0.0, x0.rows(0, n).into_owned(), x0.rows(n, n).into_owned());
         let total = self.steps * periods;
         match self.scheme {
             Scheme::Rk4 => {
@@ -276,13 +277,19 @@ fn stats_of(x: &[f64], c: &[usize; 3], has_gap: bool) -> ElementStats {
     let rms = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / cnt).sqrt();
     let (min, max) = x
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     let total = (c[0] + c[1] + c[2]).max(1) as f64;
     ElementStats {
         rms,
         min,
         max,
-        contact: [c[0] as f64 / total, c[1] as f64 / total, c[2] as f64 / total],
+        contact: [
+            c[0] as f64 / total,
+            c[1] as f64 / total,
+            c[2] as f64 / total,
+        ],
         has_gap,
     }
 }

@@ -4,10 +4,12 @@ use nalgebra::{DMatrix, DVector};
 
 use super::arclength::{ArcOptions, Family, Setting};
 use super::bifurcation::Kind;
+use super::continue_branch;
 use super::floquet::{multipliers, spectral_radius};
 use super::shooting::{shoot, PeriodProblem, Scheme};
-use super::continue_branch;
-use crate::dynamics::{Coupling, Mesh, MeshLaw, SdofBacklash, SecondOrderSystem, Stiffness, TransmissionError};
+use crate::dynamics::{
+    Coupling, Mesh, MeshLaw, SdofBacklash, SecondOrderSystem, Stiffness, TransmissionError,
+};
 
 /// `x'' + (delta + eps cos t) x = 0` as a one-DOF system with a "mesh" of stiffness
 /// `delta (1 + (eps / delta) cos t)` and no backlash.
@@ -26,7 +28,8 @@ fn mathieu(delta: f64, eps: f64) -> SecondOrderSystem {
             phases: vec![],
         },
     );
-    sys.add_mesh(Mesh::new("m", Coupling::unit(0, 1.0), law)).unwrap();
+    sys.add_mesh(Mesh::new("m", Coupling::unit(0, 1.0), law))
+        .unwrap();
     sys
 }
 
@@ -61,7 +64,14 @@ fn mathieu_trace_reference(delta: f64, eps: f64) -> f64 {
     for i in 0..steps {
         let t = i as f64 * h;
         let k1 = f(t, y);
-        let a = |y: [f64; 4], k: [f64; 4], s: f64| [y[0] + s * k[0], y[1] + s * k[1], y[2] + s * k[2], y[3] + s * k[3]];
+        let a = |y: [f64; 4], k: [f64; 4], s: f64| {
+            [
+                y[0] + s * k[0],
+                y[1] + s * k[1],
+                y[2] + s * k[2],
+                y[3] + s * k[3],
+            ]
+        };
         let k2 = f(t + h / 2.0, a(y, k1, h / 2.0));
         let k3 = f(t + h / 2.0, a(y, k2, h / 2.0));
         let k4 = f(t + h, a(y, k3, h));
@@ -163,7 +173,16 @@ fn sdof_backlash_branch_turns_through_two_folds() {
         settle_periods: 100,
     };
     let guess = DVector::from_vec(vec![1.1, 0.0]);
-    let b = continue_branch(&Sdof { scheme: Scheme::Rk4 }, &opts, &guess, 1.0, &|_| {}).unwrap();
+    let b = continue_branch(
+        &Sdof {
+            scheme: Scheme::Rk4,
+        },
+        &opts,
+        &guess,
+        1.0,
+        &|_| {},
+    )
+    .unwrap();
     assert!(b.stopped.is_none(), "{:?}", b.stopped);
     let last = b.points.last().unwrap();
     assert!(last.lambda > 1.25, "reached {}", last.lambda);
@@ -198,18 +217,18 @@ fn ratio_spec(from: f64, to: f64, ppc: usize) -> super::model::ContinueSpec {
 /// The stable orbit at `v` nearest the branch: Newton at fixed `v` from the state
 /// interpolated between the two stable branch points around `v` on one stable segment;
 /// the RMS of the first mesh's DTE of every such orbit.
-fn stable_rms_at(
-    family: &dyn Family,
-    points: &[super::arclength::Point],
-    v: f64,
-) -> Vec<f64> {
+fn stable_rms_at(family: &dyn Family, points: &[super::arclength::Point], v: f64) -> Vec<f64> {
     let mut out = Vec::new();
     for w in points.windows(2) {
         let (a, b) = (&w[0], &w[1]);
         if !(a.stable && b.stable) || (a.lambda - v) * (b.lambda - v) > 0.0 {
             continue;
         }
-        let s = if b.lambda == a.lambda { 0.0 } else { (v - a.lambda) / (b.lambda - a.lambda) };
+        let s = if b.lambda == a.lambda {
+            0.0
+        } else {
+            (v - a.lambda) / (b.lambda - a.lambda)
+        };
         let guess = &a.x + (&b.x - &a.x) * s;
         let setting = family.at(v).unwrap();
         if let Ok(o) = shoot(&setting.problem(), &guess) {
@@ -256,12 +275,26 @@ fn sdof_backlash_model_branch_against_the_brute_force_sweep() {
         (j.from.min(j.to), j.from.max(j.to))
     };
     let (up, down) = (jump("up"), jump("down"));
-    assert!(folds.iter().any(|&f| up.0 < f && f < up.1), "up jump {up:?}, folds {folds:?}");
-    assert!(folds.iter().any(|&f| down.0 < f && f < down.1), "down jump {down:?}, folds {folds:?}");
+    assert!(
+        folds.iter().any(|&f| up.0 < f && f < up.1),
+        "up jump {up:?}, folds {folds:?}"
+    );
+    assert!(
+        folds.iter().any(|&f| down.0 < f && f < down.1),
+        "down jump {down:?}, folds {folds:?}"
+    );
     // Between the folds (in arclength order) the branch is unstable.
     let (f_lo, f_hi) = (folds[0].min(folds[1]), folds[0].max(folds[1]));
-    let first_fold = b.points.iter().position(|p| p.tangent[p.tangent.len() - 1] < 0.0).unwrap();
-    let back = b.points[first_fold..].iter().position(|p| p.tangent[p.tangent.len() - 1] > 0.0).unwrap() + first_fold;
+    let first_fold = b
+        .points
+        .iter()
+        .position(|p| p.tangent[p.tangent.len() - 1] < 0.0)
+        .unwrap();
+    let back = b.points[first_fold..]
+        .iter()
+        .position(|p| p.tangent[p.tangent.len() - 1] > 0.0)
+        .unwrap()
+        + first_fold;
     for p in &b.points[first_fold..back] {
         assert!(p.lambda > f_lo - 1e-9 && p.lambda < f_hi + 1e-9);
         assert!(!p.stable, "{} on the middle branch is stable", p.lambda);
@@ -277,8 +310,16 @@ fn sdof_backlash_model_branch_against_the_brute_force_sweep() {
             }
             let got = s.meshes[0].rms_dte_m;
             let orbits = stable_rms_at(&family, &b.points, s.value);
-            let best = orbits.iter().map(|o| (o - got).abs()).fold(f64::INFINITY, f64::min);
-            assert!(best < 1e-4, "{:?} {}: sweep {got}, orbits {orbits:?}", run.direction, s.value);
+            let best = orbits
+                .iter()
+                .map(|o| (o - got).abs())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                best < 1e-4,
+                "{:?} {}: sweep {got}, orbits {orbits:?}",
+                run.direction,
+                s.value
+            );
             checked += 1;
         }
     }
@@ -300,7 +341,10 @@ fn linear_model_branch_equals_the_base_excited_oscillator() {
         let amp = w * w * e / ((1.0 - w * w).powi(2) + (2.0 * zeta * w).powi(2)).sqrt();
         let want = amp / 2f64.sqrt();
         let got = p.elements[0].rms;
-        assert!((got - want).abs() < 1e-6 * want, "Omega {w}: {got} vs {want}");
+        assert!(
+            (got - want).abs() < 1e-6 * want,
+            "Omega {w}: {got} vs {want}"
+        );
         assert!(p.stable);
     }
 }
@@ -332,7 +376,11 @@ fn kahraman_hill_tongue_from_the_multipliers() {
         let setting = family.at(rpm(speed)).unwrap();
         let p = setting.problem();
         let o = shoot(&p, &p.project(&DVector::zeros(2 * setting.system.ndof()))).unwrap();
-        assert!(o.run.elements[0].contact[1] == 0.0, "never open: {:?}", o.run.elements[0]);
+        assert!(
+            o.run.elements[0].contact[1] == 0.0,
+            "never open: {:?}",
+            o.run.elements[0]
+        );
         let mu = spectral_radius(&multipliers(&o.run.monodromy).unwrap());
         assert!((mu - want).abs() < tol, "{speed} rpm: {mu} vs {want}");
     }

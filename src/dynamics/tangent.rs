@@ -298,8 +298,8 @@ impl TangentStep for NewmarkTangent<'_> {
             &mut self.states,
         );
         let force = &self.lin.stiffness * &self.dq + &self.lin.damping * &self.dv;
-        let chol = Cholesky::new(self.sys.mass.clone())
-            .ok_or(DynamicsError::MassNotPositiveDefinite)?;
+        let chol =
+            Cholesky::new(self.sys.mass.clone()).ok_or(DynamicsError::MassNotPositiveDefinite)?;
         self.da = -chol.solve(&force);
         self.x = DMatrix::identity(2 * n, 2 * n);
         Ok(())

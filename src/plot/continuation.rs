@@ -62,7 +62,11 @@ pub(crate) fn continuation_curves(
 ) -> Result<String, PostError> {
     for c in curves {
         check_xy(&format!("branch of {}", c.mesh), c.param, c.values)?;
-        check_xy(&format!("stability of {}", c.mesh), c.param, &c.values[..c.stable.len().min(c.values.len())])?;
+        check_xy(
+            &format!("stability of {}", c.mesh),
+            c.param,
+            &c.values[..c.stable.len().min(c.values.len())],
+        )?;
     }
     for o in overlays {
         check_xy(o.label, o.param, o.values)?;
@@ -71,16 +75,23 @@ pub(crate) fn continuation_curves(
         .iter()
         .flat_map(|c| c.param.iter().copied())
         .chain(overlays.iter().flat_map(|o| o.param.iter().copied()));
-    let xr = padded_range(xs, 0.01).ok_or_else(|| PostError::Invalid("branch: no finite data".into()))?;
+    let xr = padded_range(xs, 0.01)
+        .ok_or_else(|| PostError::Invalid("branch: no finite data".into()))?;
     let ys = curves
         .iter()
         .flat_map(|c| c.values.iter().copied())
         .chain(overlays.iter().flat_map(|o| o.values.iter().copied()));
-    let yr = padded_range(ys, 0.04).ok_or_else(|| PostError::Invalid("branch: no finite data".into()))?;
+    let yr = padded_range(ys, 0.04)
+        .ok_or_else(|| PostError::Invalid("branch: no finite data".into()))?;
     let mut entries: Vec<(String, Glyph)> = curves
         .iter()
         .enumerate()
-        .map(|(k, c)| (c.mesh.to_string(), Glyph::Line(ShapeStyle::from(&color(k)).stroke_width(3 * S))))
+        .map(|(k, c)| {
+            (
+                c.mesh.to_string(),
+                Glyph::Line(ShapeStyle::from(&color(k)).stroke_width(3 * S)),
+            )
+        })
         .collect();
     let black = ShapeStyle::from(&BLACK).stroke_width(2 * S);
     entries.push(("stable".into(), Glyph::Line(black)));
@@ -94,7 +105,11 @@ pub(crate) fn continuation_curves(
     for o in overlays {
         entries.push((o.label.to_string(), Glyph::Dot(RGBColor(120, 120, 120))));
     }
-    let longest = entries.iter().map(|e| e.0.chars().count()).max().unwrap_or(10);
+    let longest = entries
+        .iter()
+        .map(|e| e.0.chars().count())
+        .max()
+        .unwrap_or(10);
     let outside = outside_legend_width(6, longest);
     let mut svg = String::new();
     {
@@ -116,7 +131,9 @@ pub(crate) fn continuation_curves(
             let style = ShapeStyle::from(&color(k)).stroke_width(2 * S);
             for (stable, pts) in segments(c) {
                 if stable {
-                    chart.draw_series(LineSeries::new(pts, style)).map_err(plot_err)?;
+                    chart
+                        .draw_series(LineSeries::new(pts, style))
+                        .map_err(plot_err)?;
                 } else {
                     chart
                         .draw_series(DashedLineSeries::new(pts, px(7), px(5), style))
@@ -127,11 +144,19 @@ pub(crate) fn continuation_curves(
         for m in marks {
             if m.cross {
                 chart
-                    .draw_series(std::iter::once(Cross::new((m.param, m.value), px(6), black)))
+                    .draw_series(std::iter::once(Cross::new(
+                        (m.param, m.value),
+                        px(6),
+                        black,
+                    )))
                     .map_err(plot_err)?;
             } else {
                 chart
-                    .draw_series(std::iter::once(Circle::new((m.param, m.value), px(4), BLACK.filled())))
+                    .draw_series(std::iter::once(Circle::new(
+                        (m.param, m.value),
+                        px(4),
+                        BLACK.filled(),
+                    )))
                     .map_err(plot_err)?;
             }
         }
