@@ -111,3 +111,9 @@ Examples:
 
 An editor starts `gear lsp` and speaks the Language Server Protocol with it on stdin and
 stdout; README's Editors section shows VS Code, Neovim and Helix set-ups.";
+
+pub(crate) const CONTINUE: &str = "\
+Examples:
+  gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark
+  gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --json
+  gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --out branch";

@@ -81,6 +81,7 @@ pub mod analysis;
 pub mod assemble;
 pub(crate) mod check;
 pub mod cli;
+pub(crate) mod continuation;
 pub mod diagnostics;
 pub mod diff;
 pub mod dynamics;

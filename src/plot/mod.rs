@@ -8,6 +8,7 @@
 //! order markers. Data are plotted as given: convert to the unit named in the axis
 //! label first (e.g. DTE in um).
 
+pub(crate) mod continuation;
 mod map;
 mod png;
 mod signal;
