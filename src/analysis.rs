@@ -278,6 +278,24 @@ impl SweepSpec {
     }
 }
 
+/// A probe name as written, with where it was written (a block's string; `None` on the
+/// command line).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProbeName {
+    pub name: String,
+    pub span: Option<crate::syntax::ast::Span>,
+}
+
+impl ProbeName {
+    /// A name from the command line.
+    pub fn flag(name: &str) -> ProbeName {
+        ProbeName {
+            name: name.to_string(),
+            span: None,
+        }
+    }
+}
+
 /// One `analysis` block: its name and what it computes.
 #[derive(Debug, Clone)]
 pub struct NamedAnalysis {
@@ -342,6 +360,10 @@ pub trait AnalysisBlock {
     /// The `integrator` property.
     fn integrator(&self) -> Option<Integrator> {
         self.word("integrator").and_then(Integrator::parse)
+    }
+    /// The `probes` property: the names in its list of strings, with their spans.
+    fn probes(&self) -> Vec<ProbeName> {
+        Vec::new()
     }
     /// The `discard` property: `auto` or a count of cycles.
     fn discard(&self) -> Option<Discard> {
@@ -475,7 +497,7 @@ impl CampbellSettings {
 }
 
 /// The time response.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct SimulateSettings {
     /// Reference speed (rad/s; the model's when `None`).
     pub speed: Option<f64>,
@@ -492,6 +514,8 @@ pub struct SimulateSettings {
     pub from_rest: bool,
     /// Single-mesh models: time in 1/omega_n, DTE in half backlashes.
     pub dimensionless: bool,
+    /// Probed quantities (`--probe`, `probes`): the command line's replace the block's.
+    pub probes: Vec<ProbeName>,
 }
 
 /// A time response to run: the speed (rad/s, the model's when `None`), what to integrate,
@@ -503,6 +527,7 @@ pub struct SimulateAnalysis {
     /// `--discard auto`: the discarded cycles follow the slowest mode (the kept stay).
     pub auto_discard: bool,
     pub dimensionless: bool,
+    pub probes: Vec<ProbeName>,
 }
 
 impl SimulateSettings {
@@ -526,6 +551,7 @@ impl SimulateSettings {
             tolerance: block.number("tolerance"),
             from_rest: false,
             dimensionless: false,
+            probes: block.probes(),
         }
     }
     /// `self` (the command line) over `below` (the block).
@@ -540,6 +566,11 @@ impl SimulateSettings {
             tolerance: self.tolerance.or(below.tolerance),
             from_rest: self.from_rest || below.from_rest,
             dimensionless: self.dimensionless || below.dimensionless,
+            probes: if self.probes.is_empty() {
+                below.probes.clone()
+            } else {
+                self.probes
+            },
         }
     }
     /// The run, defaults applied, or the setting out of its range in words.
@@ -577,6 +608,7 @@ impl SimulateSettings {
             options,
             auto_discard: self.discard == Some(Discard::Auto),
             dimensionless: self.dimensionless,
+            probes: self.probes.clone(),
         })
     }
 }

@@ -169,6 +169,16 @@ pub mod codes {
     /// `gear simulate`: the kept window begins before the slowest mode's transient decayed.
     pub const UNSETTLED: Code = Code("W1015");
     pub const IMPLAUSIBLE_MAGNITUDE: Code = Code("W1006");
+    /// `--probe` / `probes`: a name that is no node, `NODE.DOF`, bearing or mesh.
+    pub const UNKNOWN_PROBE: Code = Code("E1070");
+    /// `--probe NODE.DOF` of a DOF the model does not keep.
+    pub const PROBE_DOF_NOT_KEPT: Code = Code("E1071");
+    /// `gear response`: nothing excites the model (no unbalance, harmonic torque or
+    /// transmission error).
+    pub const NO_EXCITATION: Code = Code("E1072");
+    /// `gear response`: the dynamic stiffness is singular at an excitation frequency, or a
+    /// static (zero-frequency) harmonic pushes a free rigid-body motion.
+    pub const SINGULAR_RESPONSE: Code = Code("E1073");
 
     /// Every code with a one-line title, for `docs/errors/` and `gear explain CODE`.
     pub const ALL: &[(Code, &str)] = &[
@@ -294,6 +304,13 @@ pub mod codes {
         (
             INTEGRATOR_SETUP,
             "time integration cannot be set up for the system",
+        ),
+        (UNKNOWN_PROBE, "probe that names nothing in the model"),
+        (PROBE_DOF_NOT_KEPT, "probe of a DOF the model does not keep"),
+        (NO_EXCITATION, "frequency response of a model nothing excites"),
+        (
+            SINGULAR_RESPONSE,
+            "frequency response at a frequency where the system cannot respond",
         ),
         (
             IMPLAUSIBLE_MAGNITUDE,

@@ -70,6 +70,7 @@ pub mod lower;
 pub mod model;
 pub mod pipeline;
 pub mod plot;
+pub(crate) mod probe;
 pub mod post;
 pub mod render;
 pub mod report;

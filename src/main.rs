@@ -135,7 +135,9 @@ enum Command {
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
-    /// Time response: DTE and mesh force of every mesh, from the static equilibrium.
+    /// Time response from the static equilibrium: DTE and force of every mesh, and the
+    /// probed quantities. A cycle is a mesh cycle of the first mesh, or a revolution of the
+    /// reference shaft in a model without meshes.
     Simulate {
         file: String,
         /// Reference speed, e.g. `3000rpm` (the simulate block's, else the model's, when omitted).
@@ -145,10 +147,11 @@ enum Command {
         /// the model's simulate block's settings, else the defaults.
         #[arg(long, value_parser = integrator_arg)]
         integrator: Option<gear::analysis::Integrator>,
-        /// Mesh cycles integrated (at least 1; default 200).
+        /// Cycles integrated (at least 1; default 200): mesh cycles of the first mesh, or
+        /// revolutions of the reference shaft in a model without meshes.
         #[arg(long)]
         cycles: Option<usize>,
-        /// Time steps per mesh cycle (at least 4; default 100).
+        /// Time steps per cycle (at least 4; default 100).
         #[arg(long = "points-per-cycle")]
         points_per_cycle: Option<usize>,
         /// Last cycles the statistics are taken over (1 to --cycles; default 50).
@@ -169,6 +172,11 @@ enum Command {
         /// in units of the half backlash in the summary, CSV and plots (papers 001, 004).
         #[arg(long)]
         dimensionless: bool,
+        /// A quantity to report (repeatable): a node (all its DOFs), `NODE.x|y|z|rx|ry|rz`,
+        /// a bearing (its reaction force and moment) or a mesh (DTE and force); replaces the
+        /// simulate block's `probes`.
+        #[arg(long = "probe", value_name = "NAME")]
+        probe: Vec<String>,
         /// Directory for CSV and SVG plots.
         #[arg(long)]
         out: Option<String>,
@@ -354,6 +362,7 @@ fn main() -> ExitCode {
             from_rest,
             tolerance,
             dimensionless,
+            probe,
             out,
             json,
             set,
@@ -372,6 +381,7 @@ fn main() -> ExitCode {
                 tolerance,
                 from_rest,
                 dimensionless,
+                probes: probe.iter().map(|p| gear::analysis::ProbeName::flag(p)).collect(),
             };
             simulate(&file, &flags, out.as_deref(), json, &set)
         }
@@ -887,7 +897,7 @@ fn simulate(
         Some(gear::analysis::Analysis::Simulate(s)) => s,
         _ => Default::default(),
     };
-    let settings = flags.over(&block);
+    let settings = flags.clone().over(&block);
     let (r, warnings) = match gear::run::simulate_analysis(&sys, &settings) {
         Ok(x) => x,
         Err(e) => return analysis_error(path, e),

@@ -41,7 +41,71 @@ pub fn write_simulation(dir: &Path, r: &crate::simulate::SimulateResult) -> std:
         dte_rate: &r.dte_rate,
         units,
     };
-    write_window_figures(dir, &w)
+    if !r.meshes.is_empty() {
+        write_window_figures(dir, &w)?;
+    }
+    write_probe_figures(dir, r, &at)
+}
+
+/// The probes' figures of `simulate --out`: the orbit (`y` against `x`) of every node
+/// whose `x` and `y` are probed, and the reaction of every probed bearing against time.
+fn write_probe_figures(
+    dir: &Path,
+    r: &crate::simulate::SimulateResult,
+    at: &str,
+) -> std::io::Result<()> {
+    use crate::plot::{Figure, Trace};
+    let io = |e: crate::post::PostError| std::io::Error::other(e.to_string());
+    let find = |node: &str, dof: &str| {
+        r.probes
+            .iter()
+            .position(|p| p.node.as_deref() == Some(node) && p.dof == dof)
+    };
+    let mut nodes: Vec<&str> = r.probes.iter().filter_map(|p| p.node.as_deref()).collect();
+    nodes.dedup();
+    for node in nodes {
+        let (Some(ix), Some(iy)) = (find(node, "x"), find(node, "y")) else {
+            continue;
+        };
+        let um = |i: usize| -> Vec<f64> { r.probe_records[i].iter().map(|v| v * 1e6).collect() };
+        let fig = Figure::new(&format!("Orbit of {node}, {at}"), "x (um)", "y (um)");
+        let svg = crate::plot::phase_portrait(&fig, &um(ix), &um(iy), None).map_err(io)?;
+        crate::post::write_atomic(
+            &dir.join(format!("{}_orbit.svg", sanitize(node))),
+            svg.as_bytes(),
+        )?;
+    }
+    let t_ms: Vec<f64> = r.time.iter().map(|t| t * 1e3).collect();
+    let mut bearings: Vec<&str> = r
+        .probes
+        .iter()
+        .filter(|p| p.bearing)
+        .map(|p| p.name.as_str())
+        .collect();
+    bearings.dedup();
+    for b in bearings {
+        let traces: Vec<Trace> = r
+            .probes
+            .iter()
+            .zip(&r.probe_records)
+            .filter(|(p, _)| p.bearing && p.name == b && p.unit == "N")
+            .map(|(p, rec)| Trace {
+                name: p.dof.clone(),
+                t: t_ms.clone(),
+                y: rec.clone(),
+            })
+            .collect();
+        if traces.is_empty() {
+            continue;
+        }
+        let fig = Figure::new(&format!("Reaction of bearing {b}, {at}"), "time (ms)", "force (N)");
+        let svg = crate::plot::time_history(&fig, &traces).map_err(io)?;
+        crate::post::write_atomic(
+            &dir.join(format!("{}_force.svg", sanitize(b))),
+            svg.as_bytes(),
+        )?;
+    }
+    Ok(())
 }
 
 /// Output files of a sweep in `dir`.

@@ -163,7 +163,9 @@ pub fn simulate_analysis(
     let run = settings.resolve().map_err(RunError::Usage)?;
     let at_run_speed = at_speed(sys, run.speed);
     let dm = crate::simulate::dynamic_model(sys, at_run_speed.speed)?;
-    let mesh_frequency = dm.meshes.first().map_or(0.0, |m| m.mesh_frequency);
+    let probes = crate::probe::resolve(&sys.graph, &run.probes)?;
+    let probes = crate::probe::quantities(sys, &probes);
+    let mesh_frequency = crate::simulate::cycle_frequency(&dm).unwrap_or(0.0);
     // The slowest mode of the linearised system sets the discard of `--discard auto`
     // and the warning W1015 (one eigenproblem, only where a mesh cycle counts the time).
     let slowest = (mesh_frequency > 0.0)
@@ -200,7 +202,7 @@ pub fn simulate_analysis(
     } else {
         None
     };
-    let mut r = crate::simulate::simulate(&dm, None, &opts)?;
+    let mut r = crate::simulate::simulate_probed(&dm, None, &opts, &probes)?;
     if let Some(s) = &scales {
         r.make_dimensionless(s);
     }

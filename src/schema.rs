@@ -1013,6 +1013,18 @@ const ANALYSIS: &[Prop] = &[
         Range::Any,
         "DTE divided by the half backlash of the only mesh, keys without unit (sweep; `--dimensionless`).",
     ),
+    opt(
+        "probes",
+        Ty::List(&Ty::Str),
+        Range::Any,
+        "Quantities reported by name (simulate, response; `--probe`): a node (`\"n2\"`, all its DOFs), one DOF (`\"n2.x\"`, `\"n2.rz\"`), a bearing (its reaction force and moment) or a mesh (its DTE and force).",
+    ),
+    opt(
+        "harmonics",
+        Ty::Int,
+        Range::AtLeast(1.0),
+        "Transmission-error harmonics per mesh (response; `--harmonics`; default 3): orders z, 2z, ... of the pinion.",
+    ),
 ];
 
 /// A property's old name, still read with a warning (W0770): `(kind, old, new)`. One name
@@ -1049,7 +1061,9 @@ pub fn analysis_accepts(ty: &str, prop: &str) -> bool {
             "discard",
             "keep",
             "tolerance",
+            "probes",
         ],
+        "response" => &["type", "speed", "from", "to", "steps", "probes", "harmonics"],
         "sweep" => &[
             "type",
             "param",

@@ -511,6 +511,65 @@ pub struct SimulateResult {
     /// The state at the end of the run (continuation starts from it).
     #[serde(skip)]
     pub end_state: Option<(Vec<f64>, Vec<f64>)>,
+    /// Probed quantities (`--probe`): statistics over the kept cycles.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub probes: Vec<ProbeSummary>,
+    /// The kept samples of every probed quantity, in `probes` order.
+    #[serde(skip)]
+    pub probe_records: Vec<Vec<f64>>,
+}
+
+/// Statistics of one probed quantity over the kept cycles: mean, RMS about the mean,
+/// peak-to-peak and largest magnitude, in `unit`. Its JSON keys carry the unit
+/// (`rms_m`, `max_abs_n`, ...).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProbeSummary {
+    /// The probe as named (`n2`, `n2.x`, `brg0`, a mesh).
+    pub name: String,
+    /// The DOF or component: `x` ... `rz`, `fx` ... `mz`, `dte`, `force`.
+    pub dof: String,
+    /// `m`, `rad`, `N`, `N*m`.
+    pub unit: &'static str,
+    /// The unit as a key suffix: `m`, `rad`, `n`, `n_m`.
+    pub key_unit: &'static str,
+    pub mean: f64,
+    pub rms: f64,
+    pub p2p: f64,
+    pub max_abs: f64,
+    /// The node of a displacement (its orbit is drawn), and whether it is a bearing's
+    /// reaction (drawn against time).
+    pub node: Option<String>,
+    pub bearing: bool,
+}
+
+impl Serialize for ProbeSummary {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let u = self.key_unit;
+        let mut m = s.serialize_map(Some(7))?;
+        m.serialize_entry("name", &self.name)?;
+        m.serialize_entry("dof", &self.dof)?;
+        m.serialize_entry("unit", self.unit)?;
+        m.serialize_entry(&format!("mean_{u}"), &self.mean)?;
+        m.serialize_entry(&format!("rms_{u}"), &self.rms)?;
+        m.serialize_entry(&format!("p2p_{u}"), &self.p2p)?;
+        m.serialize_entry(&format!("max_abs_{u}"), &self.max_abs)?;
+        m.end()
+    }
+}
+
+/// Mean, RMS about the mean, peak-to-peak and largest magnitude of `x`.
+fn signal_stats(x: &[f64]) -> [f64; 4] {
+    let cnt = x.len().max(1) as f64;
+    let mean = x.iter().sum::<f64>() / cnt;
+    let rms = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / cnt).sqrt();
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let max_abs = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    [mean, rms, if hi >= lo { hi - lo } else { 0.0 }, max_abs]
 }
 
 struct Recorder<'a> {
@@ -525,6 +584,10 @@ struct Recorder<'a> {
     /// deflection (count, sum, sum of squares, min, max) — no records are kept.
     clear_states: Vec<[usize; 3]>,
     clear_sums: Vec<[f64; 4]>,
+    /// The probed quantities and their samples (preallocated for the kept window; the
+    /// mesh quantities are copied from the mesh records after the run).
+    probes: &'a [crate::probe::Quantity],
+    probe_values: Vec<Vec<f64>>,
 }
 
 fn state_index(s: crate::dynamics::ContactState) -> usize {
@@ -544,6 +607,11 @@ impl crate::dynamics::Observer for Recorder<'_> {
                 self.rate[i].push(e.deflection_rate);
                 self.force[i].push(e.force);
                 self.states[i][state_index(e.state)] += 1;
+            }
+        }
+        for (p, out) in self.probes.iter().zip(self.probe_values.iter_mut()) {
+            if let crate::probe::Reading::Linear { .. } = p.reading {
+                out.push(p.reading.linear(q, v));
             }
         }
         for (j, (st, sums)) in self
@@ -791,15 +859,18 @@ struct Grid {
 impl Grid {
     /// The grid of `opts` at the first mesh's frequency of `dm`, or why there is none.
     fn of(dm: &DynamicModel, opts: &SimulateOptions) -> Result<Grid, SolverError> {
-        let first = dm.meshes.first().filter(|m| m.mesh_frequency > 0.0);
-        let Some(first) = first else {
+        let Some(frequency) = cycle_frequency(dm) else {
             return Err(SolverError::new(
                 codes::TIME_SPAN,
-                "the model has no mesh turning at a nonzero speed: give a reference speed (model `speed`, or --speed)",
+                "the reference shaft does not turn: give a reference speed (model `speed`, or --speed); a cycle is a mesh cycle of the first mesh, or a revolution of the reference shaft in a model without meshes",
             ));
         };
         let rpm_text = rpm_words(dm.speed * 60.0 / (2.0 * PI));
-        let period = 2.0 * PI / first.mesh_frequency;
+        let period = 2.0 * PI / frequency;
+        let what = match dm.meshes.first() {
+            Some(m) => format!("mesh `{}`", m.name),
+            None => "a revolution of the reference shaft".to_string(),
+        };
         let points_per_cycle = opts.points_per_cycle.max(4);
         let dt = period / points_per_cycle as f64;
         let cycles = opts.cycles.max(1);
@@ -808,8 +879,7 @@ impl Grid {
             return Err(SolverError::new(
                 codes::TIME_SPAN,
                 format!(
-                    "the speed {rpm_text} rpm gives mesh `{}` a period of {} s, beyond the longest period integrated ({} s) or too short for a time step; give a speed of a machine (--speed, or the model's `speed`)",
-                    first.name,
+                    "the speed {rpm_text} rpm gives {what} a period of {} s, beyond the longest period integrated ({} s) or too short for a time step; give a speed of a machine (--speed, or the model's `speed`)",
                     crate::render::number(period),
                     crate::render::number(LONGEST_PERIOD_S)
                 ),
@@ -842,6 +912,17 @@ impl Grid {
     }
 }
 
+/// The frequency (rad/s) of the cycle a run counts: the mesh frequency of the first mesh,
+/// or in a model without meshes the reference shaft's speed (a cycle is then one of its
+/// revolutions); `None` when that does not turn.
+pub fn cycle_frequency(dm: &DynamicModel) -> Option<f64> {
+    let w = match dm.meshes.first() {
+        Some(m) => m.mesh_frequency,
+        None => dm.speed.abs(),
+    };
+    (w > 0.0).then_some(w)
+}
+
 /// A speed in rpm in words: `render::number` prints magnitudes below its floor as 0; a
 /// speed that small is what a message is about, so it keeps its exponent.
 fn rpm_words(rpm: f64) -> String {
@@ -863,6 +944,16 @@ pub fn simulate(
     dm: &DynamicModel,
     start: Option<(&[f64], &[f64])>,
     opts: &SimulateOptions,
+) -> Result<SimulateResult, SimulateError> {
+    simulate_probed(dm, start, opts, &[])
+}
+
+/// [`simulate`], recording the probed quantities `probes` over the kept window.
+pub(crate) fn simulate_probed(
+    dm: &DynamicModel,
+    start: Option<(&[f64], &[f64])>,
+    opts: &SimulateOptions,
+    probes: &[crate::probe::Quantity],
 ) -> Result<SimulateResult, SimulateError> {
     let n = dm.system.ndof();
     let grid = Grid::of(dm, opts).map_err(SimulateError::Failed)?;
@@ -892,12 +983,33 @@ pub fn simulate(
         states: vec![[0; 3]; nm],
         clear_states: vec![[0; 3]; dm.clearances.len()],
         clear_sums: vec![[0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY]; dm.clearances.len()],
+        probes,
+        probe_values: vec![Vec::with_capacity(keep * ppc); probes.len()],
     };
     let stats = integrate(dm, opts, &grid, &mut state, &sampling, &mut rec)
         .map_err(|e| in_words(&e, dm, opts, &grid.at, grid.period))?;
     let meshes = mesh_summaries(dm, &rec);
     if let Some(e) = overflow(&meshes, &rec, opts, &grid.at) {
         return Err(SimulateError::Diverged(e.at_speed(dm.speed)));
+    }
+    let (probe_summaries, probe_records) = probe_results(probes, &mut rec);
+    if let Some(p) = probe_summaries
+        .iter()
+        .find(|p| ![p.mean, p.rms, p.p2p, p.max_abs].iter().all(|v| v.is_finite()))
+    {
+        return Err(SimulateError::Diverged(
+            SolverError::new(
+                codes::DIVERGED,
+                format!(
+                    "{} {}: {DIVERGED}: probe `{}` ({}) overflowed in the kept cycles; the system is unstable at this speed or a value is far outside any machine",
+                    opts.integrator.name(),
+                    grid.at,
+                    p.name,
+                    p.dof
+                ),
+            )
+            .at_speed(dm.speed),
+        ));
     }
     Ok(SimulateResult {
         speed_rpm: dm.speed * 60.0 / (2.0 * PI),
@@ -917,7 +1029,46 @@ pub fn simulate(
         dte_rate: rec.rate,
         force: rec.force,
         end_state: Some((state.q.as_slice().to_vec(), state.v.as_slice().to_vec())),
+        probes: probe_summaries,
+        probe_records,
     })
+}
+
+/// The probes' records (mesh quantities taken from the mesh records) and statistics.
+fn probe_results(
+    probes: &[crate::probe::Quantity],
+    rec: &mut Recorder,
+) -> (Vec<ProbeSummary>, Vec<Vec<f64>>) {
+    use crate::probe::Reading;
+    let records: Vec<Vec<f64>> = probes
+        .iter()
+        .zip(std::mem::take(&mut rec.probe_values))
+        .map(|(p, values)| match p.reading {
+            Reading::MeshDte(i) => rec.dte.get(i).cloned().unwrap_or_default(),
+            Reading::MeshForce(i) => rec.force.get(i).cloned().unwrap_or_default(),
+            Reading::Linear { .. } => values,
+        })
+        .collect();
+    let summaries = probes
+        .iter()
+        .zip(&records)
+        .map(|(p, x)| {
+            let [mean, rms, p2p, max_abs] = signal_stats(x);
+            ProbeSummary {
+                name: p.name.clone(),
+                dof: p.dof.clone(),
+                unit: p.unit,
+                key_unit: p.key_unit,
+                mean,
+                rms,
+                p2p,
+                max_abs,
+                node: p.node.clone(),
+                bearing: p.bearing,
+            }
+        })
+        .collect();
+    (summaries, records)
 }
 
 /// The run of `opts.integrator` over `grid` from `state`, recorded by `rec`.
@@ -1184,10 +1335,15 @@ impl SimulateResult {
     pub fn render(&self) -> String {
         use crate::render::number;
         let mut s = format!(
-            "time response at {} rpm: {}, {} mesh cycles x {} points (step {} s), statistics over the last {} cycles\n",
+            "time response at {} rpm: {}, {} {} x {} points (step {} s), statistics over the last {} cycles\n",
             number(self.speed_rpm),
             self.integrator.name(),
             self.cycles,
+            if self.meshes.is_empty() {
+                "revolutions of the reference shaft"
+            } else {
+                "mesh cycles"
+            },
             self.points_per_cycle,
             number(self.step_s),
             self.keep_cycles
@@ -1199,6 +1355,10 @@ impl SimulateResult {
                 self.steps,
                 number(self.smallest_step_s)
             ));
+        }
+        if self.meshes.is_empty() {
+            self.render_probes_and_clearances(&mut s);
+            return s;
         }
         s.push_str(&format!(
             "{:<24} {:>12} {:>12} {:>12} {:>12} {:>9} {:>7} {:>7} {:>7}\n",
@@ -1248,6 +1408,30 @@ impl SimulateResult {
                 ));
             }
         }
+        self.render_probes_and_clearances(&mut s);
+        s
+    }
+
+    /// The probe and clearance tables of [`SimulateResult::render`].
+    fn render_probes_and_clearances(&self, s: &mut String) {
+        use crate::render::number;
+        if !self.probes.is_empty() {
+            s.push_str(&format!(
+                "{:<24} {:>5} {:>12} {:>12} {:>12} {:>12}\n",
+                "probe", "unit", "mean", "rms", "p2p", "max |x|"
+            ));
+            for p in &self.probes {
+                s.push_str(&format!(
+                    "{:<24} {:>5} {:>12} {:>12} {:>12} {:>12}\n",
+                    p.label(),
+                    p.unit,
+                    number(p.mean),
+                    number(p.rms),
+                    number(p.p2p),
+                    number(p.max_abs)
+                ));
+            }
+        }
         if !self.clearances.is_empty() {
             s.push_str(&format!(
                 "{:<24} {:>5} {:>12} {:>12} {:>12} {:>7} {:>7} {:>7}\n",
@@ -1267,7 +1451,6 @@ impl SimulateResult {
                 ));
             }
         }
-        s
     }
 
     /// Time history CSV of the kept window: time, then DTE and force of every mesh
@@ -1282,15 +1465,32 @@ impl SimulateResult {
                 s.push_str(&format!(",{0}_dte_m,{0}_force_n", m.name));
             }
         }
+        for p in &self.probes {
+            s.push_str(&format!(",{}_{}", p.label(), p.key_unit));
+        }
         s.push('\n');
         for (k, t) in self.time.iter().enumerate() {
             s.push_str(&format!("{t:e}"));
             for i in 0..self.meshes.len() {
                 s.push_str(&format!(",{:e},{:e}", self.dte[i][k], self.force[i][k]));
             }
+            for r in &self.probe_records {
+                s.push_str(&format!(",{:e}", r.get(k).copied().unwrap_or(f64::NAN)));
+            }
             s.push('\n');
         }
         s
+    }
+}
+
+impl ProbeSummary {
+    /// `NODE.DOF`, `BEARING.fx`, `MESH.dte`: the probe's name with its component, once.
+    pub fn label(&self) -> String {
+        if self.name.ends_with(&format!(".{}", self.dof)) {
+            self.name.clone()
+        } else {
+            format!("{}.{}", self.name, self.dof)
+        }
     }
 }
 

@@ -16,6 +16,21 @@ impl AnalysisBlock for ModelItem {
     fn word(&self, prop: &str) -> Option<&str> {
         ModelItem::word(self, prop)
     }
+    fn probes(&self) -> Vec<crate::analysis::ProbeName> {
+        let Some(crate::model::Value::List(items)) = self.get("probes").map(|c| &c.value) else {
+            return Vec::new();
+        };
+        items
+            .iter()
+            .filter_map(|c| match &c.value {
+                crate::model::Value::Str(s) => Some(crate::analysis::ProbeName {
+                    name: s.clone(),
+                    span: Some(c.span),
+                }),
+                _ => None,
+            })
+            .collect()
+    }
 }
 
 /// Every `analysis` block of `model`, in source order (a block of an unknown type, which

@@ -1,0 +1,461 @@
+//! Steady-state frequency response (`gear response`, `type = response` blocks): the linear
+//! harmonic response at each reference speed `Omega`, by complex solves of
+//!
+//! `(K - w^2 M + i w (C + Omega G)) X = F`
+//!
+//! for each excitation frequency `w` at that speed, `x(t) = Re(X e^{i w t})`. The
+//! excitations, each summed into the right-hand side of its frequency:
+//! - an unbalance `m e` at a node turning at `w_s`: `m e w_s^2 (cos, sin)(w_s t + phase)`
+//!   on `x, y` (order 1 of its shaft; the convention of the time response's loads);
+//! - a harmonic torque: its amplitude at its frequency, or its order of its node's speed;
+//! - each mesh's static transmission error `e(theta)`, `theta = w_m t + phase`, in
+//!   harmonics `j = 1 .. harmonics` at `j w_m` (orders `j z` of the pinion), from a
+//!   256-point DFT of `e` over one mesh cycle (exact for harmonic and Fourier errors up
+//!   to round-off): the mesh force `k (H.q - e) + c (H.q' - e')` at the mean mesh
+//!   stiffness puts `E_j ((k + i w c) H + k_x G)` on the right-hand side.
+//!
+//! `K` has every mesh at its mean stiffness (the linearised system of `modes`). A mesh's
+//! DTE is `H.X - E`. A frequency of zero (the reference shaft at rest) is no harmonic:
+//! the speed has no harmonics of the speed-proportional excitations. A free rigid-body
+//! motion is harmless at `w > 0` (the mass holds it, the response is its harmonic
+//! motion); a torque harmonic of frequency zero is not accepted by the checker.
+//!
+//! Structure: `K`, `M`, `C`, `G` are sparse; their union pattern is factorised
+//! symbolically once (faer's sparse LU) and numerically once per frequency; every
+//! excitation of one frequency shares that factorisation (one right-hand side, summed).
+//! Every per-speed matrix access goes through [`linear_matrices_at`].
+
+use crate::assemble::{SparseMat, System};
+use crate::diagnostics::{codes, Diagnostic};
+use crate::probe::{Quantity, Reading};
+use faer::c64;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// Points of the DFT of a transmission error over one mesh cycle.
+const ERROR_SAMPLES: usize = 256;
+
+/// The linear system at one reference speed: `K`, `M` and the velocity matrix
+/// `C + speed G`.
+pub(crate) struct LinearMatrices {
+    pub k: SparseMat,
+    pub m: SparseMat,
+    pub velocity: SparseMat,
+}
+
+/// The linear matrices of `sys` at reference speed `speed` (rad/s). The one place the
+/// response reads the system's matrices per speed (speed-dependent bearing coefficients
+/// go here).
+pub(crate) fn linear_matrices_at(sys: &System, speed: f64) -> LinearMatrices {
+    let at = sys.at_speed(speed);
+    let g = at.g_sparse();
+    let velocity = faer::sparse::ops::add(sys.sparse.c.as_ref(), g.as_ref())
+        .unwrap_or_else(|_| sys.sparse.c.clone());
+    LinearMatrices {
+        k: sys.sparse.k.clone(),
+        m: sys.sparse.m.clone(),
+        velocity,
+    }
+}
+
+/// What excites the model at one frequency: the summed right-hand side and the
+/// transmission error of each mesh at that frequency.
+struct Excitation {
+    /// rad/s.
+    frequency: f64,
+    /// Order of the reference shaft (`None` at rest).
+    order: Option<f64>,
+    rhs: Vec<c64>,
+    mesh_error: Vec<c64>,
+}
+
+/// One harmonic of one quantity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Harmonic {
+    pub order: Option<f64>,
+    pub frequency_hz: f64,
+    pub amplitude: f64,
+    pub phase_deg: f64,
+    /// The amplitude's key: `amplitude_m`, `amplitude_rad`, `amplitude_n`, `amplitude_dte_m`.
+    pub key: &'static str,
+}
+
+impl Serialize for Harmonic {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(4))?;
+        m.serialize_entry("order", &self.order)?;
+        m.serialize_entry("frequency_hz", &self.frequency_hz)?;
+        m.serialize_entry(self.key, &self.amplitude)?;
+        m.serialize_entry("phase_deg", &self.phase_deg)?;
+        m.end()
+    }
+}
+
+/// A probed quantity at one speed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ProbeResponse {
+    pub name: String,
+    pub dof: String,
+    pub harmonics: Vec<Harmonic>,
+}
+
+/// A mesh's DTE at one speed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MeshResponse {
+    pub name: String,
+    pub harmonics: Vec<Harmonic>,
+}
+
+/// The response at one speed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SpeedResponse {
+    pub speed_rpm: f64,
+    pub probes: Vec<ProbeResponse>,
+    pub meshes: Vec<MeshResponse>,
+}
+
+/// The response over the speeds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResponseResult {
+    pub speeds: Vec<SpeedResponse>,
+    /// Units of the probed quantities, in `probes` order (for the text and plots).
+    #[serde(skip)]
+    pub units: Vec<&'static str>,
+}
+
+/// Settings of one run, resolved.
+pub(crate) struct ResponseRun<'a> {
+    /// Reference speeds (rad/s).
+    pub speeds: &'a [f64],
+    pub probes: &'a [Quantity],
+    /// Transmission-error harmonics per mesh.
+    pub harmonics: usize,
+}
+
+/// The frequency response of `sys` at every speed of `run`; `step` is called after each
+/// speed (progress).
+pub(crate) fn response(
+    sys: &System,
+    run: &ResponseRun,
+    step: &mut dyn FnMut(),
+) -> Result<ResponseResult, Vec<Diagnostic>> {
+    let errors = mesh_error_harmonics(sys, run.harmonics);
+    if !has_excitation(sys, &errors) {
+        return Err(vec![Diagnostic::error(
+            codes::NO_EXCITATION,
+            "nothing excites the model: it has no unbalance, no harmonic torque and no mesh transmission error",
+        )
+        .help("add an `unbalance`, a torque with an `amplitude`, or a mesh `error`")]);
+    }
+    let mut solver = Solver::new(sys)?;
+    let mut speeds = Vec::with_capacity(run.speeds.len());
+    for &speed in run.speeds {
+        let mats = linear_matrices_at(sys, speed);
+        let excitations = excitations_at(sys, speed, &errors);
+        let mut solved = Vec::with_capacity(excitations.len());
+        for x in &excitations {
+            let q = solver
+                .solve(&mats, x.frequency, &x.rhs)
+                .map_err(|why| vec![singular(speed, x.frequency, &why)])?;
+            solved.push(q);
+        }
+        speeds.push(speed_response(sys, run.probes, speed, &excitations, &solved));
+        step();
+    }
+    Ok(ResponseResult {
+        speeds,
+        units: run.probes.iter().map(|p| p.unit).collect(),
+    })
+}
+
+fn singular(speed: f64, w: f64, why: &str) -> Diagnostic {
+    Diagnostic::error(
+        codes::SINGULAR_RESPONSE,
+        format!(
+            "the dynamic stiffness K - w^2 M + i w (C + Omega G) at {} rpm cannot be solved at {} Hz ({why}): an undamped natural frequency coincides with the excitation",
+            crate::render::number(speed * 60.0 / (2.0 * PI)),
+            crate::render::number(w / (2.0 * PI))
+        ),
+    )
+    .help("give the model damping (bearing `cx`, `cy`, mesh `damping`), or leave out this speed")
+}
+
+fn has_excitation(sys: &System, errors: &[Vec<c64>]) -> bool {
+    let g = &sys.graph;
+    g.unbalances.iter().any(|u| u.amount != 0.0)
+        || g.torques.iter().any(|t| t.amplitude != 0.0)
+        || errors.iter().flatten().any(|e| e.norm() > 0.0)
+}
+
+/// The complex harmonics `E_j`, `j = 1 ..= count`, of every mesh's transmission error in
+/// its mesh angle with its phase applied (`e = sum Re(E_j e^{i j w_m t})`).
+fn mesh_error_harmonics(sys: &System, count: usize) -> Vec<Vec<c64>> {
+    sys.graph
+        .meshes
+        .iter()
+        .map(|me| {
+            let Ok(d) = &me.law else {
+                return Vec::new();
+            };
+            let law = &d.law;
+            let n = ERROR_SAMPLES;
+            let samples: Vec<f64> = (0..n)
+                .map(|k| law.error.eval(2.0 * PI * k as f64 / n as f64, 0.0).0)
+                .collect();
+            (1..=count.min(n / 2 - 1))
+                .map(|j| {
+                    let mut acc = c64::new(0.0, 0.0);
+                    for (k, e) in samples.iter().enumerate() {
+                        let a = -2.0 * PI * (j * k) as f64 / n as f64;
+                        acc += c64::new(e * a.cos(), e * a.sin());
+                    }
+                    let shift = j as f64 * law.phase;
+                    acc * (2.0 / n as f64) * c64::new(shift.cos(), shift.sin())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Every excitation at reference speed `speed`, one per distinct frequency (zero
+/// frequencies left out), in increasing frequency.
+fn excitations_at(sys: &System, speed: f64, errors: &[Vec<c64>]) -> Vec<Excitation> {
+    let g = &sys.graph;
+    let n = sys.n();
+    let mut out: Vec<Excitation> = Vec::new();
+    let order = |w: f64| (speed != 0.0).then(|| w / speed.abs());
+    let mut add = |out: &mut Vec<Excitation>, w: f64, f: &mut dyn FnMut(&mut Excitation)| {
+        if !(w > 0.0 && w.is_finite()) {
+            return;
+        }
+        let i = match out
+            .iter()
+            .position(|x| (x.frequency - w).abs() <= 1e-12 * w)
+        {
+            Some(i) => i,
+            None => {
+                out.push(Excitation {
+                    frequency: w,
+                    order: order(w),
+                    rhs: vec![c64::new(0.0, 0.0); n],
+                    mesh_error: vec![c64::new(0.0, 0.0); g.meshes.len()],
+                });
+                out.len() - 1
+            }
+        };
+        f(&mut out[i]);
+    };
+    for u in &g.unbalances {
+        let (Some(x), Some(y)) = (g.dofs.index(u.node, 0), g.dofs.index(u.node, 1)) else {
+            continue;
+        };
+        let w = (g.nodes[u.node].speed_ratio * speed).abs();
+        let f = u.amount * w * w;
+        let p = c64::new(u.phase.cos(), u.phase.sin()) * f;
+        add(&mut out, w, &mut |x_: &mut Excitation| {
+            x_.rhs[x] += p;
+            x_.rhs[y] += p * c64::new(0.0, -1.0);
+        });
+    }
+    for t in g.torques.iter().filter(|t| t.amplitude != 0.0) {
+        let Some(dof) = g.dofs.index(t.node, 5) else {
+            continue;
+        };
+        let shaft = (g.nodes[t.node].speed_ratio * speed).abs();
+        let w = match (t.frequency_hz, t.order) {
+            (Some(f), _) => 2.0 * PI * f,
+            (None, Some(o)) => o * shaft,
+            (None, None) => shaft,
+        };
+        let p = c64::new(t.phase.cos(), t.phase.sin()) * t.amplitude;
+        add(&mut out, w, &mut |x: &mut Excitation| x.rhs[dof] += p);
+    }
+    for (i, (me, sm)) in g.meshes.iter().zip(&sys.meshes).enumerate() {
+        let wm = (g.nodes[me.nodes[0]].speed_ratio * speed).abs() * me.teeth[0] as f64;
+        for (j, e) in errors[i].iter().enumerate() {
+            if e.norm() == 0.0 {
+                continue;
+            }
+            let w = (j + 1) as f64 * wm;
+            add(&mut out, w, &mut |x: &mut Excitation| {
+                x.mesh_error[i] += *e;
+                let kc = c64::new(sm.k, w * sm.c) * *e;
+                for (r, h) in x.rhs.iter_mut().zip(&sm.h) {
+                    *r += kc * *h;
+                }
+                if let Some(t) = &sm.tilt {
+                    for (r, gv) in x.rhs.iter_mut().zip(&t.g) {
+                        *r += *e * (t.k_cross * gv);
+                    }
+                }
+            });
+        }
+    }
+    out.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));
+    out
+}
+
+/// The probes' and meshes' harmonics at one speed from the solved responses.
+fn speed_response(
+    sys: &System,
+    probes: &[Quantity],
+    speed: f64,
+    excitations: &[Excitation],
+    solved: &[Vec<c64>],
+) -> SpeedResponse {
+    let harmonic = |x: &Excitation, v: c64, key: &'static str| Harmonic {
+        order: x.order,
+        frequency_hz: x.frequency / (2.0 * PI),
+        amplitude: v.norm(),
+        phase_deg: if v.norm() > 0.0 {
+            v.im.atan2(v.re).to_degrees()
+        } else {
+            0.0
+        },
+        key,
+    };
+    let dte = |i: usize, x: &Excitation, q: &[c64]| -> c64 {
+        let h = &sys.meshes[i].h;
+        let u: c64 = h.iter().zip(q).map(|(a, b)| *b * *a).sum();
+        u - x.mesh_error[i]
+    };
+    let probes = probes
+        .iter()
+        .map(|p| ProbeResponse {
+            name: p.name.clone(),
+            dof: p.dof.clone(),
+            harmonics: excitations
+                .iter()
+                .zip(solved)
+                .map(|(x, q)| {
+                    let v = match &p.reading {
+                        Reading::Linear { q: a, v: b } => {
+                            let disp: c64 = a.iter().map(|&(i, c)| q[i] * c).sum();
+                            let vel: c64 = b.iter().map(|&(i, c)| q[i] * c).sum();
+                            disp + vel * c64::new(0.0, x.frequency)
+                        }
+                        Reading::MeshDte(i) => dte(*i, x, q),
+                        Reading::MeshForce(i) => {
+                            let m = &sys.meshes[*i];
+                            dte(*i, x, q) * c64::new(m.k, x.frequency * m.c)
+                        }
+                    };
+                    harmonic(x, v, amplitude_key(p.key_unit))
+                })
+                .collect(),
+        })
+        .collect();
+    let meshes = sys
+        .meshes
+        .iter()
+        .enumerate()
+        .map(|(i, m)| MeshResponse {
+            name: m.name.clone(),
+            harmonics: excitations
+                .iter()
+                .zip(solved)
+                .map(|(x, q)| harmonic(x, dte(i, x, q), "amplitude_dte_m"))
+                .collect(),
+        })
+        .collect();
+    SpeedResponse {
+        speed_rpm: speed * 60.0 / (2.0 * PI),
+        probes,
+        meshes,
+    }
+}
+
+fn amplitude_key(key_unit: &str) -> &'static str {
+    match key_unit {
+        "m" => "amplitude_m",
+        "rad" => "amplitude_rad",
+        "n" => "amplitude_n",
+        _ => "amplitude_n_m",
+    }
+}
+
+/// The sparse complex solver: the union pattern of `K`, `M`, `C`, `G` (symbolic LU once)
+/// and, per frequency, the values `K - w^2 M + i w V` on it.
+struct Solver {
+    col_ptr: Vec<usize>,
+    rows: Vec<usize>,
+    symbolic: faer::sparse::linalg::solvers::SymbolicLu<usize>,
+    values: Vec<c64>,
+    n: usize,
+}
+
+impl Solver {
+    fn new(sys: &System) -> Result<Solver, Vec<Diagnostic>> {
+        let n = sys.n();
+        let s = &sys.sparse;
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for a in [&s.k, &s.m, &s.c, &s.g_unit] {
+            for (j, col) in cols.iter_mut().enumerate() {
+                col.extend_from_slice(a.row_idx_of_col_raw(j));
+            }
+        }
+        // The diagonal always (a DOF that only the mass holds still has a pivot).
+        for (j, col) in cols.iter_mut().enumerate() {
+            col.push(j);
+            col.sort_unstable();
+            col.dedup();
+        }
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut rows = Vec::new();
+        for (j, col) in cols.iter().enumerate() {
+            rows.extend_from_slice(col);
+            col_ptr[j + 1] = rows.len();
+        }
+        let pattern = faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &rows);
+        let symbolic = faer::sparse::linalg::solvers::SymbolicLu::try_new(pattern).map_err(|e| {
+            vec![Diagnostic::error(
+                codes::SINGULAR_RESPONSE,
+                format!("the sparse factorisation of the dynamic stiffness cannot be set up: {e}"),
+            )]
+        })?;
+        let values = vec![c64::new(0.0, 0.0); rows.len()];
+        Ok(Solver {
+            col_ptr,
+            rows,
+            symbolic,
+            values,
+            n,
+        })
+    }
+
+    /// Adds `scale * a` into the values (every entry of `a` is in the pattern).
+    fn add(&mut self, a: &SparseMat, scale: c64) {
+        for j in 0..self.n {
+            let (lo, hi) = (self.col_ptr[j], self.col_ptr[j + 1]);
+            let pattern = &self.rows[lo..hi];
+            for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                if let Ok(p) = pattern.binary_search(&i) {
+                    self.values[lo + p] += scale * v;
+                }
+            }
+        }
+    }
+
+    /// `X` of `(K - w^2 M + i w V) X = rhs`, or why there is none.
+    fn solve(&mut self, mats: &LinearMatrices, w: f64, rhs: &[c64]) -> Result<Vec<c64>, String> {
+        use faer::linalg::solvers::Solve;
+        self.values.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
+        self.add(&mats.k, c64::new(1.0, 0.0));
+        self.add(&mats.m, c64::new(-w * w, 0.0));
+        self.add(&mats.velocity, c64::new(0.0, w));
+        let pattern =
+            faer::sparse::SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.rows);
+        let a = faer::sparse::SparseColMatRef::new(pattern, &self.values);
+        let lu = faer::sparse::linalg::solvers::Lu::try_new_with_symbolic(self.symbolic.clone(), a)
+            .map_err(|e| format!("{e:?}"))?;
+        let mut x = faer::Mat::<c64>::from_fn(self.n, 1, |i, _| rhs[i]);
+        lu.solve_in_place(x.as_mut());
+        let out: Vec<c64> = (0..self.n).map(|i| x[(i, 0)]).collect();
+        if out.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
+            Ok(out)
+        } else {
+            Err("the solution is not finite".into())
+        }
+    }
+}
