@@ -74,6 +74,7 @@ pub(crate) mod probe;
 pub mod post;
 pub mod render;
 pub mod report;
+pub(crate) mod response;
 pub mod results;
 pub mod run;
 pub mod schema;

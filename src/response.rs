@@ -35,26 +35,23 @@ use std::f64::consts::PI;
 /// Points of the DFT of a transmission error over one mesh cycle.
 const ERROR_SAMPLES: usize = 256;
 
-/// The linear system at one reference speed: `K`, `M` and the velocity matrix
-/// `C + speed G`.
+/// The linear system at one reference speed: `K`, `M`, `C` and `speed G`.
 pub(crate) struct LinearMatrices {
     pub k: SparseMat,
     pub m: SparseMat,
-    pub velocity: SparseMat,
+    pub c: SparseMat,
+    pub g: SparseMat,
 }
 
 /// The linear matrices of `sys` at reference speed `speed` (rad/s). The one place the
 /// response reads the system's matrices per speed (speed-dependent bearing coefficients
 /// go here).
 pub(crate) fn linear_matrices_at(sys: &System, speed: f64) -> LinearMatrices {
-    let at = sys.at_speed(speed);
-    let g = at.g_sparse();
-    let velocity = faer::sparse::ops::add(sys.sparse.c.as_ref(), g.as_ref())
-        .unwrap_or_else(|_| sys.sparse.c.clone());
     LinearMatrices {
         k: sys.sparse.k.clone(),
         m: sys.sparse.m.clone(),
-        velocity,
+        c: sys.sparse.c.clone(),
+        g: sys.at_speed(speed).g_sparse(),
     }
 }
 
@@ -203,7 +200,7 @@ fn mesh_error_harmonics(sys: &System, count: usize) -> Vec<Vec<c64>> {
             let samples: Vec<f64> = (0..n)
                 .map(|k| law.error.eval(2.0 * PI * k as f64 / n as f64, 0.0).0)
                 .collect();
-            (1..=count.min(n / 2 - 1))
+            let harmonics: Vec<c64> = (1..=count.min(n / 2 - 1))
                 .map(|j| {
                     let mut acc = c64::new(0.0, 0.0);
                     for (k, e) in samples.iter().enumerate() {
@@ -212,6 +209,19 @@ fn mesh_error_harmonics(sys: &System, count: usize) -> Vec<Vec<c64>> {
                     }
                     let shift = j as f64 * law.phase;
                     acc * (2.0 / n as f64) * c64::new(shift.cos(), shift.sin())
+                })
+                .collect();
+            // The DFT's round-off (1e-16 of the error) is no harmonic: a pure cosine
+            // error excites its own order only.
+            let largest = harmonics.iter().map(|e| e.norm()).fold(0.0, f64::max);
+            harmonics
+                .into_iter()
+                .map(|e| {
+                    if e.norm() <= 1e-12 * largest {
+                        c64::new(0.0, 0.0)
+                    } else {
+                        e
+                    }
                 })
                 .collect()
         })
@@ -225,7 +235,7 @@ fn excitations_at(sys: &System, speed: f64, errors: &[Vec<c64>]) -> Vec<Excitati
     let n = sys.n();
     let mut out: Vec<Excitation> = Vec::new();
     let order = |w: f64| (speed != 0.0).then(|| w / speed.abs());
-    let mut add = |out: &mut Vec<Excitation>, w: f64, f: &mut dyn FnMut(&mut Excitation)| {
+    let add = |out: &mut Vec<Excitation>, w: f64, f: &mut dyn FnMut(&mut Excitation)| {
         if !(w > 0.0 && w.is_finite()) {
             return;
         }
@@ -424,26 +434,33 @@ impl Solver {
         })
     }
 
-    /// Adds `scale * a` into the values (every entry of `a` is in the pattern).
-    fn add(&mut self, a: &SparseMat, scale: c64) {
+    /// Adds `scale * a` into the values; `false` when `a` has an entry outside the
+    /// pattern.
+    fn add(&mut self, a: &SparseMat, scale: c64) -> bool {
         for j in 0..self.n {
             let (lo, hi) = (self.col_ptr[j], self.col_ptr[j + 1]);
             let pattern = &self.rows[lo..hi];
             for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                if let Ok(p) = pattern.binary_search(&i) {
-                    self.values[lo + p] += scale * v;
+                match pattern.binary_search(&i) {
+                    Ok(p) => self.values[lo + p] += scale * v,
+                    Err(_) => return false,
                 }
             }
         }
+        true
     }
 
     /// `X` of `(K - w^2 M + i w V) X = rhs`, or why there is none.
     fn solve(&mut self, mats: &LinearMatrices, w: f64, rhs: &[c64]) -> Result<Vec<c64>, String> {
         use faer::linalg::solvers::Solve;
         self.values.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
-        self.add(&mats.k, c64::new(1.0, 0.0));
-        self.add(&mats.m, c64::new(-w * w, 0.0));
-        self.add(&mats.velocity, c64::new(0.0, w));
+        let in_pattern = self.add(&mats.k, c64::new(1.0, 0.0))
+            & self.add(&mats.m, c64::new(-w * w, 0.0))
+            & self.add(&mats.c, c64::new(0.0, w))
+            & self.add(&mats.g, c64::new(0.0, w));
+        if !in_pattern {
+            return Err("the matrices at this speed have entries outside the assembled pattern".into());
+        }
         let pattern =
             faer::sparse::SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.rows);
         let a = faer::sparse::SparseColMatRef::new(pattern, &self.values);
@@ -457,5 +474,153 @@ impl Solver {
         } else {
             Err("the solution is not finite".into())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::ProbeName;
+
+    /// A rigid disk of mass `m` on an isotropic bearing (`k`, `c`) with an unbalance
+    /// `m e`, translations only: the Jeffcott rotor.
+    const JEFFCOTT: &str = "
+node a { }
+disk d { at = a  mass = 10 kg  polar_inertia = 0.1 kg*m^2  diametral_inertia = 0.05 kg*m^2 }
+bearing b { at = a  kx = 1e6 N/m  ky = 1e6 N/m  cx = 400 N*s/m  cy = 400 N*s/m }
+unbalance u { at = d  amount = 1e-4 kg*m }
+model j { dofs = [x, y]  reference = d  speed = 3000 rpm }
+";
+
+    fn system(text: &str) -> System {
+        crate::assemble::compile_system(text).expect("test model compiles")
+    }
+
+    fn probes(sys: &System, names: &[&str]) -> Vec<Quantity> {
+        let names: Vec<ProbeName> = names.iter().map(|n| ProbeName::flag(n)).collect();
+        let t = crate::probe::resolve(&sys.graph, &names).expect("known probes");
+        crate::probe::quantities(sys, &t)
+    }
+
+    fn rpm(v: f64) -> f64 {
+        v * 2.0 * PI / 60.0
+    }
+
+    /// The Jeffcott rotor's unbalance response against the closed form
+    /// `|X| = m e w^2 / sqrt((k - M w^2)^2 + (c w)^2)` (e.g. Genta, Dynamics of Rotating
+    /// Systems, 2005, ch. 4), below, near and above the critical speed
+    /// `sqrt(k / M) = 316.2 rad/s = 3020 rpm`; `y` lags `x` by 90 degrees (forward whirl).
+    #[test]
+    fn jeffcott_unbalance_response_is_the_closed_form() {
+        let sys = system(JEFFCOTT);
+        let p = probes(&sys, &["a"]);
+        let speeds = [rpm(1000.0), rpm(2900.0), rpm(3020.0), rpm(6000.0)];
+        let run = ResponseRun {
+            speeds: &speeds,
+            probes: &p,
+            harmonics: 3,
+        };
+        let r = response(&sys, &run, &mut || {}).expect("solves");
+        let (m, k, c, me) = (10.0, 1e6, 400.0, 1e-4);
+        for (s, &w) in r.speeds.iter().zip(&speeds) {
+            let exact = me * w * w / ((k - m * w * w).powi(2) + (c * w).powi(2)).sqrt();
+            let (x, y) = (&s.probes[0].harmonics[0], &s.probes[1].harmonics[0]);
+            assert_eq!(x.order, Some(1.0));
+            assert!((x.amplitude - exact).abs() < 1e-9 * exact, "{} vs {exact}", x.amplitude);
+            assert!((y.amplitude - exact).abs() < 1e-9 * exact);
+            let lag = (x.phase_deg - y.phase_deg).rem_euclid(360.0);
+            assert!((lag - 90.0).abs() < 1e-6, "y lags x by {lag} deg");
+        }
+    }
+
+    /// A torsional gear pair with a harmonic transmission error `e` (the model of the
+    /// library's front-page example): the DTE `H.q - e` is the relative response of a
+    /// base-excited oscillator, `e r^2 / sqrt((1 - r^2)^2 + (2 zeta r)^2)` with `r` the mesh
+    /// over the natural frequency `omega_n^2 = k (r_b1^2 / J_1 + r_b2^2 / J_2)`.
+    #[test]
+    fn mesh_transmission_error_is_the_base_excited_oscillator() {
+        let sys = system(
+            "
+node a { }
+node b { }
+gear p { at = a  teeth = 20  module = 2 mm  face_width = 20 mm  mass = 0.5 kg  polar_inertia = 1e-4 kg*m^2 }
+gear w { at = b  teeth = 40  module = 2 mm  face_width = 20 mm  mass = 2 kg  polar_inertia = 1.6e-3 kg*m^2 }
+mesh m { pinion = p  gear = w  stiffness = 3e8 N/m  damping = ratio(zeta = 0.1)  error = harmonic(amplitude = 5 um) }
+model pair { dofs = torsional  reference = p  speed = 1000 rpm }
+",
+        );
+        let (rb1, rb2) = (0.020 * 20f64.to_radians().cos(), 0.040 * 20f64.to_radians().cos());
+        let omega_n = (3e8 * (rb1 * rb1 / 1e-4 + rb2 * rb2 / 1.6e-3)).sqrt();
+        let speeds = [rpm(1000.0), rpm(5000.0), rpm(9000.0), rpm(20000.0)];
+        let run = ResponseRun {
+            speeds: &speeds,
+            probes: &[],
+            harmonics: 3,
+        };
+        let r = response(&sys, &run, &mut || {}).expect("solves");
+        for (s, &w) in r.speeds.iter().zip(&speeds) {
+            let h = &s.meshes[0].harmonics;
+            // One excitation frequency: the first harmonic of a pure cosine error.
+            assert_eq!(h.len(), 1);
+            assert_eq!(h[0].order, Some(20.0));
+            let ratio = 20.0 * w / omega_n;
+            let (r2, zr) = (ratio * ratio, 0.2 * ratio);
+            let exact = 5e-6 * r2 / ((1.0 - r2).powi(2) + zr * zr).sqrt();
+            assert!(
+                (h[0].amplitude - exact).abs() < 1e-9 * exact,
+                "{} vs {exact} at r = {ratio}",
+                h[0].amplitude
+            );
+        }
+    }
+
+    /// `gear simulate` of the same linear model after its transient: the time response's
+    /// steady amplitude (`sqrt(2)` times its RMS over whole revolutions) equals the
+    /// frequency response to 1e-4 at the node, in `x` and `y`, and in the bearing force.
+    /// Newmark at 400 points per revolution (its period error, `(w h)^2 / 12 = 2e-5`, is
+    /// within the bound); 160 revolutions let the slowest mode (decay rate 20 /s) fall
+    /// to 1e-8.
+    #[test]
+    fn simulate_after_its_transient_agrees_with_the_frequency_response() {
+        let sys = system(JEFFCOTT);
+        let p = probes(&sys, &["a", "b"]);
+        let speed = rpm(3000.0);
+        let run = ResponseRun {
+            speeds: &[speed],
+            probes: &p,
+            harmonics: 3,
+        };
+        let fr = response(&sys, &run, &mut || {}).expect("solves");
+        let dm = crate::simulate::dynamic_model(&sys, speed).expect("dynamic model");
+        let opts = crate::simulate::SimulateOptions {
+            cycles: 160,
+            keep_cycles: 10,
+            points_per_cycle: 400,
+            ..Default::default()
+        };
+        let tr = crate::simulate::simulate_probed(&dm, None, &opts, &p).expect("runs");
+        assert_eq!(tr.probes.len(), fr.speeds[0].probes.len());
+        for (t, f) in tr.probes.iter().zip(&fr.speeds[0].probes) {
+            let steady = t.rms * 2f64.sqrt();
+            let a = f.harmonics[0].amplitude;
+            assert!(
+                (steady - a).abs() < 1e-4 * a,
+                "{} {}: time response {steady}, frequency response {a}",
+                t.name,
+                t.dof
+            );
+        }
+    }
+
+    #[test]
+    fn a_model_nothing_excites_is_e1072() {
+        let sys = system(&JEFFCOTT.replace("unbalance u { at = d  amount = 1e-4 kg*m }", ""));
+        let run = ResponseRun {
+            speeds: &[rpm(1000.0)],
+            probes: &[],
+            harmonics: 3,
+        };
+        let e = response(&sys, &run, &mut || {}).unwrap_err();
+        assert_eq!(e[0].code, codes::NO_EXCITATION);
     }
 }
