@@ -312,6 +312,7 @@ pub enum Analysis {
     Campbell(CampbellSettings),
     Simulate(SimulateSettings),
     Sweep(SweepSettings),
+    Response(ResponseSettings),
 }
 
 impl Analysis {
@@ -323,6 +324,7 @@ impl Analysis {
             Analysis::Campbell(_) => "campbell",
             Analysis::Simulate(_) => "simulate",
             Analysis::Sweep(_) => "sweep",
+            Analysis::Response(_) => "response",
         }
     }
 
@@ -335,6 +337,7 @@ impl Analysis {
             "campbell" => Analysis::Campbell(CampbellSettings::from_block(block)),
             "simulate" => Analysis::Simulate(SimulateSettings::from_block(block)),
             "sweep" => Analysis::Sweep(SweepSettings::from_block(block)),
+            "response" => Analysis::Response(ResponseSettings::from_block(block)),
             _ => return None,
         })
     }
@@ -610,6 +613,95 @@ impl SimulateSettings {
             dimensionless: self.dimensionless,
             probes: self.probes.clone(),
         })
+    }
+}
+
+/// The steady-state frequency response: one speed, or a range of speeds.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ResponseSettings {
+    /// One reference speed (rad/s).
+    pub speed: Option<f64>,
+    /// A range of reference speeds (rad/s), both ends included.
+    pub from: Option<f64>,
+    pub to: Option<f64>,
+    pub steps: Option<usize>,
+    /// Transmission-error harmonics per mesh.
+    pub harmonics: Option<usize>,
+    pub probes: Vec<ProbeName>,
+}
+
+/// The most speeds one `response` solves (each a handful of sparse factorisations).
+pub const RESPONSE_MAX_SPEEDS: usize = 100_000;
+
+/// The default number of transmission-error harmonics of `response`.
+pub const RESPONSE_HARMONICS: usize = 3;
+
+impl ResponseSettings {
+    /// The settings a `response` block writes.
+    pub fn from_block(block: &dyn AnalysisBlock) -> ResponseSettings {
+        ResponseSettings {
+            speed: block.number("speed"),
+            from: block.number("from"),
+            to: block.number("to"),
+            steps: block.count("steps"),
+            harmonics: block.count("harmonics"),
+            probes: block.probes(),
+        }
+    }
+    /// `self` (the command line) over `below` (the block): a speed or a range on the
+    /// command line replaces the block's speeds.
+    pub fn over(self, below: &ResponseSettings) -> ResponseSettings {
+        let own_speeds = self.speed.is_some() || self.from.is_some() || self.to.is_some();
+        let speeds = if own_speeds { &self } else { below };
+        ResponseSettings {
+            speed: speeds.speed,
+            from: speeds.from,
+            to: speeds.to,
+            steps: self.steps.or(below.steps),
+            harmonics: self.harmonics.or(below.harmonics),
+            probes: if self.probes.is_empty() {
+                below.probes.clone()
+            } else {
+                self.probes.clone()
+            },
+        }
+    }
+    /// The reference speeds (rad/s): the one speed, the range, or `model_speed`; the
+    /// setting out of its range in words.
+    pub fn speeds(&self, model_speed: f64) -> Result<Vec<f64>, String> {
+        match (self.speed, self.from, self.to) {
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+                Err("give either --speed or --from/--to, not both".into())
+            }
+            (Some(s), None, None) => Ok(vec![s]),
+            (None, Some(a), Some(b)) => {
+                let n = self.steps.unwrap_or(51);
+                if !(2..=RESPONSE_MAX_SPEEDS).contains(&n) {
+                    return Err(format!(
+                        "--steps {n}: give 2 to {} speeds",
+                        RESPONSE_MAX_SPEEDS
+                    ));
+                }
+                Ok((0..n)
+                    .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                    .collect())
+            }
+            (None, Some(_), None) | (None, None, Some(_)) => {
+                Err("a speed range needs both --from and --to".into())
+            }
+            (None, None, None) => Ok(vec![model_speed]),
+        }
+    }
+    /// The transmission-error harmonics, in range.
+    pub fn harmonics(&self) -> Result<usize, String> {
+        let h = self.harmonics.unwrap_or(RESPONSE_HARMONICS);
+        if !(1..=crate::limits::MAX_HARMONICS).contains(&h) {
+            return Err(format!(
+                "--harmonics {h}: give 1 to {} harmonics",
+                crate::limits::MAX_HARMONICS
+            ));
+        }
+        Ok(h)
     }
 }
 

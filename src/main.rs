@@ -251,6 +251,39 @@ enum Command {
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
+    /// Steady-state frequency response at one speed or over a range: unbalances (order 1
+    /// of their shaft), harmonic torques and mesh transmission-error harmonics, by complex
+    /// solves of (K - w^2 M + i w (C + Omega G)) X = F.
+    Response {
+        file: String,
+        /// One reference speed, e.g. `3000rpm` (the response block's, else the model's, when
+        /// no speed or range is given).
+        #[arg(long, allow_hyphen_values = true)]
+        speed: Option<String>,
+        /// Start of the speed range.
+        #[arg(long, allow_hyphen_values = true)]
+        from: Option<String>,
+        /// End of the speed range.
+        #[arg(long, allow_hyphen_values = true)]
+        to: Option<String>,
+        /// Number of speeds, both ends included (default 51).
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Transmission-error harmonics per mesh (default 3).
+        #[arg(long)]
+        harmonics: Option<usize>,
+        /// A quantity to report (repeatable): a node, `NODE.x|y|z|rx|ry|rz`, a bearing or a
+        /// mesh; the nodes carrying unbalances when none is given.
+        #[arg(long = "probe", value_name = "NAME")]
+        probe: Vec<String>,
+        /// Directory for the CSV, JSON and Bode plots.
+        #[arg(long)]
+        out: Option<String>,
+        #[arg(long)]
+        json: bool,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+    },
     /// Every `analysis` block of the file.
     Run {
         file: String,
@@ -384,6 +417,37 @@ fn main() -> ExitCode {
                 probes: probe.iter().map(|p| gear::analysis::ProbeName::flag(p)).collect(),
             };
             simulate(&file, &flags, out.as_deref(), json, &set)
+        }
+        Command::Response {
+            file,
+            speed,
+            from,
+            to,
+            steps,
+            harmonics,
+            probe,
+            out,
+            json,
+            set,
+        } => {
+            let speeds = (
+                speed_arg(speed.as_deref(), "speed"),
+                speed_arg(from.as_deref(), "from"),
+                speed_arg(to.as_deref(), "to"),
+            );
+            let (speed, from, to) = match speeds {
+                (Ok(a), Ok(b), Ok(c)) => (a, b, c),
+                (Err(c), _, _) | (_, Err(c), _) | (_, _, Err(c)) => return c,
+            };
+            let flags = gear::analysis::ResponseSettings {
+                speed,
+                from,
+                to,
+                steps,
+                harmonics,
+                probes: probe.iter().map(|p| gear::analysis::ProbeName::flag(p)).collect(),
+            };
+            response(&file, flags, out.as_deref(), json, &set)
         }
         Command::Modes {
             file,
@@ -913,6 +977,30 @@ fn simulate(
         return print_json(&serde_json::to_string_pretty(&r).unwrap_or_default());
     }
     print_out(&r.render())
+}
+
+fn response(
+    path: &str,
+    flags: gear::analysis::ResponseSettings,
+    out: Option<&str>,
+    json: bool,
+    set: &[String],
+) -> ExitCode {
+    let (model, sys) = match compiled_model(path, set, None) {
+        Ok(x) => x,
+        Err(c) => return c,
+    };
+    let block = match gear::lower::analysis::first_of(&model, "response") {
+        Some(gear::analysis::Analysis::Response(s)) => s,
+        _ => Default::default(),
+    };
+    let bar = Bar::new();
+    let dir = out.map(std::path::Path::new);
+    match gear::run::response_analysis(&sys, &flags.over(&block), dir, &bar) {
+        Ok(o) if json => print_json(&o.json),
+        Ok(o) => print_out(&o.text),
+        Err(e) => analysis_error(path, e),
+    }
 }
 
 /// Prints the diagnostics of an analysis that failed; its exit code.

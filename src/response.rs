@@ -166,6 +166,107 @@ pub(crate) fn response(
     })
 }
 
+impl ResponseResult {
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Per speed, every probed quantity's and mesh's harmonics: amplitude and phase.
+    pub fn render(&self) -> String {
+        use crate::render::number;
+        let mut s = String::from("steady-state frequency response\n");
+        let row = |s: &mut String, label: &str, unit: &str, h: &Harmonic| {
+            s.push_str(&format!(
+                "  {:<24} {:>10} {:>12} {:>14} {:<4} {:>9}\n",
+                label,
+                h.order.map_or("-".to_string(), number),
+                number(h.frequency_hz),
+                number(h.amplitude),
+                unit,
+                number(h.phase_deg)
+            ));
+        };
+        for sp in &self.speeds {
+            s.push_str(&format!("at {} rpm\n", number(sp.speed_rpm)));
+            s.push_str(&format!(
+                "  {:<24} {:>10} {:>12} {:>14} {:<4} {:>9}\n",
+                "quantity", "order", "freq Hz", "amplitude", "unit", "phase deg"
+            ));
+            for (p, unit) in sp.probes.iter().zip(&self.units) {
+                let label = probe_label(&p.name, &p.dof);
+                for h in &p.harmonics {
+                    row(&mut s, &label, unit, h);
+                }
+            }
+            for m in &sp.meshes {
+                let label = format!("{} DTE", m.name);
+                for h in &m.harmonics {
+                    row(&mut s, &label, "m", h);
+                }
+            }
+        }
+        s
+    }
+
+    /// One row per speed and excitation frequency: the amplitude and phase of every
+    /// probed quantity and every mesh's DTE.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("speed_rpm,order,frequency_hz");
+        if let Some(first) = self.speeds.first() {
+            for p in &first.probes {
+                let l = probe_label(&p.name, &p.dof);
+                let key = p.harmonics.first().map_or("amplitude", |h| h.key);
+                s.push_str(&format!(",{l}_{key},{l}_phase_deg"));
+            }
+            for m in &first.meshes {
+                s.push_str(&format!(",{0}_amplitude_dte_m,{0}_phase_deg", m.name));
+            }
+        }
+        s.push('\n');
+        for sp in &self.speeds {
+            let count = sp
+                .meshes
+                .first()
+                .map(|m| m.harmonics.len())
+                .or_else(|| sp.probes.first().map(|p| p.harmonics.len()))
+                .unwrap_or(0);
+            for k in 0..count {
+                let lead = sp
+                    .meshes
+                    .first()
+                    .map(|m| &m.harmonics[k])
+                    .or_else(|| sp.probes.first().map(|p| &p.harmonics[k]));
+                let Some(lead) = lead else { continue };
+                s.push_str(&format!(
+                    "{:e},{},{:e}",
+                    sp.speed_rpm,
+                    lead.order.map_or(String::new(), |o| format!("{o:e}")),
+                    lead.frequency_hz
+                ));
+                let all = sp
+                    .probes
+                    .iter()
+                    .map(|p| &p.harmonics[k])
+                    .chain(sp.meshes.iter().map(|m| &m.harmonics[k]));
+                for h in all {
+                    s.push_str(&format!(",{:e},{:e}", h.amplitude, h.phase_deg));
+                }
+                s.push('\n');
+            }
+        }
+        s
+    }
+}
+
+/// `NODE.DOF`, `BEARING.fx`, `MESH.dte`: a probe's name with its component, once.
+pub(crate) fn probe_label(name: &str, dof: &str) -> String {
+    if name.ends_with(&format!(".{dof}")) {
+        name.to_string()
+    } else {
+        format!("{name}.{dof}")
+    }
+}
+
 fn singular(speed: f64, w: f64, why: &str) -> Diagnostic {
     Diagnostic::error(
         codes::SINGULAR_RESPONSE,
@@ -314,6 +415,13 @@ fn speed_response(
     excitations: &[Excitation],
     solved: &[Vec<c64>],
 ) -> SpeedResponse {
+    // An amplitude below 1e-12 of what its coefficients could give from the largest
+    // response is round-off (a tilt of a symmetric rotor), reported as zero.
+    let largest: Vec<f64> = solved
+        .iter()
+        .map(|q| q.iter().map(|v| v.norm()).fold(0.0, f64::max))
+        .collect();
+    let clean = |v: c64, scale: f64| if v.norm() <= 1e-12 * scale { c64::new(0.0, 0.0) } else { v };
     let harmonic = |x: &Excitation, v: c64, key: &'static str| Harmonic {
         order: x.order,
         frequency_hz: x.frequency / (2.0 * PI),
@@ -338,12 +446,15 @@ fn speed_response(
             harmonics: excitations
                 .iter()
                 .zip(solved)
-                .map(|(x, q)| {
+                .zip(&largest)
+                .map(|((x, q), &big)| {
                     let v = match &p.reading {
                         Reading::Linear { q: a, v: b } => {
                             let disp: c64 = a.iter().map(|&(i, c)| q[i] * c).sum();
                             let vel: c64 = b.iter().map(|&(i, c)| q[i] * c).sum();
-                            disp + vel * c64::new(0.0, x.frequency)
+                            let scale = a.iter().map(|t| t.1.abs()).sum::<f64>()
+                                + x.frequency * b.iter().map(|t| t.1.abs()).sum::<f64>();
+                            clean(disp + vel * c64::new(0.0, x.frequency), scale * big)
                         }
                         Reading::MeshDte(i) => dte(*i, x, q),
                         Reading::MeshForce(i) => {

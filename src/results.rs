@@ -782,3 +782,75 @@ pub fn write_detail(
     };
     write_window_figures(&dir.join(format!("detail_{}_{:04}", d.name(), s.index)), &w)
 }
+
+/// The files of `gear response --out`: `response.csv`, `response.json` and per probed
+/// quantity and mesh a Bode plot (`NAME_amplitude.svg` on a logarithmic axis and
+/// `NAME_phase.svg`, one curve per excitation order, against the reference speed).
+pub(crate) fn write_response(
+    dir: &Path,
+    r: &crate::response::ResponseResult,
+) -> std::io::Result<()> {
+    use crate::plot::{BodeCurve, Figure};
+    let io = |e: crate::post::PostError| std::io::Error::other(e.to_string());
+    std::fs::create_dir_all(dir)?;
+    crate::post::write_atomic(&dir.join("response.csv"), r.to_csv().as_bytes())?;
+    crate::post::write_atomic(&dir.join("response.json"), r.to_json().as_bytes())?;
+    let Some(first) = r.speeds.first() else {
+        return Ok(());
+    };
+    // (label, unit, harmonics per speed) of every quantity.
+    let mut series: Vec<(String, &str, Vec<&[crate::response::Harmonic]>)> = Vec::new();
+    for (k, p) in first.probes.iter().enumerate() {
+        let unit = r.units.get(k).copied().unwrap_or("");
+        let per: Vec<&[crate::response::Harmonic]> =
+            r.speeds.iter().map(|s| s.probes[k].harmonics.as_slice()).collect();
+        series.push((crate::response::probe_label(&p.name, &p.dof), unit, per));
+    }
+    for (k, m) in first.meshes.iter().enumerate() {
+        let per: Vec<&[crate::response::Harmonic]> =
+            r.speeds.iter().map(|s| s.meshes[k].harmonics.as_slice()).collect();
+        series.push((format!("{}.dte", m.name), "m", per));
+    }
+    for (label, unit, per) in &series {
+        // One curve per order (or per frequency, for excitations at a fixed frequency).
+        let mut amplitude: Vec<BodeCurve> = Vec::new();
+        let mut phase: Vec<BodeCurve> = Vec::new();
+        for (s, hs) in r.speeds.iter().zip(per) {
+            for h in hs.iter() {
+                let name = match h.order {
+                    Some(o) => format!("order {}", crate::render::number(o)),
+                    None => format!("{} Hz", crate::render::number(h.frequency_hz)),
+                };
+                let i = match amplitude.iter().position(|c| c.label == name) {
+                    Some(i) => i,
+                    None => {
+                        amplitude.push(BodeCurve { label: name.clone(), points: Vec::new() });
+                        phase.push(BodeCurve { label: name, points: Vec::new() });
+                        amplitude.len() - 1
+                    }
+                };
+                amplitude[i].points.push((s.speed_rpm, h.amplitude));
+                phase[i].points.push((s.speed_rpm, h.phase_deg));
+            }
+        }
+        if amplitude.iter().all(|c| c.points.iter().all(|p| p.1 <= 0.0)) {
+            continue;
+        }
+        let n = sanitize(label);
+        let fig = Figure::new(
+            &format!("Frequency response, {label}"),
+            "reference speed (rpm)",
+            &format!("amplitude ({unit})"),
+        );
+        let svg = crate::plot::bode_plot(&fig, &amplitude, true).map_err(io)?;
+        crate::post::write_atomic(&dir.join(format!("{n}_amplitude.svg")), svg.as_bytes())?;
+        let fig = Figure::new(
+            &format!("Phase, {label}"),
+            "reference speed (rpm)",
+            "phase (deg)",
+        );
+        let svg = crate::plot::bode_plot(&fig, &phase, false).map_err(io)?;
+        crate::post::write_atomic(&dir.join(format!("{n}_phase.svg")), svg.as_bytes())?;
+    }
+    Ok(())
+}

@@ -214,6 +214,54 @@ pub fn simulate_analysis(
     Ok((r, warnings.into_iter().collect()))
 }
 
+/// The steady-state frequency response of `settings` (`gear response`, a `response`
+/// block), its CSV and Bode plots written into `dir` when given; `progress` is told
+/// each speed.
+pub fn response_analysis(
+    sys: &System,
+    settings: &crate::analysis::ResponseSettings,
+    dir: Option<&Path>,
+    progress: &dyn Progress,
+) -> Result<Outcome, RunError> {
+    let speeds = settings.speeds(sys.speed).map_err(RunError::Usage)?;
+    let harmonics = settings.harmonics().map_err(RunError::Usage)?;
+    let names = if settings.probes.is_empty() {
+        default_probes(sys)
+    } else {
+        settings.probes.clone()
+    };
+    let targets = crate::probe::resolve(&sys.graph, &names)?;
+    let probes = crate::probe::quantities(sys, &targets);
+    let run = crate::response::ResponseRun {
+        speeds: &speeds,
+        probes: &probes,
+        harmonics,
+    };
+    progress.start(speeds.len() as u64, 0);
+    let r = crate::response::response(sys, &run, &mut || progress.step())?;
+    progress.finish();
+    if let Some(d) = dir {
+        crate::results::write_response(d, &r).map_err(|e| RunError::Write(d.to_path_buf(), e))?;
+    }
+    Ok(Outcome {
+        text: r.render(),
+        json: r.to_json(),
+        warnings: Vec::new(),
+    })
+}
+
+/// The probes of a response that names none: the nodes that carry an unbalance.
+fn default_probes(sys: &System) -> Vec<crate::analysis::ProbeName> {
+    let g = &sys.graph;
+    let mut nodes: Vec<usize> = g.unbalances.iter().map(|u| u.node).collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    nodes
+        .into_iter()
+        .map(|n| crate::analysis::ProbeName::flag(&g.nodes[n].name))
+        .collect()
+}
+
 /// One analysis, its files written into `dir` when given.
 fn run_one(
     compiled: &Compiled,
@@ -251,6 +299,7 @@ fn run_one(
                 warnings,
             })
         }
+        Analysis::Response(s) => response_analysis(sys, s, dir, progress),
         Analysis::Sweep(s) => {
             let spec = sweep_spec(&SweepSettings::default(), Some(s)).map_err(RunError::Sweep)?;
             let r = sweep_to(compiled, &spec, dir, false, progress).map_err(RunError::Sweep)?;

@@ -908,7 +908,7 @@ const UNBALANCE: &[Prop] = &[
     ),
 ];
 
-pub const ANALYSIS_TYPES: &[&str] = &["static", "modes", "campbell", "simulate", "sweep"];
+pub const ANALYSIS_TYPES: &[&str] = &["static", "modes", "campbell", "simulate", "sweep", "response"];
 
 const ANALYSIS: &[Prop] = &[
     req(

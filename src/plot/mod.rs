@@ -8,9 +8,11 @@
 //! order markers. Data are plotted as given: convert to the unit named in the axis
 //! label first (e.g. DTE in um).
 
+mod response;
 mod signal;
 mod sweep;
 
+pub use response::{bode_plot, BodeCurve};
 pub use signal::{phase_portrait, poincare_map, spectrum_plot, time_history, OrderMarker, Trace};
 pub use sweep::{bifurcation_diagram, rms_curves, BifurcationSet, Direction, SweepCurve};
 
