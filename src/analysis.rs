@@ -407,6 +407,8 @@ pub struct ModesSettings {
     pub count: Option<usize>,
     /// A switch: it can only ask for the undamped problem.
     pub undamped: bool,
+    /// Each mode's shape per DOF in the JSON (`--shapes`, `shapes = on`).
+    pub shapes: bool,
 }
 
 impl ModesSettings {
@@ -416,6 +418,7 @@ impl ModesSettings {
             speed: block.number("speed"),
             count: block.count("count"),
             undamped: block.switch("undamped"),
+            shapes: block.switch("shapes"),
         }
     }
     /// `self` (the command line) over `below` (the block).
@@ -424,6 +427,7 @@ impl ModesSettings {
             speed: self.speed.or(below.speed),
             count: self.count.or(below.count),
             undamped: self.undamped || below.undamped,
+            shapes: self.shapes || below.shapes,
         }
     }
     /// The speed and the options of the modal analysis.

@@ -307,7 +307,10 @@ pub mod codes {
         ),
         (UNKNOWN_PROBE, "probe that names nothing in the model"),
         (PROBE_DOF_NOT_KEPT, "probe of a DOF the model does not keep"),
-        (NO_EXCITATION, "frequency response of a model nothing excites"),
+        (
+            NO_EXCITATION,
+            "frequency response of a model nothing excites",
+        ),
         (
             SINGULAR_RESPONSE,
             "frequency response at a frequency where the system cannot respond",

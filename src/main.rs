@@ -103,6 +103,13 @@ enum Command {
         /// Undamped frequencies from the symmetric problem (no damping, no gyroscopy).
         #[arg(long)]
         undamped: bool,
+        /// Each mode's shape per DOF (node, DOF, real and imaginary part, the largest entry
+        /// 1) in the JSON (`shape`).
+        #[arg(long)]
+        shapes: bool,
+        /// Directory for `mode_shapes.csv` and the mode-shape plots.
+        #[arg(long)]
+        out: Option<String>,
         #[arg(long)]
         json: bool,
         #[arg(long = "set", value_name = "NAME=VALUE")]
@@ -414,7 +421,10 @@ fn main() -> ExitCode {
                 tolerance,
                 from_rest,
                 dimensionless,
-                probes: probe.iter().map(|p| gear::analysis::ProbeName::flag(p)).collect(),
+                probes: probe
+                    .iter()
+                    .map(|p| gear::analysis::ProbeName::flag(p))
+                    .collect(),
             };
             simulate(&file, &flags, out.as_deref(), json, &set)
         }
@@ -445,7 +455,10 @@ fn main() -> ExitCode {
                 to,
                 steps,
                 harmonics,
-                probes: probe.iter().map(|p| gear::analysis::ProbeName::flag(p)).collect(),
+                probes: probe
+                    .iter()
+                    .map(|p| gear::analysis::ProbeName::flag(p))
+                    .collect(),
             };
             response(&file, flags, out.as_deref(), json, &set)
         }
@@ -454,6 +467,8 @@ fn main() -> ExitCode {
             speed,
             count,
             undamped,
+            shapes,
+            out,
             json,
             set,
         } => {
@@ -468,8 +483,9 @@ fn main() -> ExitCode {
                 speed,
                 count,
                 undamped,
+                shapes,
             };
-            modes(&file, &flags, json, &set)
+            modes(&file, &flags, out.as_deref(), json, &set)
         }
         Command::Campbell {
             file,
@@ -872,6 +888,7 @@ fn run_static(path: &str, json: bool, set: &[String]) -> ExitCode {
 fn modes(
     path: &str,
     flags: &gear::analysis::ModesSettings,
+    out: Option<&str>,
     json: bool,
     set: &[String],
 ) -> ExitCode {
@@ -884,7 +901,14 @@ fn modes(
         Some(gear::analysis::Analysis::Modes(s)) => s,
         _ => Default::default(),
     };
-    match gear::run::modes_analysis(&sys, &flags.over(&block)) {
+    let r = gear::run::modes_analysis(&sys, &flags.over(&block));
+    if let (Some(dir), Ok(r)) = (out, &r) {
+        if let Err(e) = gear::run::write_modes(std::path::Path::new(dir), &sys, r) {
+            eprintln!("error: cannot write results to `{dir}`: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    match r {
         Ok(r) if json => print_json(&r.to_json()),
         Ok(r) => print_out(&r.render()),
         Err(e) => analysis_error(path, e),

@@ -13,10 +13,10 @@
 //! bearing's damping rows; zero for a displacement). A bearing with a clearance is read
 //! with its linear stiffness (closed clearance).
 
+pub use crate::analysis::ProbeName;
 use crate::assemble::System;
 use crate::diagnostics::{codes, did_you_mean, Diagnostic};
 use crate::lower::{ElementGraph, ElementKind, DOF_NAMES};
-pub use crate::analysis::ProbeName;
 
 /// Generalized-force names of the six node DOFs (a bearing probe's components).
 const FORCE_NAMES: [&str; 6] = ["fx", "fy", "fz", "mx", "my", "mz"];

@@ -157,7 +157,13 @@ pub(crate) fn response(
                 .map_err(|why| vec![singular(speed, x.frequency, &why)])?;
             solved.push(q);
         }
-        speeds.push(speed_response(sys, run.probes, speed, &excitations, &solved));
+        speeds.push(speed_response(
+            sys,
+            run.probes,
+            speed,
+            &excitations,
+            &solved,
+        ));
         step();
     }
     Ok(ResponseResult {
@@ -421,7 +427,13 @@ fn speed_response(
         .iter()
         .map(|q| q.iter().map(|v| v.norm()).fold(0.0, f64::max))
         .collect();
-    let clean = |v: c64, scale: f64| if v.norm() <= 1e-12 * scale { c64::new(0.0, 0.0) } else { v };
+    let clean = |v: c64, scale: f64| {
+        if v.norm() <= 1e-12 * scale {
+            c64::new(0.0, 0.0)
+        } else {
+            v
+        }
+    };
     let harmonic = |x: &Excitation, v: c64, key: &'static str| Harmonic {
         order: x.order,
         frequency_hz: x.frequency / (2.0 * PI),
@@ -528,13 +540,17 @@ impl Solver {
             rows.extend_from_slice(col);
             col_ptr[j + 1] = rows.len();
         }
-        let pattern = faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &rows);
-        let symbolic = faer::sparse::linalg::solvers::SymbolicLu::try_new(pattern).map_err(|e| {
-            vec![Diagnostic::error(
-                codes::SINGULAR_RESPONSE,
-                format!("the sparse factorisation of the dynamic stiffness cannot be set up: {e}"),
-            )]
-        })?;
+        let pattern =
+            faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &rows);
+        let symbolic =
+            faer::sparse::linalg::solvers::SymbolicLu::try_new(pattern).map_err(|e| {
+                vec![Diagnostic::error(
+                    codes::SINGULAR_RESPONSE,
+                    format!(
+                        "the sparse factorisation of the dynamic stiffness cannot be set up: {e}"
+                    ),
+                )]
+            })?;
         let values = vec![c64::new(0.0, 0.0); rows.len()];
         Ok(Solver {
             col_ptr,
@@ -570,10 +586,17 @@ impl Solver {
             & self.add(&mats.c, c64::new(0.0, w))
             & self.add(&mats.g, c64::new(0.0, w));
         if !in_pattern {
-            return Err("the matrices at this speed have entries outside the assembled pattern".into());
+            return Err(
+                "the matrices at this speed have entries outside the assembled pattern".into(),
+            );
         }
-        let pattern =
-            faer::sparse::SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.rows);
+        let pattern = faer::sparse::SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.col_ptr,
+            None,
+            &self.rows,
+        );
         let a = faer::sparse::SparseColMatRef::new(pattern, &self.values);
         let lu = faer::sparse::linalg::solvers::Lu::try_new_with_symbolic(self.symbolic.clone(), a)
             .map_err(|e| format!("{e:?}"))?;
@@ -637,7 +660,11 @@ model j { dofs = [x, y]  reference = d  speed = 3000 rpm }
             let exact = me * w * w / ((k - m * w * w).powi(2) + (c * w).powi(2)).sqrt();
             let (x, y) = (&s.probes[0].harmonics[0], &s.probes[1].harmonics[0]);
             assert_eq!(x.order, Some(1.0));
-            assert!((x.amplitude - exact).abs() < 1e-9 * exact, "{} vs {exact}", x.amplitude);
+            assert!(
+                (x.amplitude - exact).abs() < 1e-9 * exact,
+                "{} vs {exact}",
+                x.amplitude
+            );
             assert!((y.amplitude - exact).abs() < 1e-9 * exact);
             let lag = (x.phase_deg - y.phase_deg).rem_euclid(360.0);
             assert!((lag - 90.0).abs() < 1e-6, "y lags x by {lag} deg");
@@ -660,7 +687,10 @@ mesh m { pinion = p  gear = w  stiffness = 3e8 N/m  damping = ratio(zeta = 0.1) 
 model pair { dofs = torsional  reference = p  speed = 1000 rpm }
 ",
         );
-        let (rb1, rb2) = (0.020 * 20f64.to_radians().cos(), 0.040 * 20f64.to_radians().cos());
+        let (rb1, rb2) = (
+            0.020 * 20f64.to_radians().cos(),
+            0.040 * 20f64.to_radians().cos(),
+        );
         let omega_n = (3e8 * (rb1 * rb1 / 1e-4 + rb2 * rb2 / 1.6e-3)).sqrt();
         let speeds = [rpm(1000.0), rpm(5000.0), rpm(9000.0), rpm(20000.0)];
         let run = ResponseRun {

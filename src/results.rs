@@ -98,7 +98,11 @@ fn write_probe_figures(
         if traces.is_empty() {
             continue;
         }
-        let fig = Figure::new(&format!("Reaction of bearing {b}, {at}"), "time (ms)", "force (N)");
+        let fig = Figure::new(
+            &format!("Reaction of bearing {b}, {at}"),
+            "time (ms)",
+            "force (N)",
+        );
         let svg = crate::plot::time_history(&fig, &traces).map_err(io)?;
         crate::post::write_atomic(
             &dir.join(format!("{}_force.svg", sanitize(b))),
@@ -802,13 +806,19 @@ pub(crate) fn write_response(
     let mut series: Vec<(String, &str, Vec<&[crate::response::Harmonic]>)> = Vec::new();
     for (k, p) in first.probes.iter().enumerate() {
         let unit = r.units.get(k).copied().unwrap_or("");
-        let per: Vec<&[crate::response::Harmonic]> =
-            r.speeds.iter().map(|s| s.probes[k].harmonics.as_slice()).collect();
+        let per: Vec<&[crate::response::Harmonic]> = r
+            .speeds
+            .iter()
+            .map(|s| s.probes[k].harmonics.as_slice())
+            .collect();
         series.push((crate::response::probe_label(&p.name, &p.dof), unit, per));
     }
     for (k, m) in first.meshes.iter().enumerate() {
-        let per: Vec<&[crate::response::Harmonic]> =
-            r.speeds.iter().map(|s| s.meshes[k].harmonics.as_slice()).collect();
+        let per: Vec<&[crate::response::Harmonic]> = r
+            .speeds
+            .iter()
+            .map(|s| s.meshes[k].harmonics.as_slice())
+            .collect();
         series.push((format!("{}.dte", m.name), "m", per));
     }
     for (label, unit, per) in &series {
@@ -824,8 +834,14 @@ pub(crate) fn write_response(
                 let i = match amplitude.iter().position(|c| c.label == name) {
                     Some(i) => i,
                     None => {
-                        amplitude.push(BodeCurve { label: name.clone(), points: Vec::new() });
-                        phase.push(BodeCurve { label: name, points: Vec::new() });
+                        amplitude.push(BodeCurve {
+                            label: name.clone(),
+                            points: Vec::new(),
+                        });
+                        phase.push(BodeCurve {
+                            label: name,
+                            points: Vec::new(),
+                        });
                         amplitude.len() - 1
                     }
                 };
@@ -833,7 +849,10 @@ pub(crate) fn write_response(
                 phase[i].points.push((s.speed_rpm, h.phase_deg));
             }
         }
-        if amplitude.iter().all(|c| c.points.iter().all(|p| p.1 <= 0.0)) {
+        if amplitude
+            .iter()
+            .all(|c| c.points.iter().all(|p| p.1 <= 0.0))
+        {
             continue;
         }
         let n = sanitize(label);
@@ -851,6 +870,93 @@ pub(crate) fn write_response(
         );
         let svg = crate::plot::bode_plot(&fig, &phase, false).map_err(io)?;
         crate::post::write_atomic(&dir.join(format!("{n}_phase.svg")), svg.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// One deflected-shape figure per mode (`mode_N.svg`): the shafts' lines in the plane of
+/// the mode's largest motion (`x` or `y`; the twist `rz` in a model without translations),
+/// the real part of the shape divided by its largest entry.
+pub(crate) fn write_mode_shapes(
+    dir: &Path,
+    sys: &crate::assemble::System,
+    r: &crate::solve::modes::ModesResult,
+) -> std::io::Result<()> {
+    use crate::plot::{Figure, ShapeLine, ShapeSymbol};
+    let io = |e: crate::post::PostError| std::io::Error::other(e.to_string());
+    let g = &sys.graph;
+    let axial = |n: usize| {
+        let (p, a) = (g.nodes[n].position, g.nodes[n].axis);
+        p[0] * a[0] + p[1] * a[1] + p[2] * a[2]
+    };
+    for m in r.modes.iter().filter(|m| !m.rigid_body) {
+        let shape = crate::solve::modes::shape_entries(sys, &m.shape);
+        let energy = |d: &str| -> f64 {
+            shape
+                .iter()
+                .filter(|e| e.dof == d)
+                .map(|e| e.re * e.re + e.im * e.im)
+                .sum()
+        };
+        let plane = ["x", "y", "rz"]
+            .into_iter()
+            .max_by(|a, b| energy(a).total_cmp(&energy(b)))
+            .unwrap_or("x");
+        let value = |n: usize| {
+            shape
+                .iter()
+                .zip(&g.dofs.labels)
+                .find(|(e, (node, _))| *node == n && e.dof == plane)
+                .map_or(0.0, |(e, _)| e.re)
+        };
+        // The plotted plane scaled to its own largest entry (a shape's largest entry may be
+        // a tilt, in other units).
+        let top = (0..g.nodes.len())
+            .map(|n| value(n).abs())
+            .fold(0.0, f64::max);
+        let value = |n: usize| if top > 0.0 { value(n) / top } else { 0.0 };
+        let mut owners: Vec<&str> = g.nodes.iter().map(|n| n.owner.as_str()).collect();
+        owners.dedup();
+        let lines: Vec<ShapeLine> = owners
+            .iter()
+            .map(|o| {
+                let mut points: Vec<(f64, f64)> = (0..g.nodes.len())
+                    .filter(|&n| g.nodes[n].owner == *o)
+                    .map(|n| (axial(n) * 1e3, value(n)))
+                    .collect();
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                ShapeLine {
+                    name: (*o).to_string(),
+                    points,
+                }
+            })
+            .collect();
+        let mut symbols: Vec<ShapeSymbol> = g
+            .bodies
+            .iter()
+            .map(|b| ShapeSymbol::Body(axial(b.node) * 1e3, value(b.node)))
+            .collect();
+        for e in g
+            .elements
+            .iter()
+            .filter(|e| e.kind == crate::lower::ElementKind::Bearing)
+        {
+            if let Some(&n) = e.nodes.first() {
+                symbols.push(ShapeSymbol::Bearing(axial(n) * 1e3, value(n)));
+            }
+        }
+        let fig = Figure::new(
+            &format!(
+                "Mode {}, {} Hz ({})",
+                m.index,
+                crate::render::number(m.frequency_hz),
+                plane
+            ),
+            "axial position (mm)",
+            &format!("{plane} (normalised)"),
+        );
+        let svg = crate::plot::mode_shape_plot(&fig, &lines, &symbols).map_err(io)?;
+        crate::post::write_atomic(&dir.join(format!("mode_{}.svg", m.index)), svg.as_bytes())?;
     }
     Ok(())
 }

@@ -140,7 +140,24 @@ pub fn modes_analysis(
     settings: &ModesSettings,
 ) -> Result<crate::solve::modes::ModesResult, RunError> {
     let (speed, opts) = settings.resolve();
-    Ok(crate::solve::modes::modes(&at_speed(sys, speed), &opts)?)
+    let at = at_speed(sys, speed);
+    let mut r = crate::solve::modes::modes(&at, &opts)?;
+    if settings.shapes {
+        r.add_shapes(&at);
+    }
+    Ok(r)
+}
+
+/// The files of `gear modes --out`: `mode_shapes.csv` and a deflected-shape plot per
+/// mode (`mode_N.svg`).
+pub fn write_modes(
+    dir: &Path,
+    sys: &System,
+    r: &crate::solve::modes::ModesResult,
+) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    crate::post::write_atomic(&dir.join("mode_shapes.csv"), r.shapes_csv(sys).as_bytes())?;
+    crate::results::write_mode_shapes(dir, sys, r)
 }
 
 /// The Campbell diagram of `sys` with `settings` (the range ends at the model's speed

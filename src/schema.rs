@@ -908,7 +908,9 @@ const UNBALANCE: &[Prop] = &[
     ),
 ];
 
-pub const ANALYSIS_TYPES: &[&str] = &["static", "modes", "campbell", "simulate", "sweep", "response"];
+pub const ANALYSIS_TYPES: &[&str] = &[
+    "static", "modes", "campbell", "simulate", "sweep", "response",
+];
 
 const ANALYSIS: &[Prop] = &[
     req(
@@ -1014,6 +1016,12 @@ const ANALYSIS: &[Prop] = &[
         "DTE divided by the half backlash of the only mesh, keys without unit (sweep; `--dimensionless`).",
     ),
     opt(
+        "shapes",
+        Ty::Word(&["on", "off"]),
+        Range::Any,
+        "Each mode's shape per DOF, normalised to its largest entry, in the JSON and `mode_shapes.csv` (modes; `--shapes`).",
+    ),
+    opt(
         "probes",
         Ty::List(&Ty::Str),
         Range::Any,
@@ -1050,7 +1058,7 @@ pub const SWEEP_VARIABLES: &[&str] = &["speed", "frequency_ratio"];
 pub fn analysis_accepts(ty: &str, prop: &str) -> bool {
     let allowed: &[&str] = match ty {
         "static" => &["type", "speed"],
-        "modes" => &["type", "speed", "count", "undamped"],
+        "modes" => &["type", "speed", "count", "undamped", "shapes"],
         "campbell" => &["type", "from", "to", "steps", "count"],
         "simulate" => &[
             "type",
@@ -1063,7 +1071,15 @@ pub fn analysis_accepts(ty: &str, prop: &str) -> bool {
             "tolerance",
             "probes",
         ],
-        "response" => &["type", "speed", "from", "to", "steps", "probes", "harmonics"],
+        "response" => &[
+            "type",
+            "speed",
+            "from",
+            "to",
+            "steps",
+            "probes",
+            "harmonics",
+        ],
         "sweep" => &[
             "type",
             "param",

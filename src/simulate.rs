@@ -993,10 +993,11 @@ pub(crate) fn simulate_probed(
         return Err(SimulateError::Diverged(e.at_speed(dm.speed)));
     }
     let (probe_summaries, probe_records) = probe_results(probes, &mut rec);
-    if let Some(p) = probe_summaries
-        .iter()
-        .find(|p| ![p.mean, p.rms, p.p2p, p.max_abs].iter().all(|v| v.is_finite()))
-    {
+    if let Some(p) = probe_summaries.iter().find(|p| {
+        ![p.mean, p.rms, p.p2p, p.max_abs]
+            .iter()
+            .all(|v| v.is_finite())
+    }) {
         return Err(SimulateError::Diverged(
             SolverError::new(
                 codes::DIVERGED,

@@ -9,10 +9,12 @@
 //! label first (e.g. DTE in um).
 
 mod response;
+mod shape;
 mod signal;
 mod sweep;
 
 pub use response::{bode_plot, BodeCurve};
+pub use shape::{mode_shape_plot, ShapeLine, ShapeSymbol};
 pub use signal::{phase_portrait, poincare_map, spectrum_plot, time_history, OrderMarker, Trace};
 pub use sweep::{bifurcation_diagram, rms_curves, BifurcationSet, Direction, SweepCurve};
 

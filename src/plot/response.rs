@@ -3,7 +3,9 @@
 
 use plotters::prelude::*;
 
-use super::{backend, color, finish, plot_err, px, tick, Figure, FONT, LABEL_SIZE, S, TICK_SIZE, TITLE_SIZE};
+use super::{
+    backend, color, finish, plot_err, px, tick, Figure, FONT, LABEL_SIZE, S, TICK_SIZE, TITLE_SIZE,
+};
 use crate::post::PostError;
 
 /// One curve: a label (`order 1`) and its points `(speed, value)`.
@@ -23,7 +25,12 @@ pub fn bode_plot(fig: &Figure, curves: &[BodeCurve], log: bool) -> Result<String
             .flat_map(|c| c.points.iter().copied())
             .filter(move |p| p.0.is_finite() && keep(p.1))
     };
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for (x, y) in pts() {
         (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
     }
@@ -76,11 +83,15 @@ pub fn bode_plot(fig: &Figure, curves: &[BodeCurve], log: bool) -> Result<String
                     .draw_series(LineSeries::new(p, style(k)))
                     .map_err(plot_err)?
                     .label(c.label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + px(24), y)], style(k)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + px(24), y)], style(k))
+                    });
             }
             legend(&mut chart)?;
         } else {
-            let mut chart = builder(&root).build_cartesian_2d(x0..x1, y0..y1).map_err(plot_err)?;
+            let mut chart = builder(&root)
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(plot_err)?;
             chart
                 .configure_mesh()
                 .x_desc(fig.x_label.as_str())
@@ -101,7 +112,9 @@ pub fn bode_plot(fig: &Figure, curves: &[BodeCurve], log: bool) -> Result<String
                     .draw_series(LineSeries::new(p, style(k)))
                     .map_err(plot_err)?
                     .label(c.label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + px(24), y)], style(k)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + px(24), y)], style(k))
+                    });
             }
             legend(&mut chart)?;
         }

@@ -69,6 +69,46 @@ pub struct Mode {
     /// Displacement part of the eigenvector on the system DOFs (not serialised).
     #[serde(skip)]
     pub shape: Vec<c64>,
+    /// The shape per DOF, divided by its largest entry (`--shapes`; JSON key `shape`).
+    #[serde(rename = "shape", skip_serializing_if = "Option::is_none")]
+    pub shape_table: Option<Vec<ShapeEntry>>,
+}
+
+/// One DOF of a mode shape: `value = re + i im`, the largest entry of the mode `1 + 0 i`
+/// (real for undamped modes; for damped ones the phase of each DOF against it).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShapeEntry {
+    pub node: String,
+    pub dof: &'static str,
+    pub re: f64,
+    pub im: f64,
+}
+
+/// `shape / shape[largest]`, entries below 1e-12 of the largest set to zero (round-off).
+pub fn shape_entries(sys: &System, shape: &[c64]) -> Vec<ShapeEntry> {
+    let g = &sys.graph;
+    let big = shape.iter().copied().fold(c64::new(0.0, 0.0), |a, v| {
+        if v.norm() > a.norm() * (1.0 + 1e-9) {
+            v
+        } else {
+            a
+        }
+    });
+    shape
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let (node, d) = g.dofs.labels[i];
+            let r = if big.norm() > 0.0 { *v / big } else { *v };
+            let tidy = |x: f64| if x.abs() <= 1e-12 { 0.0 } else { x };
+            ShapeEntry {
+                node: g.nodes[node].name.clone(),
+                dof: crate::lower::DOF_NAMES[d],
+                re: tidy(r.re),
+                im: tidy(r.im),
+            }
+        })
+        .collect()
 }
 
 /// Result of [`modes`].
@@ -392,6 +432,7 @@ fn make_mode(sys: &System, lam: c64, shape: Vec<c64>, rigid: bool) -> Mode {
         },
         kinetic_energy: ke,
         shape,
+        shape_table: None,
     }
 }
 
@@ -492,9 +533,100 @@ impl ModesResult {
         }
         s
     }
+    /// Adds every mode's shape table ([`shape_entries`]).
+    pub fn add_shapes(&mut self, sys: &System) {
+        for m in self
+            .modes
+            .iter_mut()
+            .chain(self.overdamped_modes.iter_mut())
+        {
+            m.shape_table = Some(shape_entries(sys, &m.shape));
+        }
+    }
+
+    /// The shapes as CSV: one row per DOF (`node,dof`), the real and imaginary part of
+    /// every mode (`mode1_re,mode1_im,...`).
+    pub fn shapes_csv(&self, sys: &System) -> String {
+        let mut s = String::from("node,dof");
+        for m in &self.modes {
+            s.push_str(&format!(",mode{0}_re,mode{0}_im", m.index));
+        }
+        s.push('\n');
+        let tables: Vec<Vec<ShapeEntry>> = self
+            .modes
+            .iter()
+            .map(|m| shape_entries(sys, &m.shape))
+            .collect();
+        for i in 0..sys.n() {
+            let Some(first) = tables.first() else { break };
+            s.push_str(&format!("{},{}", first[i].node, first[i].dof));
+            for t in &tables {
+                s.push_str(&format!(",{:e},{:e}", t[i].re, t[i].im));
+            }
+            s.push('\n');
+        }
+        s
+    }
     /// JSON per the CLI contract (`speed_rpm`, `modes[{index, frequency_hz, damping_ratio,
     /// whirl, rigid_body, description, ...}]`).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_default()
     }
+}
+
+#[cfg(test)]
+mod shape_tests {
+    use super::*;
+
+    /// A uniform pinned-pinned beam (steel, d = 20 mm, L = 1 m, 20 Timoshenko elements,
+    /// lateral bending in one plane: `x` and the tilt `ry`; pins are stiff radial
+    /// bearings): the first bending shape is `sin(pi z / L)` (Euler-Bernoulli; shear is
+    /// negligible at L/d = 50), MAC > 0.999 over the node deflections.
+    #[test]
+    fn pinned_pinned_first_bending_shape_is_a_half_sine() {
+        let text = "
+material steel { E = 206 GPa  nu = 0.3  rho = 7850 kg/m^3 }
+shaft beam {
+  material = steel
+  section = solid(d = 20 mm)
+  stations = [a = 0 mm, b = 1000 mm]
+  elements_per_segment = 20
+}
+bearing pa { at = a  kx = 1e12 N/m }
+bearing pb { at = b  kx = 1e12 N/m }
+model m { dofs = [x, ry] }
+";
+        let sys = crate::assemble::compile_system(text).expect("beam compiles");
+        let opts = ModesOptions {
+            count: Some(1),
+            undamped: true,
+        };
+        let r = modes(&sys, &opts).expect("modes");
+        let m = r
+            .modes
+            .iter()
+            .find(|m| !m.rigid_body)
+            .expect("a bending mode");
+        let table = shape_entries(&sys, &m.shape);
+        let g = &sys.graph;
+        let (mut num, mut aa, mut bb) = (0.0, 0.0, 0.0);
+        for (e, (node, _)) in table
+            .iter()
+            .zip(&g.dofs.labels)
+            .filter(|(e, _)| e.dof == "x")
+        {
+            let z = g.nodes[*node].position[2];
+            let exact = (PI_F * z / 1.0).sin();
+            num += e.re * exact;
+            aa += e.re * e.re;
+            bb += exact * exact;
+        }
+        let mac = num * num / (aa * bb);
+        assert!(mac > 0.999, "MAC {mac}");
+        // The largest entry is 1 (the shape is normalised to it).
+        let largest = table.iter().map(|e| e.re.abs()).fold(0.0, f64::max);
+        assert!((largest - 1.0).abs() < 1e-12);
+    }
+
+    const PI_F: f64 = std::f64::consts::PI;
 }
