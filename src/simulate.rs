@@ -6,7 +6,18 @@
 //! dynamic transmission error (DTE) over the last cycles. Nothing here reads the model.
 //!
 //! The mesh cycle that sets the time step is the mesh frequency of the first mesh
-//! (every mesh has its own frequency in its law). The DTE of a mesh is its deflection
+//! (every mesh has its own frequency in its law); a model without meshes counts
+//! revolutions of the reference shaft instead ([`cycle_frequency`]).
+//!
+//! Start conventions: every run starts at `t = 0` from the static equilibrium (or rest,
+//! `--from-rest`) with zero velocity. Newmark computes its initial acceleration from the
+//! equations of motion there, `a0 = M^-1 (F(0) - C v0 - K q0 - f_nl(q0, v0))`; RK4 and
+//! RK45 integrate the first-order form `[q, v]` and need none. RK45 (Dormand-Prince 5(4)):
+//! relative tolerance `--tolerance` (default 1e-6, at least 1e-12, less than 1), absolute
+//! tolerance 1e-6 of it, the largest step an eighth of the shortest excitation period, the
+//! smallest [`RK45_MIN_STEP_PER_PERIOD`] of the cycle period and at most
+//! [`RK45_STEPS_PER_CYCLE`] steps per cycle integrated. Probes (`crate::probe`) are recorded
+//! into buffers allocated for the kept window before the run. The DTE of a mesh is its deflection
 //! along the line of action, `delta = H . q - e(t)`, the argument of the force law.
 //!
 //! Bearing and spline clearances: the graph's `clearances` (`lower::clearance` says what

@@ -25,7 +25,14 @@ const NOT_FROM_A_FILE: &[(Code, &str)] = &[
     (codes::DIVERGED, SOLVER),
     (codes::NEWTON_FAILED, SOLVER),
     (codes::INTEGRATOR_SETUP, SOLVER),
+    (codes::UNKNOWN_PROBE, PROBE),
+    (codes::PROBE_DOF_NOT_KEPT, PROBE),
+    (codes::NO_EXCITATION, SOLVER),
+    (codes::SINGULAR_RESPONSE, SOLVER),
 ];
+
+/// Why the probe codes come from no corpus file.
+const PROBE: &str = "probes are resolved when the analysis runs (simulate, response, run), after the static solve the corpus runs; tested in src/probe.rs";
 
 /// Why the solvers' codes come from no corpus file.
 const SOLVER: &str = "a solver failure at run time (modes, simulate, sweep), after the static solve the corpus runs; tested in tests/solver_errors.rs";

@@ -126,6 +126,19 @@ const RUNS: &[Run] = &[
             "{out}",
         ],
     },
+    Run {
+        name: "response",
+        args: &[
+            "response", "{model}", "--from", "1000rpm", "--to", "3000rpm", "--steps", "3",
+            "--json", "--out", "{out}",
+        ],
+    },
+    Run {
+        name: "modes_shapes",
+        args: &[
+            "modes", "{model}", "--count", "3", "--shapes", "--json", "--out", "{out}",
+        ],
+    },
 ];
 
 fn root() -> &'static Path {
