@@ -278,6 +278,24 @@ impl SweepSpec {
     }
 }
 
+/// A probe name as written, with where it was written (a block's string; `None` on the
+/// command line).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProbeName {
+    pub name: String,
+    pub span: Option<crate::syntax::ast::Span>,
+}
+
+impl ProbeName {
+    /// A name from the command line.
+    pub fn flag(name: &str) -> ProbeName {
+        ProbeName {
+            name: name.to_string(),
+            span: None,
+        }
+    }
+}
+
 /// One `analysis` block: its name and what it computes.
 #[derive(Debug, Clone)]
 pub struct NamedAnalysis {
@@ -295,6 +313,7 @@ pub enum Analysis {
     Simulate(SimulateSettings),
     Sweep(SweepSettings),
     Map(MapSettings),
+    Response(ResponseSettings),
 }
 
 impl Analysis {
@@ -307,6 +326,7 @@ impl Analysis {
             Analysis::Simulate(_) => "simulate",
             Analysis::Sweep(_) => "sweep",
             Analysis::Map(_) => "map",
+            Analysis::Response(_) => "response",
         }
     }
 
@@ -320,6 +340,7 @@ impl Analysis {
             "simulate" => Analysis::Simulate(SimulateSettings::from_block(block)),
             "sweep" => Analysis::Sweep(SweepSettings::from_block(block)),
             "map" => Analysis::Map(MapSettings::from_block(block)),
+            "response" => Analysis::Response(ResponseSettings::from_block(block)),
             _ => return None,
         })
     }
@@ -345,6 +366,10 @@ pub trait AnalysisBlock {
     /// The `integrator` property.
     fn integrator(&self) -> Option<Integrator> {
         self.word("integrator").and_then(Integrator::parse)
+    }
+    /// The `probes` property: the names in its list of strings, with their spans.
+    fn probes(&self) -> Vec<ProbeName> {
+        Vec::new()
     }
     /// The `discard` property: `auto` or a count of cycles.
     fn discard(&self) -> Option<Discard> {
@@ -385,6 +410,8 @@ pub struct ModesSettings {
     pub count: Option<usize>,
     /// A switch: it can only ask for the undamped problem.
     pub undamped: bool,
+    /// Each mode's shape per DOF in the JSON (`--shapes`, `shapes = on`).
+    pub shapes: bool,
 }
 
 impl ModesSettings {
@@ -394,6 +421,7 @@ impl ModesSettings {
             speed: block.number("speed"),
             count: block.count("count"),
             undamped: block.switch("undamped"),
+            shapes: block.switch("shapes"),
         }
     }
     /// `self` (the command line) over `below` (the block).
@@ -402,6 +430,7 @@ impl ModesSettings {
             speed: self.speed.or(below.speed),
             count: self.count.or(below.count),
             undamped: self.undamped || below.undamped,
+            shapes: self.shapes || below.shapes,
         }
     }
     /// The speed and the options of the modal analysis.
@@ -478,7 +507,7 @@ impl CampbellSettings {
 }
 
 /// The time response.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct SimulateSettings {
     /// Reference speed (rad/s; the model's when `None`).
     pub speed: Option<f64>,
@@ -495,6 +524,8 @@ pub struct SimulateSettings {
     pub from_rest: bool,
     /// Single-mesh models: time in 1/omega_n, DTE in half backlashes.
     pub dimensionless: bool,
+    /// Probed quantities (`--probe`, `probes`): the command line's replace the block's.
+    pub probes: Vec<ProbeName>,
 }
 
 /// A time response to run: the speed (rad/s, the model's when `None`), what to integrate,
@@ -506,6 +537,7 @@ pub struct SimulateAnalysis {
     /// `--discard auto`: the discarded cycles follow the slowest mode (the kept stay).
     pub auto_discard: bool,
     pub dimensionless: bool,
+    pub probes: Vec<ProbeName>,
 }
 
 impl SimulateSettings {
@@ -529,6 +561,7 @@ impl SimulateSettings {
             tolerance: block.number("tolerance"),
             from_rest: false,
             dimensionless: false,
+            probes: block.probes(),
         }
     }
     /// `self` (the command line) over `below` (the block).
@@ -543,6 +576,11 @@ impl SimulateSettings {
             tolerance: self.tolerance.or(below.tolerance),
             from_rest: self.from_rest || below.from_rest,
             dimensionless: self.dimensionless || below.dimensionless,
+            probes: if self.probes.is_empty() {
+                below.probes.clone()
+            } else {
+                self.probes
+            },
         }
     }
     /// The run, defaults applied, or the setting out of its range in words.
@@ -580,7 +618,97 @@ impl SimulateSettings {
             options,
             auto_discard: self.discard == Some(Discard::Auto),
             dimensionless: self.dimensionless,
+            probes: self.probes.clone(),
         })
+    }
+}
+
+/// The steady-state frequency response: one speed, or a range of speeds.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ResponseSettings {
+    /// One reference speed (rad/s).
+    pub speed: Option<f64>,
+    /// A range of reference speeds (rad/s), both ends included.
+    pub from: Option<f64>,
+    pub to: Option<f64>,
+    pub steps: Option<usize>,
+    /// Transmission-error harmonics per mesh.
+    pub harmonics: Option<usize>,
+    pub probes: Vec<ProbeName>,
+}
+
+/// The most speeds one `response` solves (each a handful of sparse factorisations).
+pub const RESPONSE_MAX_SPEEDS: usize = 100_000;
+
+/// The default number of transmission-error harmonics of `response`.
+pub const RESPONSE_HARMONICS: usize = 3;
+
+impl ResponseSettings {
+    /// The settings a `response` block writes.
+    pub fn from_block(block: &dyn AnalysisBlock) -> ResponseSettings {
+        ResponseSettings {
+            speed: block.number("speed"),
+            from: block.number("from"),
+            to: block.number("to"),
+            steps: block.count("steps"),
+            harmonics: block.count("harmonics"),
+            probes: block.probes(),
+        }
+    }
+    /// `self` (the command line) over `below` (the block): a speed or a range on the
+    /// command line replaces the block's speeds.
+    pub fn over(self, below: &ResponseSettings) -> ResponseSettings {
+        let own_speeds = self.speed.is_some() || self.from.is_some() || self.to.is_some();
+        let speeds = if own_speeds { &self } else { below };
+        ResponseSettings {
+            speed: speeds.speed,
+            from: speeds.from,
+            to: speeds.to,
+            steps: self.steps.or(below.steps),
+            harmonics: self.harmonics.or(below.harmonics),
+            probes: if self.probes.is_empty() {
+                below.probes.clone()
+            } else {
+                self.probes.clone()
+            },
+        }
+    }
+    /// The reference speeds (rad/s): the one speed, the range, or `model_speed`; the
+    /// setting out of its range in words.
+    pub fn speeds(&self, model_speed: f64) -> Result<Vec<f64>, String> {
+        match (self.speed, self.from, self.to) {
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+                Err("give either --speed or --from/--to, not both".into())
+            }
+            (Some(s), None, None) => Ok(vec![s]),
+            (None, Some(a), Some(b)) => {
+                let n = self.steps.unwrap_or(51);
+                if !(2..=RESPONSE_MAX_SPEEDS).contains(&n) {
+                    return Err(format!(
+                        "--steps {n}: give 2 to {} speeds",
+                        RESPONSE_MAX_SPEEDS
+                    ));
+                }
+                Ok((0..n)
+                    .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                    .collect())
+            }
+            (None, Some(_), None) | (None, None, Some(_)) => {
+                Err("a speed range needs both --from and --to".into())
+            }
+            (None, None, None) => Ok(vec![model_speed]),
+        }
+    }
+    /// The transmission-error harmonics, in range.
+    pub fn harmonics(&self) -> Result<usize, String> {
+        let h = self.harmonics.unwrap_or(RESPONSE_HARMONICS);
+        if !(1..=crate::limits::MAX_HARMONICS).contains(&h) {
+            return Err(format!(
+                "--harmonics {h}: give 1 to {} harmonics",
+                crate::limits::MAX_HARMONICS
+            ));
+        }
+        Ok(h)
     }
 }
 

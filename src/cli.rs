@@ -134,6 +134,13 @@ enum Command {
         /// Undamped frequencies from the symmetric problem (no damping, no gyroscopy).
         #[arg(long)]
         undamped: bool,
+        /// Each mode's shape per DOF (node, DOF, real and imaginary part, the largest entry
+        /// 1) in the JSON (`shape`).
+        #[arg(long)]
+        shapes: bool,
+        /// Directory for `mode_shapes.csv` and the mode-shape plots.
+        #[arg(long)]
+        out: Option<String>,
         /// Print one JSON document instead of text.
         #[arg(long)]
         json: bool,
@@ -179,7 +186,9 @@ enum Command {
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
-    /// Time response: DTE and mesh force of every mesh, from the static equilibrium.
+    /// Time response from the static equilibrium: DTE and force of every mesh, and the
+    /// probed quantities. A cycle is a mesh cycle of the first mesh, or a revolution of the
+    /// reference shaft in a model without meshes.
     #[command(after_help = examples::SIMULATE)]
     Simulate {
         /// The model file.
@@ -192,10 +201,11 @@ enum Command {
         /// the model's simulate block's settings, else the defaults.
         #[arg(long, value_parser = integrator_arg)]
         integrator: Option<crate::analysis::Integrator>,
-        /// Mesh cycles integrated (at least 1; default 200).
+        /// Cycles integrated (at least 1; default 200): mesh cycles of the first mesh, or
+        /// revolutions of the reference shaft in a model without meshes.
         #[arg(long)]
         cycles: Option<usize>,
-        /// Time steps per mesh cycle (at least 4; default 100).
+        /// Time steps per cycle (at least 4; default 100).
         #[arg(long = "points-per-cycle")]
         points_per_cycle: Option<usize>,
         /// Last mesh cycles the statistics are taken over (1 to --cycles; default 50).
@@ -217,6 +227,11 @@ enum Command {
         /// in units of the half backlash in the summary, CSV and plots (papers 001, 004).
         #[arg(long)]
         dimensionless: bool,
+        /// A quantity to report (repeatable): a node (all its DOFs), `NODE.x|y|z|rx|ry|rz`,
+        /// a bearing (its reaction force and moment) or a mesh (DTE and force); replaces the
+        /// simulate block's `probes`.
+        #[arg(long = "probe", value_name = "NAME")]
+        probe: Vec<String>,
         /// Directory for the CSV time history, summary.json and the SVG figures (DTE in um,
         /// time in ms).
         #[arg(long)]
@@ -301,6 +316,43 @@ enum Command {
         /// Continue an interrupted sweep from the files in --out.
         #[arg(long)]
         resume: bool,
+        /// Print one JSON document instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Override a parameter: `--set backlash=0.08mm` (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+    },
+    /// Steady-state frequency response at one speed or over a range: unbalances (order 1
+    /// of their shaft), harmonic torques and mesh transmission-error harmonics, by complex
+    /// solves of (K - w^2 M + i w (C + Omega G)) X = F.
+    #[command(after_help = examples::RESPONSE)]
+    Response {
+        /// The model file.
+        file: String,
+        /// One reference speed, e.g. `3000rpm` (the response block's, else the model's, when
+        /// no speed or range is given).
+        #[arg(long, allow_hyphen_values = true)]
+        speed: Option<String>,
+        /// Start of the speed range.
+        #[arg(long, allow_hyphen_values = true)]
+        from: Option<String>,
+        /// End of the speed range.
+        #[arg(long, allow_hyphen_values = true)]
+        to: Option<String>,
+        /// Number of speeds, both ends included (default 51).
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Transmission-error harmonics per mesh (default 3).
+        #[arg(long)]
+        harmonics: Option<usize>,
+        /// A quantity to report (repeatable): a node, `NODE.x|y|z|rx|ry|rz`, a bearing or a
+        /// mesh; the nodes carrying unbalances when none is given.
+        #[arg(long = "probe", value_name = "NAME")]
+        probe: Vec<String>,
+        /// Directory for the CSV, JSON and Bode plots.
+        #[arg(long)]
+        out: Option<String>,
         /// Print one JSON document instead of text.
         #[arg(long)]
         json: bool,
@@ -689,6 +741,7 @@ pub fn main() -> ExitCode {
             from_rest,
             tolerance,
             dimensionless,
+            probe,
             out,
             format,
             json,
@@ -708,15 +761,55 @@ pub fn main() -> ExitCode {
                 tolerance,
                 from_rest,
                 dimensionless,
+                probes: probe
+                    .iter()
+                    .map(|p| crate::analysis::ProbeName::flag(p))
+                    .collect(),
             };
             let code = simulate(&file, &flags, out.as_deref(), json, &set);
             png_figures(code, out.as_deref(), format)
+        }
+        Command::Response {
+            file,
+            speed,
+            from,
+            to,
+            steps,
+            harmonics,
+            probe,
+            out,
+            json,
+            set,
+        } => {
+            let speeds = (
+                speed_arg(speed.as_deref(), "speed"),
+                speed_arg(from.as_deref(), "from"),
+                speed_arg(to.as_deref(), "to"),
+            );
+            let (speed, from, to) = match speeds {
+                (Ok(a), Ok(b), Ok(c)) => (a, b, c),
+                (Err(c), _, _) | (_, Err(c), _) | (_, _, Err(c)) => return c,
+            };
+            let flags = crate::analysis::ResponseSettings {
+                speed,
+                from,
+                to,
+                steps,
+                harmonics,
+                probes: probe
+                    .iter()
+                    .map(|p| crate::analysis::ProbeName::flag(p))
+                    .collect(),
+            };
+            response(&file, flags, out.as_deref(), json, &set)
         }
         Command::Modes {
             file,
             speed,
             count,
             undamped,
+            shapes,
+            out,
             json,
             set,
         } => {
@@ -731,8 +824,9 @@ pub fn main() -> ExitCode {
                 speed,
                 count,
                 undamped,
+                shapes,
             };
-            modes(&file, &flags, json, &set)
+            modes(&file, &flags, out.as_deref(), json, &set)
         }
         Command::Campbell {
             file,
@@ -1141,6 +1235,7 @@ fn run_static(path: &str, json: bool, set: &[String]) -> ExitCode {
 fn modes(
     path: &str,
     flags: &crate::analysis::ModesSettings,
+    out: Option<&str>,
     json: bool,
     set: &[String],
 ) -> ExitCode {
@@ -1153,7 +1248,14 @@ fn modes(
         Some(crate::analysis::Analysis::Modes(s)) => s,
         _ => Default::default(),
     };
-    match crate::run::modes_analysis(&sys, &flags.over(&block)) {
+    let r = crate::run::modes_analysis(&sys, &flags.over(&block));
+    if let (Some(dir), Ok(r)) = (out, &r) {
+        if let Err(e) = crate::run::write_modes(std::path::Path::new(dir), &sys, r) {
+            eprintln!("error: cannot write results to `{dir}`: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    match r {
         Ok(r) if json => print_json(&r.to_json()),
         Ok(r) => print_out(&r.render()),
         Err(e) => analysis_error(path, e),
@@ -1242,7 +1344,7 @@ fn simulate(
         Some(crate::analysis::Analysis::Simulate(s)) => s,
         _ => Default::default(),
     };
-    let settings = flags.over(&block);
+    let settings = flags.clone().over(&block);
     let (r, warnings) = match crate::run::simulate_analysis(&sys, &settings) {
         Ok(x) => x,
         Err(e) => return analysis_error(path, e),
@@ -1258,6 +1360,30 @@ fn simulate(
         return print_json(&serde_json::to_string_pretty(&r).unwrap_or_default());
     }
     print_out(&r.render())
+}
+
+fn response(
+    path: &str,
+    flags: crate::analysis::ResponseSettings,
+    out: Option<&str>,
+    json: bool,
+    set: &[String],
+) -> ExitCode {
+    let (model, sys) = match compiled_model(path, set, None) {
+        Ok(x) => x,
+        Err(c) => return c,
+    };
+    let block = match crate::lower::analysis::first_of(&model, "response") {
+        Some(crate::analysis::Analysis::Response(s)) => s,
+        _ => Default::default(),
+    };
+    let bar = Bar::new();
+    let dir = out.map(std::path::Path::new);
+    match crate::run::response_analysis(&sys, &flags.over(&block), dir, &bar) {
+        Ok(o) if json => print_json(&o.json),
+        Ok(o) => print_out(&o.text),
+        Err(e) => analysis_error(path, e),
+    }
 }
 
 /// Prints the diagnostics of an analysis that failed; its exit code.

@@ -117,3 +117,9 @@ Examples:
   gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark
   gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --json
   gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --out branch";
+
+pub(crate) const RESPONSE: &str = "\
+Examples:
+  gear response models/helical_pair.gear --from 1000rpm --to 5000rpm --steps 20 --probe n1
+  gear response models/helical_pair.gear --speed 3000rpm --probe n1.x --json
+  gear response models/helical_pair.gear --from 1000rpm --to 5000rpm --steps 20 --out response";

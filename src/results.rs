@@ -43,7 +43,75 @@ pub fn write_simulation(dir: &Path, r: &crate::simulate::SimulateResult) -> std:
         dte_rate: &r.dte_rate,
         units,
     };
-    write_window_figures(dir, &w)
+    if !r.meshes.is_empty() {
+        write_window_figures(dir, &w)?;
+    }
+    write_probe_figures(dir, r, &at)
+}
+
+/// The probes' figures of `simulate --out`: the orbit (`y` against `x`) of every node
+/// whose `x` and `y` are probed, and the reaction of every probed bearing against time.
+fn write_probe_figures(
+    dir: &Path,
+    r: &crate::simulate::SimulateResult,
+    at: &str,
+) -> std::io::Result<()> {
+    use crate::plot::{Figure, Trace};
+    let io = |e: crate::post::PostError| std::io::Error::other(e.to_string());
+    let find = |node: &str, dof: &str| {
+        r.probes
+            .iter()
+            .position(|p| p.node.as_deref() == Some(node) && p.dof == dof)
+    };
+    let mut nodes: Vec<&str> = r.probes.iter().filter_map(|p| p.node.as_deref()).collect();
+    nodes.dedup();
+    for node in nodes {
+        let (Some(ix), Some(iy)) = (find(node, "x"), find(node, "y")) else {
+            continue;
+        };
+        let um = |i: usize| -> Vec<f64> { r.probe_records[i].iter().map(|v| v * 1e6).collect() };
+        let fig = Figure::new(&format!("Orbit of {node}, {at}"), "x (um)", "y (um)");
+        let svg = crate::plot::phase_portrait(&fig, &um(ix), &um(iy), None).map_err(io)?;
+        crate::post::write_atomic(
+            &dir.join(format!("{}_orbit.svg", sanitize(node))),
+            svg.as_bytes(),
+        )?;
+    }
+    let t_ms: Vec<f64> = r.time.iter().map(|t| t * 1e3).collect();
+    let mut bearings: Vec<&str> = r
+        .probes
+        .iter()
+        .filter(|p| p.bearing)
+        .map(|p| p.name.as_str())
+        .collect();
+    bearings.dedup();
+    for b in bearings {
+        let traces: Vec<Trace> = r
+            .probes
+            .iter()
+            .zip(&r.probe_records)
+            .filter(|(p, _)| p.bearing && p.name == b && p.unit == "N")
+            .map(|(p, rec)| Trace {
+                name: p.dof.clone(),
+                t: t_ms.clone(),
+                y: rec.clone(),
+            })
+            .collect();
+        if traces.is_empty() {
+            continue;
+        }
+        let fig = Figure::new(
+            &format!("Reaction of bearing {b}, {at}"),
+            "time (ms)",
+            "force (N)",
+        );
+        let svg = crate::plot::time_history(&fig, &traces).map_err(io)?;
+        crate::post::write_atomic(
+            &dir.join(format!("{}_force.svg", sanitize(b))),
+            svg.as_bytes(),
+        )?;
+    }
+    Ok(())
 }
 
 /// Output files of a sweep in `dir`.
@@ -758,4 +826,178 @@ pub fn write_detail(
         units,
     };
     write_window_figures(&dir.join(format!("detail_{}_{:04}", d.name(), s.index)), &w)
+}
+
+/// The files of `gear response --out`: `response.csv`, `response.json` and per probed
+/// quantity and mesh a Bode plot (`NAME_amplitude.svg` on a logarithmic axis and
+/// `NAME_phase.svg`, one curve per excitation order, against the reference speed).
+pub(crate) fn write_response(
+    dir: &Path,
+    r: &crate::response::ResponseResult,
+) -> std::io::Result<()> {
+    use crate::plot::{BodeCurve, Figure};
+    let io = |e: crate::post::PostError| std::io::Error::other(e.to_string());
+    std::fs::create_dir_all(dir)?;
+    crate::post::write_atomic(&dir.join("response.csv"), r.to_csv().as_bytes())?;
+    crate::post::write_atomic(&dir.join("response.json"), r.to_json().as_bytes())?;
+    let Some(first) = r.speeds.first() else {
+        return Ok(());
+    };
+    // (label, unit, harmonics per speed) of every quantity.
+    let mut series: Vec<(String, &str, Vec<&[crate::response::Harmonic]>)> = Vec::new();
+    for (k, p) in first.probes.iter().enumerate() {
+        let unit = r.units.get(k).copied().unwrap_or("");
+        let per: Vec<&[crate::response::Harmonic]> = r
+            .speeds
+            .iter()
+            .map(|s| s.probes[k].harmonics.as_slice())
+            .collect();
+        series.push((crate::response::probe_label(&p.name, &p.dof), unit, per));
+    }
+    for (k, m) in first.meshes.iter().enumerate() {
+        let per: Vec<&[crate::response::Harmonic]> = r
+            .speeds
+            .iter()
+            .map(|s| s.meshes[k].harmonics.as_slice())
+            .collect();
+        series.push((format!("{}.dte", m.name), "m", per));
+    }
+    for (label, unit, per) in &series {
+        // One curve per order (or per frequency, for excitations at a fixed frequency).
+        let mut amplitude: Vec<BodeCurve> = Vec::new();
+        let mut phase: Vec<BodeCurve> = Vec::new();
+        for (s, hs) in r.speeds.iter().zip(per) {
+            for h in hs.iter() {
+                let name = match h.order {
+                    Some(o) => format!("order {}", crate::render::number(o)),
+                    None => format!("{} Hz", crate::render::number(h.frequency_hz)),
+                };
+                let i = match amplitude.iter().position(|c| c.label == name) {
+                    Some(i) => i,
+                    None => {
+                        amplitude.push(BodeCurve {
+                            label: name.clone(),
+                            points: Vec::new(),
+                        });
+                        phase.push(BodeCurve {
+                            label: name,
+                            points: Vec::new(),
+                        });
+                        amplitude.len() - 1
+                    }
+                };
+                amplitude[i].points.push((s.speed_rpm, h.amplitude));
+                phase[i].points.push((s.speed_rpm, h.phase_deg));
+            }
+        }
+        if amplitude
+            .iter()
+            .all(|c| c.points.iter().all(|p| p.1 <= 0.0))
+        {
+            continue;
+        }
+        let n = sanitize(label);
+        let fig = Figure::new(
+            &format!("Frequency response, {label}"),
+            "reference speed (rpm)",
+            &format!("amplitude ({unit})"),
+        );
+        let svg = crate::plot::bode_plot(&fig, &amplitude, true).map_err(io)?;
+        crate::post::write_atomic(&dir.join(format!("{n}_amplitude.svg")), svg.as_bytes())?;
+        let fig = Figure::new(
+            &format!("Phase, {label}"),
+            "reference speed (rpm)",
+            "phase (deg)",
+        );
+        let svg = crate::plot::bode_plot(&fig, &phase, false).map_err(io)?;
+        crate::post::write_atomic(&dir.join(format!("{n}_phase.svg")), svg.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// One deflected-shape figure per mode (`mode_N.svg`): the shafts' lines in the plane of
+/// the mode's largest motion (`x` or `y`; the twist `rz` in a model without translations),
+/// the real part of the shape divided by its largest entry.
+pub(crate) fn write_mode_shapes(
+    dir: &Path,
+    sys: &crate::assemble::System,
+    r: &crate::solve::modes::ModesResult,
+) -> std::io::Result<()> {
+    use crate::plot::{Figure, ShapeLine, ShapeSymbol};
+    let io = |e: crate::post::PostError| std::io::Error::other(e.to_string());
+    let g = &sys.graph;
+    let axial = |n: usize| {
+        let (p, a) = (g.nodes[n].position, g.nodes[n].axis);
+        p[0] * a[0] + p[1] * a[1] + p[2] * a[2]
+    };
+    for m in r.modes.iter().filter(|m| !m.rigid_body) {
+        let shape = crate::solve::modes::shape_entries(sys, &m.shape);
+        let energy = |d: &str| -> f64 {
+            shape
+                .iter()
+                .filter(|e| e.dof == d)
+                .map(|e| e.re * e.re + e.im * e.im)
+                .sum()
+        };
+        let plane = ["x", "y", "rz"]
+            .into_iter()
+            .max_by(|a, b| energy(a).total_cmp(&energy(b)))
+            .unwrap_or("x");
+        let value = |n: usize| {
+            shape
+                .iter()
+                .zip(&g.dofs.labels)
+                .find(|(e, (node, _))| *node == n && e.dof == plane)
+                .map_or(0.0, |(e, _)| e.re)
+        };
+        // The plotted plane scaled to its own largest entry (a shape's largest entry may be
+        // a tilt, in other units).
+        let top = (0..g.nodes.len())
+            .map(|n| value(n).abs())
+            .fold(0.0, f64::max);
+        let value = |n: usize| if top > 0.0 { value(n) / top } else { 0.0 };
+        let mut owners: Vec<&str> = g.nodes.iter().map(|n| n.owner.as_str()).collect();
+        owners.dedup();
+        let lines: Vec<ShapeLine> = owners
+            .iter()
+            .map(|o| {
+                let mut points: Vec<(f64, f64)> = (0..g.nodes.len())
+                    .filter(|&n| g.nodes[n].owner == *o)
+                    .map(|n| (axial(n) * 1e3, value(n)))
+                    .collect();
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                ShapeLine {
+                    name: (*o).to_string(),
+                    points,
+                }
+            })
+            .collect();
+        let mut symbols: Vec<ShapeSymbol> = g
+            .bodies
+            .iter()
+            .map(|b| ShapeSymbol::Body(axial(b.node) * 1e3, value(b.node)))
+            .collect();
+        for e in g
+            .elements
+            .iter()
+            .filter(|e| e.kind == crate::lower::ElementKind::Bearing)
+        {
+            if let Some(&n) = e.nodes.first() {
+                symbols.push(ShapeSymbol::Bearing(axial(n) * 1e3, value(n)));
+            }
+        }
+        let fig = Figure::new(
+            &format!(
+                "Mode {}, {} Hz ({})",
+                m.index,
+                crate::render::number(m.frequency_hz),
+                plane
+            ),
+            "axial position (mm)",
+            &format!("{plane} (normalised)"),
+        );
+        let svg = crate::plot::mode_shape_plot(&fig, &lines, &symbols).map_err(io)?;
+        crate::post::write_atomic(&dir.join(format!("mode_{}.svg", m.index)), svg.as_bytes())?;
+    }
+    Ok(())
 }

@@ -148,7 +148,24 @@ pub fn modes_analysis(
     settings: &ModesSettings,
 ) -> Result<crate::solve::modes::ModesResult, RunError> {
     let (speed, opts) = settings.resolve();
-    Ok(crate::solve::modes::modes(&at_speed(sys, speed), &opts)?)
+    let at = at_speed(sys, speed);
+    let mut r = crate::solve::modes::modes(&at, &opts)?;
+    if settings.shapes {
+        r.add_shapes(&at);
+    }
+    Ok(r)
+}
+
+/// The files of `gear modes --out`: `mode_shapes.csv` and a deflected-shape plot per
+/// mode (`mode_N.svg`).
+pub fn write_modes(
+    dir: &Path,
+    sys: &System,
+    r: &crate::solve::modes::ModesResult,
+) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    crate::post::write_atomic(&dir.join("mode_shapes.csv"), r.shapes_csv(sys).as_bytes())?;
+    crate::results::write_mode_shapes(dir, sys, r)
 }
 
 /// The Campbell diagram of `sys` with `settings` (the range ends at the model's speed
@@ -171,7 +188,9 @@ pub fn simulate_analysis(
     let run = settings.resolve().map_err(RunError::Usage)?;
     let at_run_speed = at_speed(sys, run.speed);
     let dm = crate::simulate::dynamic_model(sys, at_run_speed.speed)?;
-    let mesh_frequency = dm.meshes.first().map_or(0.0, |m| m.mesh_frequency);
+    let probes = crate::probe::resolve(&sys.graph, &run.probes)?;
+    let probes = crate::probe::quantities(sys, &probes);
+    let mesh_frequency = crate::simulate::cycle_frequency(&dm).unwrap_or(0.0);
     // The slowest mode of the linearised system sets the discard of `--discard auto`
     // and the warning W1015 (one eigenproblem, only where a mesh cycle counts the time).
     let slowest = (mesh_frequency > 0.0)
@@ -208,7 +227,7 @@ pub fn simulate_analysis(
     } else {
         None
     };
-    let mut r = crate::simulate::simulate(&dm, None, &opts)?;
+    let mut r = crate::simulate::simulate_probed(&dm, None, &opts, &probes)?;
     r.title = sys.graph.title.clone();
     if let Some(s) = &scales {
         r.make_dimensionless(s);
@@ -219,6 +238,54 @@ pub fn simulate_analysis(
         .flatten()
         .map(|w| Diagnostic::warning(codes::UNSETTLED, w));
     Ok((r, warnings.into_iter().collect()))
+}
+
+/// The steady-state frequency response of `settings` (`gear response`, a `response`
+/// block), its CSV and Bode plots written into `dir` when given; `progress` is told
+/// each speed.
+pub fn response_analysis(
+    sys: &System,
+    settings: &crate::analysis::ResponseSettings,
+    dir: Option<&Path>,
+    progress: &dyn Progress,
+) -> Result<Outcome, RunError> {
+    let speeds = settings.speeds(sys.speed).map_err(RunError::Usage)?;
+    let harmonics = settings.harmonics().map_err(RunError::Usage)?;
+    let names = if settings.probes.is_empty() {
+        default_probes(sys)
+    } else {
+        settings.probes.clone()
+    };
+    let targets = crate::probe::resolve(&sys.graph, &names)?;
+    let probes = crate::probe::quantities(sys, &targets);
+    let run = crate::response::ResponseRun {
+        speeds: &speeds,
+        probes: &probes,
+        harmonics,
+    };
+    progress.start(speeds.len() as u64, 0);
+    let r = crate::response::response(sys, &run, &mut || progress.step())?;
+    progress.finish();
+    if let Some(d) = dir {
+        crate::results::write_response(d, &r).map_err(|e| RunError::Write(d.to_path_buf(), e))?;
+    }
+    Ok(Outcome {
+        text: r.render(),
+        json: r.to_json(),
+        warnings: Vec::new(),
+    })
+}
+
+/// The probes of a response that names none: the nodes that carry an unbalance.
+fn default_probes(sys: &System) -> Vec<crate::analysis::ProbeName> {
+    let g = &sys.graph;
+    let mut nodes: Vec<usize> = g.unbalances.iter().map(|u| u.node).collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    nodes
+        .into_iter()
+        .map(|n| crate::analysis::ProbeName::flag(&g.nodes[n].name))
+        .collect()
 }
 
 /// One analysis, its files written into `dir` when given.
@@ -258,6 +325,7 @@ fn run_one(
                 warnings,
             })
         }
+        Analysis::Response(s) => response_analysis(sys, s, dir, progress),
         Analysis::Sweep(s) => {
             let spec = sweep_spec(&SweepSettings::default(), Some(s)).map_err(RunError::Sweep)?;
             let r = sweep_to(compiled, &spec, dir, false, progress).map_err(RunError::Sweep)?;

@@ -924,7 +924,9 @@ const OVER_VALUE: &[Ty] = &[
     Ty::Qty(Dim::MASS),
 ];
 
-pub const ANALYSIS_TYPES: &[&str] = &["static", "modes", "campbell", "simulate", "sweep", "map"];
+pub const ANALYSIS_TYPES: &[&str] = &[
+    "static", "modes", "campbell", "simulate", "sweep", "map", "response",
+];
 
 const ANALYSIS: &[Prop] = &[
     req(
@@ -1053,6 +1055,24 @@ const ANALYSIS: &[Prop] = &[
         Range::Any,
         "DTE divided by the half backlash of the only mesh, keys without unit (sweep; `--dimensionless`).",
     ),
+    opt(
+        "shapes",
+        Ty::Word(&["on", "off"]),
+        Range::Any,
+        "Each mode's shape per DOF, normalised to its largest entry, in the JSON and `mode_shapes.csv` (modes; `--shapes`).",
+    ),
+    opt(
+        "probes",
+        Ty::List(&Ty::Str),
+        Range::Any,
+        "Quantities reported by name (simulate, response; `--probe`): a node (`\"n2\"`, all its DOFs), one DOF (`\"n2.x\"`, `\"n2.rz\"`), a bearing (its reaction force and moment) or a mesh (its DTE and force).",
+    ),
+    opt(
+        "harmonics",
+        Ty::Int,
+        Range::AtLeast(1.0),
+        "Transmission-error harmonics per mesh (response; `--harmonics`; default 3): orders z, 2z, ... of the pinion.",
+    ),
 ];
 
 /// A property's old name, still read with a warning (W0770): `(kind, old, new)`. One name
@@ -1078,7 +1098,7 @@ pub const SWEEP_VARIABLES: &[&str] = &["speed", "frequency_ratio"];
 pub fn analysis_accepts(ty: &str, prop: &str) -> bool {
     let allowed: &[&str] = match ty {
         "static" => &["type", "speed"],
-        "modes" => &["type", "speed", "count", "undamped"],
+        "modes" => &["type", "speed", "count", "undamped", "shapes"],
         "campbell" => &["type", "from", "to", "steps", "count"],
         "simulate" => &[
             "type",
@@ -1089,6 +1109,16 @@ pub fn analysis_accepts(ty: &str, prop: &str) -> bool {
             "discard",
             "keep",
             "tolerance",
+            "probes",
+        ],
+        "response" => &[
+            "type",
+            "speed",
+            "from",
+            "to",
+            "steps",
+            "probes",
+            "harmonics",
         ],
         "sweep" => &[
             "type",

@@ -11,11 +11,15 @@
 pub(crate) mod continuation;
 mod map;
 mod png;
+mod response;
+mod shape;
 mod signal;
 mod sweep;
 
 pub use map::{class_map, heat_map, ClassMap, HeatMap};
 pub use png::{png_beside_svgs, svg_to_png, PNG_SCALE};
+pub use response::{bode_plot, BodeCurve};
+pub use shape::{mode_shape_plot, ShapeLine, ShapeSymbol};
 pub use signal::{phase_portrait, poincare_map, spectrum_plot, time_history, OrderMarker, Trace};
 pub use sweep::{bifurcation_diagram, rms_curves, BifurcationSet, Direction, SweepCurve};
 
