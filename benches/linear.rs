@@ -90,7 +90,14 @@ fn dense_assembly(graph: &gear::lower::ElementGraph) -> [faer::Mat<f64>; 4] {
         .nodes
         .iter()
         .map(|node| {
-            let t = gear::elements::lift6(&node.frame);
+            // diag(R, R): the node's frame on its translations and on its rotations.
+            let t = nalgebra::DMatrix::<f64>::from_fn(6, 6, |r, c| {
+                if r / 3 == c / 3 {
+                    node.frame[(r % 3, c % 3)]
+                } else {
+                    0.0
+                }
+            });
             nalgebra::DMatrix::from_fn(6, nk, |r, j| t[(r, kept[j])])
         })
         .collect();

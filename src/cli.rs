@@ -1063,8 +1063,8 @@ fn sweep_error(path: &str, e: crate::sweep::SweepError, files: bool) -> ExitCode
             eprintln!("error: cannot read `{path}`: {e}");
             ExitCode::from(2)
         }
-        SweepError::Step(m) => {
-            eprintln!("error: {m}");
+        SweepError::Step(e) => {
+            eprintln!("error: {e}");
             if files {
                 eprintln!("the steps computed so far are kept; `--resume` continues");
             }

@@ -22,14 +22,24 @@
 //!   ([`sweep`]), every `analysis` block of a model ([`run`], written out by
 //!   [`results`]).
 //! - **Tools on model text**: the formatter ([`fmt`]) and the semantic diff ([`diff`]).
+//! - **Integrating a system of one's own**: [`dynamics`], the second-order system
+//!   `M q'' + C q' + K q + f_nl(q, q', t) = F(t)` ([`dynamics::SecondOrderSystem`]) with
+//!   its integrators ([`dynamics::Newmark`], [`dynamics::Rk4`], the RK45
+//!   [`dynamics::DormandPrince`]) and the dimensionless backlash oscillator
+//!   ([`dynamics::SdofBacklash`]); and [`post`],
+//!   the statistics, spectra, Poincare sections, Lyapunov estimates and motion
+//!   classification of any sampled response (the types of a sweep's results, such as
+//!   [`post::Motion`], come from it).
 //! - **The command line** itself: [`cli::main`].
 //!
-//! The checker, templates, units, gear kinds, limits, the renderer of diagnostics and
-//! the text reports are `pub(crate)`. Still `pub` today only because tests, benches and
-//! examples under `tests/`, `benches/` and `examples/` reach into them, and not part of
-//! the surface: [`dynamics`] (integrators), [`elements`], [`plot`], [`post`],
-//! [`schema`] and [`syntax`]; they become `pub(crate)` once those tests live inside the
-//! crate.
+//! The checker, templates, units, gear kinds, limits, the element matrices, the
+//! renderer of diagnostics and the text reports are `pub(crate)`. Still `pub` today only
+//! because tests and examples under `tests/` and `examples/` reach into them, and not
+//! part of the surface: [`plot`] (the figures; `tests/post.rs` and `tests/simulate.rs`
+//! draw with it), [`schema`] (`tests/docs.rs` generates `docs/language.md`'s tables from
+//! it) and [`syntax`] (the parser and text decoding that `tests/fmt.rs`,
+//! `tests/diagnostics.rs` and `tests/input_limits.rs` use); they become `pub(crate)`
+//! once those tests live inside the crate.
 //!
 //! A model compiled from a string, its modes and a short time response. The pair is
 //! torsional with pinion and gear free to turn, so its one vibration mode is the mesh
@@ -84,7 +94,7 @@ pub mod cli;
 pub mod diagnostics;
 pub mod diff;
 pub mod dynamics;
-pub mod elements;
+pub(crate) mod elements;
 pub(crate) mod expand;
 pub mod fmt;
 pub(crate) mod gear_kind;

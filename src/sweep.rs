@@ -181,8 +181,9 @@ pub enum SweepError {
     /// The model has errors (the diagnostics, with the source text).
     Model(String, Vec<crate::Diagnostic>),
     Usage(String),
-    /// A step failed to integrate.
-    Step(String),
+    /// A step failed (not a divergence, which is an `unbounded` step), or a direction's
+    /// thread did not finish.
+    Step(StepError),
     /// A result file or directory could not be written.
     Write(std::path::PathBuf, std::io::Error),
     /// The step-by-step files could not be written.
@@ -216,10 +217,80 @@ impl std::fmt::Display for SweepError {
         match self {
             SweepError::Io(e) => write!(f, "{e}"),
             SweepError::Model(_, d) => write!(f, "the model has {} error(s)", d.len()),
-            SweepError::Usage(m) | SweepError::Step(m) => f.write_str(m),
+            SweepError::Usage(m) => f.write_str(m),
+            SweepError::Step(e) => write!(f, "{e}"),
             SweepError::Write(p, e) => write!(f, "cannot write `{}`: {e}", p.display()),
             SweepError::StepFiles(e) => write!(f, "cannot write the sweep files: {e}"),
             SweepError::Resume(e) => write!(f, "--resume: {e}"),
+        }
+    }
+}
+
+/// Why a sweep stopped at a step.
+#[derive(Debug)]
+pub enum StepError {
+    /// Step `step` (1-based, in the order of `direction`) at the value `value` of the
+    /// parameter `param` (in its output unit) failed for `cause`.
+    At {
+        direction: RunDirection,
+        step: usize,
+        param: String,
+        value: f64,
+        cause: StepCause,
+    },
+    /// The cycles to discard (`discard = auto`) cannot be worked out at a step.
+    Discard(crate::solve::SolverError),
+    /// The thread running one direction panicked.
+    DirectionPanicked(RunDirection),
+    /// The thread running one step of a parallel chunk panicked.
+    StepPanicked,
+}
+
+/// What failed at a step.
+#[derive(Debug)]
+pub enum StepCause {
+    /// The nonlinear system cannot be built at the step's value (the diagnostics).
+    Build(Vec<crate::Diagnostic>),
+    /// The time integration failed for a reason other than divergence.
+    Simulate(simulate::SimulateError),
+    /// The statistics of mesh `mesh`'s kept window cannot be taken.
+    Statistics {
+        mesh: String,
+        error: post::PostError,
+    },
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StepError::At {
+                direction,
+                step,
+                param,
+                value,
+                cause,
+            } => write!(
+                f,
+                "{} sweep, step {step} ({param} = {}): {cause}",
+                direction.name(),
+                crate::render::number(*value)
+            ),
+            StepError::Discard(e) => write!(f, "{e}"),
+            StepError::DirectionPanicked(d) => write!(f, "the {} sweep panicked", d.name()),
+            StepError::StepPanicked => f.write_str("a sweep step panicked"),
+        }
+    }
+}
+
+impl std::fmt::Display for StepCause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StepCause::Build(d) => match d.first() {
+                Some(d) => f.write_str(&d.message),
+                None => f.write_str("the dynamic system cannot be built"),
+            },
+            StepCause::Simulate(e) => write!(f, "{e}"),
+            StepCause::Statistics { mesh, error } => write!(f, "mesh `{mesh}`: {error}"),
         }
     }
 }
@@ -346,7 +417,7 @@ fn auto_discard_over(
             vals.len() * runs,
             &at,
         )
-        .map_err(|e| SweepError::Step(e.to_string()))?;
+        .map_err(|e| SweepError::Step(StepError::Discard(e)))?;
         most = most.max(n);
     }
     Ok(most)
@@ -582,7 +653,9 @@ pub fn run_sweep(
             let up = job(RunDirection::Up);
             let down = h
                 .join()
-                .unwrap_or_else(|_| Err(SweepError::Step("the down sweep panicked".into())));
+                .unwrap_or(Err(SweepError::Step(StepError::DirectionPanicked(
+                    RunDirection::Down,
+                ))));
             vec![up, down]
         })
     } else {
@@ -767,9 +840,8 @@ impl Sweeper<'_> {
                     let first = compute(chunk[0].0, chunk[0].1, None);
                     std::iter::once(first)
                         .chain(handles.into_iter().map(|h| {
-                            h.join().unwrap_or_else(|_| {
-                                Err(SweepError::Step("a sweep step panicked".into()))
-                            })
+                            h.join()
+                                .unwrap_or(Err(SweepError::Step(StepError::StepPanicked)))
                         }))
                         .collect()
                 })
@@ -807,22 +879,16 @@ impl Sweeper<'_> {
         let out_value = |v: f64| spec.output_value(v);
         let mut owned = None;
         let (sys, speed) = self.source.at(v, self.to_speed, &mut owned)?;
-        let fail = |m: String| {
-            SweepError::Step(format!(
-                "{} sweep, step {} ({} = {}): {m}",
-                d.name(),
-                i + 1,
-                spec.param.name(),
-                crate::render::number(out_value(v))
-            ))
+        let fail = |cause: StepCause| {
+            SweepError::Step(StepError::At {
+                direction: d,
+                step: i + 1,
+                param: spec.param.name().to_string(),
+                value: out_value(v),
+                cause,
+            })
         };
-        let dm = simulate::dynamic_model(sys, speed).map_err(|e| {
-            fail(
-                e.first()
-                    .map(|d| d.message.clone())
-                    .unwrap_or_else(|| "the dynamic system cannot be built".into()),
-            )
-        })?;
+        let dm = simulate::dynamic_model(sys, speed).map_err(|e| fail(StepCause::Build(e)))?;
         let start = start
             .as_ref()
             .filter(|(q, _)| q.len() == dm.system.ndof())
@@ -851,7 +917,7 @@ impl Sweeper<'_> {
             Err(simulate::SimulateError::Diverged(e)) => {
                 return Ok((unbounded_step(i, out_value(v), &dm, e.message), None))
             }
-            Err(e) => return Err(fail(e.to_string())),
+            Err(e) => return Err(fail(StepCause::Simulate(e))),
         };
         let lyap = if spec.lyapunov {
             // The rigid-body modes come from K and M alone, which a speed or
@@ -871,16 +937,16 @@ impl Sweeper<'_> {
         } else {
             None
         };
-        let step = summarise(
-            i,
-            out_value(v),
-            &dm,
-            &r,
+        let step = summarise(StepRun {
+            index: i,
+            value: out_value(v),
+            dm: &dm,
+            result: &r,
             spec,
-            shared.detail.contains(&i),
+            keep_record: shared.detail.contains(&i),
             lyap,
             scales,
-        )
+        })
         .map_err(fail)?;
         let step = mark_unsettled(
             step,
@@ -1038,17 +1104,33 @@ impl Step {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn summarise(
+/// One computed step, as [`summarise`] reads it.
+struct StepRun<'a> {
+    /// The step's index in the sweep's values.
     index: usize,
+    /// The parameter's value in its output unit.
     value: f64,
-    dm: &simulate::DynamicModel,
-    r: &simulate::SimulateResult,
-    spec: &SweepSpec,
+    dm: &'a simulate::DynamicModel,
+    result: &'a simulate::SimulateResult,
+    spec: &'a SweepSpec,
+    /// Keep the step's full record (`--detail`).
     keep_record: bool,
     lyap: Option<StepLyapunov>,
+    /// The dimensionless scales (`--dimensionless`).
     scales: Option<crate::dynamics::MeshScales>,
-) -> Result<Step, String> {
+}
+
+fn summarise(run: StepRun<'_>) -> Result<Step, StepCause> {
+    let StepRun {
+        index,
+        value,
+        dm,
+        result: r,
+        spec,
+        keep_record,
+        lyap,
+        scales,
+    } = run;
     // Dimensionless: lambda = delta / b, lambda' = delta' / (b omega_n).
     let (fx, fv) = scales.map_or((1.0, 1.0), |s| {
         (1.0 / s.half_backlash, 1.0 / (s.half_backlash * s.omega_n))
@@ -1074,7 +1156,10 @@ fn summarise(
     let mut meshes = Vec::new();
     for (i, m) in r.meshes.iter().enumerate() {
         let x = &dte[i];
-        let st = post::window_stats(x).map_err(|e| format!("mesh `{}`: {e}", m.name))?;
+        let st = post::window_stats(x).map_err(|error| StepCause::Statistics {
+            mesh: m.name.clone(),
+            error,
+        })?;
         let pc = post::poincare_samples(x, &popts).unwrap_or_default();
         let pv = post::poincare_samples(&rate[i], &popts).unwrap_or_default();
         let motion = if pc.is_empty() {

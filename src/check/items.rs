@@ -280,38 +280,44 @@ impl Checker {
         );
     }
 
+    /// A gear's pitch diameter (`None` for other items or without teeth and module), and
+    /// its pitch radius derived when not given; used for derived inertias and mesh
+    /// geometry.
+    fn gear_pitch_diameter(&mut self, it: &ModelItem) -> Option<f64> {
+        if it.kind != "gear" {
+            return None;
+        }
+        let z = it.si("teeth").unwrap_or(0.0);
+        let m = it.si("module").unwrap_or(0.0);
+        // A helical gear's (or helical ring's) module is normal: its pitch diameter is
+        // the transverse one, m_n z / cos beta, with the helix angle of its mesh. The
+        // derived mass and inertia use that diameter too.
+        let beta = self.mesh_helix_angle(it);
+        let r = z * m / (2.0 * beta.unwrap_or(0.0).cos());
+        let pitch_od = (r > 0.0).then(|| 2.0 * it.si("pitch_radius").unwrap_or(r));
+        if it.get("pitch_radius").is_none() && r > 0.0 && !self.failed(&it.name, "pitch_radius") {
+            self.set_derived(&it.name, "pitch_radius", r, Dim::LENGTH);
+            let how = match beta {
+                Some(beta) => format!(
+                    "transverse pitch radius m_n z / (2 cos beta) = {} x {} / (2 cos {}), with the helix angle of its mesh",
+                    quantity(m, Dim::LENGTH),
+                    number(z),
+                    quantity(beta, Dim::ANGLE)
+                ),
+                None => format!(
+                    "pitch radius m z / 2 = {} x {} / 2",
+                    quantity(m, Dim::LENGTH),
+                    number(z)
+                ),
+            };
+            self.derived(&it.name, "pitch_radius", quantity(r, Dim::LENGTH), how);
+        }
+        pitch_od
+    }
+
     fn body_rules(&mut self, it: &ModelItem) {
         let torsional = self.model.dofs() == vec![5];
-        // Pitch radius of gears, used for derived inertias and mesh geometry.
-        let mut pitch_od = None;
-        if it.kind == "gear" {
-            let z = it.si("teeth").unwrap_or(0.0);
-            let m = it.si("module").unwrap_or(0.0);
-            // A helical gear's (or helical ring's) module is normal: its pitch diameter is
-            // the transverse one, m_n z / cos beta, with the helix angle of its mesh. The
-            // derived mass and inertia use that diameter too.
-            let beta = self.mesh_helix_angle(it);
-            let r = z * m / (2.0 * beta.unwrap_or(0.0).cos());
-            pitch_od = (r > 0.0).then(|| 2.0 * it.si("pitch_radius").unwrap_or(r));
-            if it.get("pitch_radius").is_none() && r > 0.0 && !self.failed(&it.name, "pitch_radius")
-            {
-                self.set_derived(&it.name, "pitch_radius", r, Dim::LENGTH);
-                let how = match beta {
-                    Some(beta) => format!(
-                        "transverse pitch radius m_n z / (2 cos beta) = {} x {} / (2 cos {}), with the helix angle of its mesh",
-                        quantity(m, Dim::LENGTH),
-                        number(z),
-                        quantity(beta, Dim::ANGLE)
-                    ),
-                    None => format!(
-                        "pitch radius m z / 2 = {} x {} / 2",
-                        quantity(m, Dim::LENGTH),
-                        number(z)
-                    ),
-                };
-                self.derived(&it.name, "pitch_radius", quantity(r, Dim::LENGTH), how);
-            }
-        }
+        let pitch_od = self.gear_pitch_diameter(it);
         let written = |ck: &Checker, p: &str| {
             it.get(p).is_some_and(|c| !c.defaulted) || ck.failed(&it.name, p)
         };

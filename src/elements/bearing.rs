@@ -17,7 +17,9 @@
 //! coefficients are given in; for a bearing whose axes are not the global ones, rotate the
 //! result with [`crate::elements::to_global12`] (the offset vectors are then local too).
 
-use nalgebra::{Matrix2, SMatrix, Vector3};
+#[cfg(test)]
+use nalgebra::Matrix2;
+use nalgebra::{SMatrix, Vector3};
 
 use super::{non_negative, ElementError, Mat12, Mat6, RZ};
 
@@ -74,6 +76,7 @@ impl Bearing {
         between(&self.stiffness())
     }
 
+    #[cfg(test)]
     /// 12x12 `[C -C; -C C]` between two coincident nodes.
     pub fn damping_between(&self) -> Mat12 {
         between(&self.damping())
@@ -116,12 +119,14 @@ impl Bearing {
         b.transpose() * self.damping() * b
     }
 
+    #[cfg(test)]
     /// 6x6 stiffness `T^T K T` of a bearing to ground at `s`, for a node at `p`.
     pub fn stiffness_to_ground_offset(&self, p: &Vector3<f64>, s: &Vector3<f64>) -> Mat6 {
         let t = rigid_offset(&(s - p));
         t.transpose() * self.stiffness() * t
     }
 
+    #[cfg(test)]
     /// 6x6 damping `T^T C T` of a bearing to ground at `s`, for a node at `p`.
     pub fn damping_to_ground_offset(&self, p: &Vector3<f64>, s: &Vector3<f64>) -> Mat6 {
         let t = rigid_offset(&(s - p));
@@ -169,11 +174,13 @@ impl TorsionalCoupling {
         on_rz(self.c)
     }
 
+    #[cfg(test)]
     /// 2x2 stiffness `k [1 -1; -1 1]` for a purely torsional model.
     pub fn torsional_stiffness(&self) -> Matrix2<f64> {
         Matrix2::new(1.0, -1.0, -1.0, 1.0) * self.k
     }
 
+    #[cfg(test)]
     /// 2x2 damping `c [1 -1; -1 1]` for a purely torsional model.
     pub fn torsional_damping(&self) -> Matrix2<f64> {
         Matrix2::new(1.0, -1.0, -1.0, 1.0) * self.c

@@ -29,10 +29,14 @@
 //! rotations: `r_b1 theta_1 + r_b2 theta_2 = 0` is conjugate action); for an internal (ring)
 //! mesh `t_2 = -r_b2`.
 
-use nalgebra::{Matrix2, Vector2, Vector3};
+#[cfg(test)]
+use nalgebra::Matrix2;
+use nalgebra::{Vector2, Vector3};
 
 use super::transform::unit;
-use super::{ElementError, Mat12, Vec12};
+#[cfg(test)]
+use super::Mat12;
+use super::{ElementError, Vec12};
 
 /// Geometry of one gear contact (all vectors in the global frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,6 +70,7 @@ impl GearMesh {
         self.n
     }
 
+    #[cfg(test)]
     /// Contact point.
     pub fn contact(&self) -> Vector3<f64> {
         self.contact
@@ -83,17 +88,20 @@ impl GearMesh {
         h
     }
 
+    #[cfg(test)]
     /// Mesh deflection `delta = H . q` (positive: compression).
     pub fn deflection(&self, q: &Vec12) -> f64 {
         self.coupling_vector().dot(q)
     }
 
+    #[cfg(test)]
     /// Mesh stiffness matrix `k H H^T`.
     pub fn stiffness(&self, k: f64) -> Mat12 {
         let h = self.coupling_vector();
         h * h.transpose() * k
     }
 
+    #[cfg(test)]
     /// Mesh damping matrix `c H H^T`.
     pub fn damping(&self, c: f64) -> Mat12 {
         self.stiffness(c)
@@ -115,6 +123,7 @@ impl GearMesh {
         ))
     }
 
+    #[cfg(test)]
     /// Torsional mesh stiffness `k t t^T` for [`GearMesh::torsional_coupling`]'s `t`.
     pub fn torsional_stiffness(
         &self,

@@ -26,13 +26,13 @@ pub(crate) mod test_support;
 #[cfg(test)]
 mod validation;
 
-pub use bearing::{rigid_offset, Bearing, TorsionalCoupling};
+pub use bearing::{Bearing, TorsionalCoupling};
 pub use mesh::GearMesh;
-pub use rotor::{DiskGeometry, RigidRotor};
-pub use shaft::{Material, ShaftElement, ShaftSection, ShearModel};
-pub use transform::{
-    frame_from_axis, frame_from_axis_and_x, lift12, lift6, to_global12, to_global6,
-};
+pub use rotor::RigidRotor;
+#[cfg(test)]
+pub use shaft::ShearModel;
+pub use shaft::{Material, ShaftElement, ShaftSection};
+pub use transform::{frame_from_axis, lift12, lift6, to_global12, to_global6};
 
 use nalgebra::{SMatrix, SVector};
 
@@ -43,6 +43,7 @@ pub type Mat12 = SMatrix<f64, 12, 12>;
 /// 12-entry vector on a two-node element's DOFs.
 pub type Vec12 = SVector<f64, 12>;
 
+#[cfg(test)]
 /// Number of DOF per node.
 pub const NODE_DOF: usize = 6;
 /// Translation along x.

@@ -9,10 +9,14 @@
 //! tilt whirl of a free spinning disk, `omega = J_p Omega / J_d`, is forward (in the sense of
 //! the spin), which the tests check on the eigenvector.
 
+#[cfg(test)]
 use std::f64::consts::PI;
 
-use super::{non_negative, positive, ElementError, Mat6, RX, RY, RZ, X, Y, Z};
+#[cfg(test)]
+use super::{non_negative, positive, ElementError};
+use super::{Mat6, RX, RY, RZ, X, Y, Z};
 
+#[cfg(test)]
 /// Annular disk (ring) geometry for [`RigidRotor::from_disk`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiskGeometry {
@@ -37,6 +41,7 @@ pub struct RigidRotor {
 }
 
 impl RigidRotor {
+    #[cfg(test)]
     /// Checked constructor (mass > 0; inertias >= 0, so a point mass is allowed).
     pub fn new(mass: f64, jd: f64, jp: f64) -> Result<Self, ElementError> {
         Ok(Self {
@@ -46,6 +51,7 @@ impl RigidRotor {
         })
     }
 
+    #[cfg(test)]
     /// Homogeneous annular disk (a cylinder with a bore) of density `rho`:
     /// * `m = rho pi (od^2 - id^2) w / 4`
     /// * `J_p = m (od^2 + id^2) / 8` (i.e. `m (R^2 + r^2)/2`)

@@ -133,6 +133,7 @@ impl ShaftSection {
 pub enum ShearModel {
     /// No shear deformation (`phi = 0`): Euler-Bernoulli bending (Rayleigh beam if
     /// `rotary_inertia` is on).
+    #[cfg(test)]
     Rigid,
     /// Cowper (1966) for a circular tube, with `m = id/od`:
     /// `kappa = 6 (1+nu) (1+m^2)^2 / ((7+6nu)(1+m^2)^2 + (20+12nu) m^2)`.
@@ -143,9 +144,8 @@ pub enum ShearModel {
     /// Solid: `6(1+nu)^2/(7+12nu+4nu^2)` (0.925 at nu = 0.3, against Cowper's 0.886).
     /// Note: ROSS 3.1's `shear_method_calc="hutchinson"` has `(1+nu)` to the first power in the
     /// numerator (0.71 for a solid steel shaft); this is Hutchinson's published form.
+    #[cfg(test)]
     Hutchinson,
-    /// A given shear coefficient.
-    Kappa(f64),
 }
 
 impl ShearModel {
@@ -154,16 +154,17 @@ impl ShearModel {
         let m2 = section.bore_ratio().powi(2);
         let s = (1.0 + m2).powi(2);
         match *self {
+            #[cfg(test)]
             ShearModel::Rigid => None,
             ShearModel::Cowper => {
                 Some(6.0 * (1.0 + nu) * s / ((7.0 + 6.0 * nu) * s + (20.0 + 12.0 * nu) * m2))
             }
+            #[cfg(test)]
             ShearModel::Hutchinson => Some(
                 6.0 * (1.0 + nu).powi(2) * s
                     / ((7.0 + 12.0 * nu + 4.0 * nu * nu) * s
                         + 4.0 * (5.0 + 6.0 * nu + 2.0 * nu * nu) * m2),
             ),
-            ShearModel::Kappa(k) => Some(k),
         }
     }
 }
@@ -219,6 +220,7 @@ impl ShaftElement {
         Ok(s)
     }
 
+    #[cfg(test)]
     /// Euler-Bernoulli element (no shear, no rotary inertia), for slender-beam checks.
     pub fn euler_bernoulli(
         length: f64,
@@ -256,11 +258,6 @@ impl ShaftElement {
                     / (k * self.material.g * self.section.area() * self.length.powi(2))
             }
         }
-    }
-
-    /// Total mass `rho A L`.
-    pub fn total_mass(&self) -> f64 {
-        self.material.rho * self.section.area() * self.length
     }
 
     /// Consistent mass matrix: translational + (optional) rotary inertia in bending, axial and

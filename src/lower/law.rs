@@ -235,10 +235,8 @@ impl Lowerer<'_> {
         stiffness_law: StiffnessLaw,
     ) -> Result<MeshDynamics, Diagnostic> {
         let model = self.model;
-        let phase = match it.get("phase").map(|c| &c.value) {
-            Some(Value::Num(p)) => p.si,
-            _ => auto_phase(model, it),
-        };
+        // The given phase is read once, into the mesh element; `auto` is resolved here.
+        let phase = me.phase.unwrap_or_else(|| auto_phase(model, it));
         let mut law = MeshLaw::new(0.0, stiffness(stiffness_law, me)?)
             .with_phase(phase)
             .with_error(transmission_error(model, it))
