@@ -103,7 +103,7 @@ impl Scales {
             }
         })
     }
-    fn from_scaled(&self, z: &DVector<f64>) -> (DVector<f64>, f64) {
+    fn unscaled(&self, z: &DVector<f64>) -> (DVector<f64>, f64) {
         let n2 = z.len() - 1;
         (
             DVector::from_fn(n2, |i, _| z[i] * self.x[i]),
@@ -188,7 +188,7 @@ pub(crate) fn correct(
     let mut z = z_pred.clone();
     let n2 = z.len() - 1;
     for it in 0..MAX_ITERATIONS.min(12) {
-        let (x, lambda) = sc.from_scaled(&z);
+        let (x, lambda) = sc.unscaled(&z);
         let ev = evaluate(family, sc, &x, lambda)?;
         let h = tau.dot(&(&z - z_pred));
         let size = ev.residual.amax().max(h.abs());
