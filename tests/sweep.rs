@@ -616,7 +616,7 @@ fn dimensionless_keys_values_and_labels() {
     assert!(!summary.contains("_dte_m\":"));
     let svg = |d: &Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
     assert!(svg(&dl, "rms.svg").contains("RMS DTE / b"));
-    assert!(svg(&dd, "rms.svg").contains("RMS DTE (um)"));
+    assert!(svg(&dd, "rms.svg").contains("RMS DTE (µm)"));
     assert!(svg(&dl, "bifurcation_spur_mesh.svg").contains("Poincare DTE / b"));
     let phase = svg(&dl, "detail_up_0000/spur_mesh_phase.svg");
     assert!(phase.contains("DTE / b") && phase.contains("DTE rate / (b omega_n)"));

@@ -35,7 +35,7 @@ pub struct Figure {
     pub title: String,
     /// Horizontal axis label, with its unit: "Input speed (rpm)".
     pub x_label: String,
-    /// Vertical axis label, with its unit: "RMS DTE (um)".
+    /// Vertical axis label, with its unit: "RMS DTE (µm)".
     pub y_label: String,
     /// Size in SVG pixels.
     pub width: u32,
