@@ -33,6 +33,16 @@ enum DirectionArg {
     Both,
 }
 
+impl From<DirectionArg> for crate::analysis::Direction {
+    fn from(d: DirectionArg) -> Self {
+        match d {
+            DirectionArg::Up => Self::Up,
+            DirectionArg::Down => Self::Down,
+            DirectionArg::Both => Self::Both,
+        }
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum Emit {
     Summary,
@@ -632,11 +642,7 @@ pub fn main() -> ExitCode {
                 from: None,
                 to: None,
                 steps,
-                direction: direction.map(|d| match d {
-                    DirectionArg::Up => crate::analysis::Direction::Up,
-                    DirectionArg::Down => crate::analysis::Direction::Down,
-                    DirectionArg::Both => crate::analysis::Direction::Both,
-                }),
+                direction: direction.map(Into::into),
                 cycles,
                 keep: None,
                 discard,
@@ -1591,11 +1597,7 @@ fn map_cmd(a: MapArgs) -> ExitCode {
         sweep: crate::analysis::SweepSettings {
             param: a.param.as_deref().map(crate::analysis::SweepParam::parse),
             steps: a.steps,
-            direction: a.direction.map(|d| match d {
-                DirectionArg::Up => crate::analysis::Direction::Up,
-                DirectionArg::Down => crate::analysis::Direction::Down,
-                DirectionArg::Both => crate::analysis::Direction::Both,
-            }),
+            direction: a.direction.map(Into::into),
             cycles: a.cycles,
             discard: a.discard,
             points_per_cycle: a.points_per_cycle,

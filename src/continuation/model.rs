@@ -73,18 +73,24 @@ pub(crate) fn common_periods(w: &[f64]) -> Option<usize> {
 const MAX_COMMON: usize = 400;
 
 impl ModelFamily<'_> {
-    fn setting(&self, lambda: f64) -> Result<Setting, String> {
+    /// The dynamic model at parameter value `lambda` (the model compiled again in memory
+    /// for a param axis), its build errors in words.
+    fn dynamic_model_at(&self, lambda: f64) -> Result<crate::simulate::DynamicModel, String> {
         let mut owned = None;
         let (sys, speed) = self
             .axis
             .source
             .at(lambda, &*self.axis.to_speed, &mut owned)
             .map_err(|e| e.to_string())?;
-        let dm = crate::simulate::dynamic_model(sys, speed).map_err(|d| {
+        crate::simulate::dynamic_model(sys, speed).map_err(|d| {
             d.first()
                 .map(|d| d.message.clone())
                 .unwrap_or_else(|| "the dynamic system cannot be built".into())
-        })?;
+        })
+    }
+
+    fn setting(&self, lambda: f64) -> Result<Setting, String> {
+        let dm = self.dynamic_model_at(lambda)?;
         let first = dm.meshes.first().map(|m| m.mesh_frequency).unwrap_or(0.0);
         if !(first > 0.0 && first.is_finite()) {
             return Err("the model has no mesh turning at a nonzero speed: the system is not periodic in time".into());
@@ -112,7 +118,7 @@ impl ModelFamily<'_> {
             scheme: self.scheme,
             step: period / self.points_per_cycle as f64,
             steps: self.points_per_cycle * common * self.period,
-            speed,
+            speed: dm.speed,
         })
     }
 }
@@ -177,17 +183,7 @@ pub fn continue_model(
     let family = family_of(model, spec)?;
     let unit = family.axis.unit.clone();
     let start = spec.start.unwrap_or(spec.from);
-    let mut owned = None;
-    let (sys, speed) = family
-        .axis
-        .source
-        .at(start, &*family.axis.to_speed, &mut owned)
-        .map_err(|e| e.to_string())?;
-    let dm = crate::simulate::dynamic_model(sys, speed).map_err(|d| {
-        d.first()
-            .map(|d| d.message.clone())
-            .unwrap_or_else(|| "the dynamic system cannot be built".into())
-    })?;
+    let dm = family.dynamic_model_at(start)?;
     let n = dm.system.ndof();
     let mut full = DVector::zeros(2 * n);
     if let Some(q) = &dm.static_state {
