@@ -69,6 +69,144 @@ impl Discard {
     }
 }
 
+/// Mesh cycles integrated when no setting gives them (nor a `discard` and `keep` pair).
+pub const DEFAULT_CYCLES: usize = 200;
+
+/// The cycle counts one layer of settings gives (the command line's flags, or an
+/// `analysis` block's properties), each optional: `cycles` integrated, the last `keep`
+/// kept for the statistics, `discard` dropped before them. Two of the three fix the
+/// third (`discard + keep = cycles`; the checker's E0722 refuses a block whose three
+/// contradict). [`CycleCounts::over`] lays the flags over a block and
+/// [`CycleCounts::resolve`] turns the counts into the window a run integrates: the one
+/// place where `gear simulate`, `gear sweep`, `gear map` and `gear run` get their cycle
+/// counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CycleCounts {
+    /// Cycles integrated.
+    pub cycles: Option<usize>,
+    /// Last cycles kept for the statistics.
+    pub keep: Option<usize>,
+    /// Cycles discarded before the kept ones (a count, or `auto`).
+    pub discard: Option<Discard>,
+}
+
+/// The kept window when the settings give neither `keep` nor `discard`. The two
+/// defaults are both contract (the flags' documentation and the golden outputs) and
+/// agree at the default 200 cycles (50 kept); they part when `--cycles` is given. A
+/// single time response keeps a fixed 50 cycles, so that its statistics and spectrum
+/// cover the same window whatever it integrates (`--discard N` alone then runs N + 50
+/// cycles); a sweep keeps a quarter of its cycles, so that `--cycles` alone scales the
+/// cost of every step, transient and window together.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KeptByDefault {
+    /// The last this many cycles.
+    Last(usize),
+    /// A quarter of the cycles (rounded down).
+    Quarter,
+}
+
+impl KeptByDefault {
+    /// `gear simulate` and `type = simulate` blocks: the last 50 cycles.
+    pub const SIMULATE: KeptByDefault = KeptByDefault::Last(50);
+    /// `gear sweep`, `gear map` and their blocks: a quarter of the cycles.
+    pub const SWEEP: KeptByDefault = KeptByDefault::Quarter;
+}
+
+/// A run's cycles split into the discarded transient and the kept window, as
+/// [`CycleCounts::resolve`] gives them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CycleWindow {
+    /// Cycles integrated.
+    pub cycles: usize,
+    /// Cycles discarded before the kept ones; for `auto`, a placeholder that leaves
+    /// `keep` kept (the run replaces it by the count the slowest mode needs).
+    pub discard: usize,
+    /// Last cycles kept for the statistics (may exceed `cycles` when given so: the
+    /// range checks of `limits::check_time_options` report it).
+    pub keep: usize,
+    /// `discard = auto`.
+    pub auto: bool,
+}
+
+impl CycleCounts {
+    /// The cycles a layer gives by itself: `cycles`, or `discard + keep`.
+    fn total(&self) -> Option<usize> {
+        self.cycles.or(match (self.discard, self.keep) {
+            (Some(Discard::Cycles(n)), Some(k)) => Some(n.saturating_add(k)),
+            _ => None,
+        })
+    }
+
+    /// `self` (the command line) over `below` (a block), as one layer: the total of the
+    /// highest layer that gives one, and the kept window of the highest layer that gives
+    /// `keep` or `discard` (with `discard = auto`, the kept count of either layer).
+    pub fn over(self, below: CycleCounts) -> CycleCounts {
+        let decides = if self.keep.is_some() || self.discard.is_some() {
+            self
+        } else {
+            below
+        };
+        let auto_keep = (decides.discard == Some(Discard::Auto))
+            .then(|| self.keep.or(below.keep))
+            .flatten();
+        CycleCounts {
+            cycles: self.total().or(below.total()),
+            keep: decides.keep.or(auto_keep),
+            discard: decides.discard,
+        }
+    }
+
+    /// The window to integrate, `kept` applied when neither `keep` nor `discard` is
+    /// given. A discarded count wins over a kept one that contradicts it.
+    pub fn resolve(self, kept: KeptByDefault) -> CycleWindow {
+        let counted = match self.discard {
+            Some(Discard::Cycles(n)) => Some(n),
+            _ => None,
+        };
+        let cycles = self
+            .total()
+            .or(match kept {
+                KeptByDefault::Last(m) => counted.map(|n| n.saturating_add(m)),
+                KeptByDefault::Quarter => None,
+            })
+            .unwrap_or(DEFAULT_CYCLES);
+        let default_keep = match kept {
+            KeptByDefault::Last(m) => m,
+            KeptByDefault::Quarter => cycles / 4,
+        };
+        let auto = self.discard == Some(Discard::Auto);
+        let (discard, keep) = match (counted, self.keep) {
+            _ if auto => {
+                let keep = self.keep.unwrap_or(default_keep);
+                (cycles.saturating_sub(keep.max(1)), keep)
+            }
+            (Some(n), _) => (n, cycles.saturating_sub(n)),
+            (None, Some(k)) => (cycles.saturating_sub(k), k),
+            (None, None) => (cycles.saturating_sub(default_keep), default_keep),
+        };
+        CycleWindow {
+            cycles,
+            discard,
+            keep,
+            auto,
+        }
+    }
+}
+
+impl CycleWindow {
+    /// A discarded count that leaves no cycle to keep, in words (a usage error); zero
+    /// cycles are `limits::check_time_options`'s to report.
+    pub fn check(&self) -> Result<(), String> {
+        if self.cycles >= 1 && self.discard >= self.cycles {
+            return Err(format!(
+                "--discard {} leaves no kept cycle of --cycles {}",
+                self.discard, self.cycles
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// What `simulate::simulate` integrates.
 #[derive(Debug, Clone)]
 pub struct SimulateOptions {
@@ -88,9 +226,12 @@ impl Default for SimulateOptions {
     fn default() -> Self {
         SimulateOptions {
             integrator: Integrator::Newmark,
-            cycles: 200,
+            cycles: DEFAULT_CYCLES,
             points_per_cycle: 100,
-            keep_cycles: 50,
+            keep_cycles: match KeptByDefault::SIMULATE {
+                KeptByDefault::Last(m) => m,
+                KeptByDefault::Quarter => DEFAULT_CYCLES / 4,
+            },
             from_rest: false,
             tolerance: 1e-6,
         }
@@ -225,8 +366,7 @@ impl Default for SweepSpec {
             steps: 51,
             direction: Direction::Up,
             cycles: time.cycles,
-            // A quarter of the cycles is kept (`sweep_spec`).
-            discard: time.cycles - time.cycles / 4,
+            discard: CycleCounts::default().resolve(KeptByDefault::SWEEP).discard,
             auto_discard: false,
             points_per_cycle: time.points_per_cycle,
             integrator: time.integrator,
@@ -546,9 +686,7 @@ impl SimulateSettings {
     pub fn from_block(block: &dyn AnalysisBlock) -> SimulateSettings {
         let (cycles, keep, discard) = (block.count("cycles"), block.count("keep"), block.discard());
         let cycles = match discard {
-            Some(Discard::Cycles(_)) if cycles.is_none() && keep.is_none() => {
-                Some(SimulateOptions::default().cycles)
-            }
+            Some(Discard::Cycles(_)) if cycles.is_none() && keep.is_none() => Some(DEFAULT_CYCLES),
             _ => cycles,
         };
         SimulateSettings {
@@ -566,12 +704,13 @@ impl SimulateSettings {
     }
     /// `self` (the command line) over `below` (the block).
     pub fn over(self, below: &SimulateSettings) -> SimulateSettings {
+        let counts = self.cycle_counts().over(below.cycle_counts());
         SimulateSettings {
             speed: self.speed.or(below.speed),
             integrator: self.integrator.or(below.integrator),
-            cycles: self.cycles.or(below.cycles),
-            keep: self.keep.or(below.keep),
-            discard: self.discard.or(below.discard),
+            cycles: counts.cycles,
+            keep: counts.keep,
+            discard: counts.discard,
             points_per_cycle: self.points_per_cycle.or(below.points_per_cycle),
             tolerance: self.tolerance.or(below.tolerance),
             from_rest: self.from_rest || below.from_rest,
@@ -586,24 +725,12 @@ impl SimulateSettings {
     /// The run, defaults applied, or the setting out of its range in words.
     pub fn resolve(&self) -> Result<SimulateAnalysis, String> {
         let d = SimulateOptions::default();
-        let counted = match self.discard {
-            Some(Discard::Cycles(n)) => Some(n),
-            _ => None,
-        };
-        let keep = self.keep.unwrap_or_else(|| match (self.cycles, counted) {
-            (Some(c), Some(n)) => c.saturating_sub(n).max(1),
-            _ => d.keep_cycles,
-        });
-        let cycles = match (self.cycles, counted) {
-            (Some(c), _) => c,
-            (None, Some(n)) => n.saturating_add(keep),
-            (None, None) => d.cycles,
-        };
+        let window = self.cycle_counts().resolve(KeptByDefault::SIMULATE);
         let options = SimulateOptions {
             integrator: self.integrator.unwrap_or(d.integrator),
-            cycles,
+            cycles: window.cycles,
             points_per_cycle: self.points_per_cycle.unwrap_or(d.points_per_cycle),
-            keep_cycles: keep,
+            keep_cycles: window.keep,
             from_rest: self.from_rest,
             tolerance: self.tolerance.unwrap_or(d.tolerance),
         };
@@ -613,13 +740,22 @@ impl SimulateSettings {
             Some(options.keep_cycles),
             options.tolerance,
         )?;
+        window.check()?;
         Ok(SimulateAnalysis {
             speed: self.speed,
             options,
-            auto_discard: self.discard == Some(Discard::Auto),
+            auto_discard: window.auto,
             dimensionless: self.dimensionless,
             probes: self.probes.clone(),
         })
+    }
+    /// The cycle counts these settings give.
+    pub fn cycle_counts(&self) -> CycleCounts {
+        CycleCounts {
+            cycles: self.cycles,
+            keep: self.keep,
+            discard: self.discard,
+        }
     }
 }
 
@@ -754,6 +890,14 @@ impl SweepSettings {
             ..SweepSettings::default()
         }
     }
+    /// The cycle counts these settings give.
+    pub fn cycle_counts(&self) -> CycleCounts {
+        CycleCounts {
+            cycles: self.cycles,
+            keep: self.keep,
+            discard: self.discard,
+        }
+    }
     /// The parameter swept: the given one, else the reference speed.
     pub fn param_or_speed(&self) -> SweepParam {
         self.param.clone().unwrap_or(SweepParam::Speed)
@@ -819,6 +963,58 @@ mod tests {
         assert_eq!((run.options.cycles, run.options.keep_cycles), (6, 2));
         assert_eq!(run.options.integrator, Integrator::Newmark);
         assert_eq!(run.options.tolerance, 1e-8);
+    }
+
+    /// The one cycle resolver, on the contracts both commands document: `gear simulate`
+    /// keeps the last 50 cycles (`--keep`'s default) and runs `--discard N` more; a
+    /// sweep's step keeps a quarter of its cycles (`--discard`'s default: three quarters
+    /// of --cycles). At the default 200 cycles the two agree.
+    #[test]
+    fn one_resolver_two_documented_defaults() {
+        let given = |cycles, keep, discard| CycleCounts {
+            cycles,
+            keep,
+            discard,
+        };
+        let window = |c: CycleCounts, k| {
+            let w = c.resolve(k);
+            (w.cycles, w.discard, w.keep)
+        };
+        let none = CycleCounts::default();
+        assert_eq!(window(none, KeptByDefault::SIMULATE), (200, 150, 50));
+        assert_eq!(window(none, KeptByDefault::SWEEP), (200, 150, 50));
+        let c40 = given(Some(40), None, None);
+        assert_eq!(window(c40, KeptByDefault::SWEEP), (40, 30, 10));
+        // 50 kept of 40 cycles: the range check's error (`--keep 50: give 1 to 40`).
+        assert_eq!(window(c40, KeptByDefault::SIMULATE), (40, 0, 50));
+        let d30 = given(None, None, Some(Discard::Cycles(30)));
+        assert_eq!(window(d30, KeptByDefault::SIMULATE), (80, 30, 50));
+        assert_eq!(window(d30, KeptByDefault::SWEEP), (200, 30, 170));
+        // A block's `discard = 30, keep = 20` is 50 cycles for both.
+        let pair = given(None, Some(20), Some(Discard::Cycles(30)));
+        assert_eq!(window(pair, KeptByDefault::SWEEP), (50, 30, 20));
+        assert_eq!(window(pair, KeptByDefault::SIMULATE), (50, 30, 20));
+        // The flags over a block: the highest layer that gives a total gives it, the
+        // highest that gives `keep` or `discard` gives the window.
+        let block = given(Some(300), None, Some(Discard::Cycles(200)));
+        let flags = given(Some(6), Some(2), None);
+        assert_eq!(flags.over(block), given(Some(6), Some(2), None));
+        let flags = given(None, None, Some(Discard::Cycles(50)));
+        let w = flags.over(block).resolve(KeptByDefault::SWEEP);
+        assert_eq!((w.cycles, w.discard, w.keep), (300, 50, 250));
+        // `--discard auto` over a block's `keep = 20`: the block's kept count stays.
+        let flags = given(None, None, Some(Discard::Auto));
+        let w = flags
+            .over(given(None, Some(20), None))
+            .resolve(KeptByDefault::SWEEP);
+        assert!(w.auto);
+        assert_eq!((w.cycles, w.discard, w.keep), (200, 180, 20));
+        // A discarded count that leaves nothing is refused in words.
+        let all = given(Some(10), None, Some(Discard::Cycles(10))).resolve(KeptByDefault::SWEEP);
+        assert_eq!(
+            all.check().unwrap_err(),
+            "--discard 10 leaves no kept cycle of --cycles 10"
+        );
     }
 
     /// A setting out of range is the flag's usage error, whoever gave it.

@@ -4,7 +4,7 @@
 //!
 //! Architecture invariant: checking code builds `Diagnostic` values; it never prints.
 
-use crate::syntax::ast::Span;
+pub use crate::syntax::ast::Span;
 use codespan_reporting::diagnostic as cs;
 use codespan_reporting::files::SimpleFile;
 use codespan_reporting::term;

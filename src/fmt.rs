@@ -23,7 +23,7 @@ pub fn format_source(text: &str) -> Result<String, Diagnostic> {
 
 /// Format a parsed file; `text` is its source with Unix line ends (the comments and
 /// blank lines are taken from it).
-pub fn format_file(file: &File, text: &str) -> String {
+pub(crate) fn format_file(file: &File, text: &str) -> String {
     let mut p = Printer {
         text,
         comments: &file.comments,
@@ -341,7 +341,7 @@ impl Printer<'_> {
 }
 
 /// An expression on one line, canonically spaced.
-pub fn inline(e: &Expr) -> String {
+pub(crate) fn inline(e: &Expr) -> String {
     match &e.kind {
         ExprKind::Number { text, unit, .. } => match unit {
             Some(u) => format!("{text} {}", u.text),
@@ -377,9 +377,10 @@ pub fn inline(e: &Expr) -> String {
     }
 }
 
+#[cfg(test)]
 /// Whether two files have the same statements, ignoring spans, layout and comments
 /// (the formatter's meaning test on the syntax side).
-pub fn same_structure(a: &File, b: &File) -> bool {
+pub(crate) fn same_structure(a: &File, b: &File) -> bool {
     fn items(a: &Item, b: &Item) -> bool {
         a.kind.text == b.kind.text
             && a.name.source_text() == b.name.source_text()
@@ -422,4 +423,106 @@ pub fn same_structure(a: &File, b: &File) -> bool {
                 }
                 _ => false,
             })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{format_source, same_structure};
+    use proptest::prelude::*;
+    use std::path::{Path, PathBuf};
+
+    /// Every `.gear` file under `models/`, `tests/` and `examples/`.
+    fn all_gear_files() -> Vec<PathBuf> {
+        fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
+            let Ok(entries) = std::fs::read_dir(dir) else {
+                return;
+            };
+            for e in entries.flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    collect(&p, out);
+                } else if p.extension().is_some_and(|x| x == "gear") {
+                    out.push(p);
+                }
+            }
+        }
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut out = Vec::new();
+        for d in ["models", "tests", "examples"] {
+            collect(&root.join(d), &mut out);
+        }
+        out.sort();
+        out
+    }
+
+    /// Formatting keeps the syntax tree and every comment, in order, of every file that
+    /// parses (`tests/fmt.rs` checks the fixed point and the checked model).
+    #[test]
+    fn formatting_keeps_the_syntax_tree_and_every_comment() {
+        let files = all_gear_files();
+        assert!(!files.is_empty());
+        for path in files {
+            let text = crate::syntax::decode(std::fs::read(&path).unwrap()).0;
+            let Ok(once) = format_source(&text) else {
+                continue; // the syntax-error corpus
+            };
+            let (a, b) = (
+                crate::syntax::parse(&text).unwrap(),
+                crate::syntax::parse(&once).unwrap(),
+            );
+            let name = path.display();
+            assert!(
+                same_structure(&a, &b),
+                "{name}: formatting changed the syntax tree"
+            );
+            let comments = |f: &crate::syntax::ast::File| -> Vec<String> {
+                f.comments.iter().map(|c| c.text.clone()).collect()
+            };
+            assert_eq!(comments(&a), comments(&b), "{name}: a comment changed");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        #[test]
+        fn generated_expressions_print_and_reparse(e in expr_strategy()) {
+            let src = format!("param p = {e}\n");
+            let Ok(file) = crate::syntax::parse(&src) else { return Ok(()) };
+            let f = format_source(&src).unwrap();
+            let again = crate::syntax::parse(&f).unwrap();
+            prop_assert!(same_structure(&file, &again), "{} -> {}", src, f);
+            prop_assert_eq!(format_source(&f).unwrap(), f);
+        }
+    }
+
+    fn expr_strategy() -> impl Strategy<Value = String> {
+        let leaf = prop_oneof![
+            (
+                0u32..1000,
+                prop::sample::select(vec![
+                    "", " mm", " N/m", " deg", " kg*m^2", " N*s/m", "e3 GPa"
+                ])
+            )
+                .prop_map(|(n, u)| format!("{n}{u}")),
+            prop::sample::select(vec!["a", "b", "pi", "speed"]).prop_map(str::to_string),
+        ];
+        leaf.prop_recursive(4, 24, 3, |inner| {
+            prop_oneof![
+                (
+                    inner.clone(),
+                    prop::sample::select(vec!["+", "-", "*", "/"]),
+                    inner.clone()
+                )
+                    .prop_map(|(a, o, b)| format!("{a} {o} {b}")),
+                inner.clone().prop_map(|a| format!("({a})")),
+                inner.clone().prop_map(|a| format!("-{a}")),
+                inner.clone().prop_map(|a| format!("sqrt({a})")),
+                proptest::collection::vec(inner.clone(), 0..4)
+                    .prop_map(|v| format!("[{}]", v.join(", "))),
+                (inner.clone(), inner)
+                    .prop_map(|(a, b)| format!("harmonic(mean = {a}, amplitude = {b})")),
+            ]
+        })
+    }
 }

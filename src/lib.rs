@@ -32,14 +32,10 @@
 //!   [`post::Motion`], come from it).
 //! - **The command line** itself: [`cli::main`].
 //!
-//! The checker, templates, units, gear kinds, limits, the element matrices, the
-//! renderer of diagnostics and the text reports are `pub(crate)`. Still `pub` today only
-//! because tests and examples under `tests/` and `examples/` reach into them, and not
-//! part of the surface: [`plot`] (the figures; `tests/post.rs` and `tests/simulate.rs`
-//! draw with it), [`schema`] (`tests/docs.rs` generates `docs/language.md`'s tables from
-//! it) and [`syntax`] (the parser and text decoding that `tests/fmt.rs`,
-//! `tests/diagnostics.rs` and `tests/input_limits.rs` use); they become `pub(crate)`
-//! once those tests live inside the crate.
+//! The parser and its syntax tree, the checker, templates, units, the schema, gear
+//! kinds, limits, the element matrices, the figures, the renderer of diagnostics and the
+//! text reports are `pub(crate)`; of the parser, [`decode`] (model bytes as text) is at
+//! the root.
 //!
 //! A model compiled from a string, its modes and a short time response. The pair is
 //! torsional with pinion and gear free to turn, so its one vibration mode is the mesh
@@ -106,7 +102,7 @@ pub(crate) mod lsp;
 pub(crate) mod map;
 pub mod model;
 pub mod pipeline;
-pub mod plot;
+pub(crate) mod plot;
 pub mod post;
 pub(crate) mod probe;
 pub(crate) mod render;
@@ -114,12 +110,12 @@ pub(crate) mod report;
 pub(crate) mod response;
 pub mod results;
 pub mod run;
-pub mod schema;
+pub(crate) mod schema;
 pub mod simulate;
 pub(crate) mod snapshot;
 pub mod solve;
 pub mod sweep;
-pub mod syntax;
+pub(crate) mod syntax;
 pub(crate) mod units;
 
 #[cfg(test)]
@@ -128,6 +124,10 @@ pub(crate) mod test_models;
 pub use check::{check_path, check_source, quantity_arg, Options, Outcome, Override};
 pub use diagnostics::Diagnostic;
 pub use model::Model;
+/// Model file bytes as text, as `gear` reads every model: UTF-8, or the text with the
+/// bad bytes replaced (to show the diagnostic on) and the E0002 diagnostic at the first
+/// bad byte.
+pub use syntax::decode;
 pub use units::Dim;
 
 /// Parse and check a model: the typed model, or every diagnostic found.

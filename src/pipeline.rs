@@ -154,7 +154,7 @@ pub struct Compiled {
     /// The source text.
     pub text: String,
     /// Its syntax tree.
-    pub file: File,
+    pub(crate) file: File,
     /// The checked model, overrides applied.
     pub model: Model,
     /// The assembled system at the model's reference speed.

@@ -1280,6 +1280,7 @@ pub fn describe(ty: &Ty) -> String {
     }
 }
 
+#[cfg(test)]
 fn default_text(p: &Prop) -> String {
     match (p.req, p.default) {
         (Req::Required, _) => "required".into(),
@@ -1288,6 +1289,7 @@ fn default_text(p: &Prop) -> String {
     }
 }
 
+#[cfg(test)]
 fn range_text(r: Range, ty: &Ty) -> String {
     let dim = match ty {
         Ty::Qty(d) => *d,
@@ -1304,6 +1306,7 @@ fn range_text(r: Range, ty: &Ty) -> String {
     }
 }
 
+#[cfg(test)]
 fn table(out: &mut String, props: &[Prop]) {
     out.push_str("| property | value | default | range | meaning |\n|---|---|---|---|---|\n");
     for p in props {
@@ -1318,6 +1321,7 @@ fn table(out: &mut String, props: &[Prop]) {
     }
 }
 
+#[cfg(test)]
 fn ctors_of(ty: &Ty, out: &mut Vec<&'static Ctor>) {
     match ty {
         Ty::Ctor(cs) => out.extend(cs.iter()),
@@ -1327,6 +1331,7 @@ fn ctors_of(ty: &Ty, out: &mut Vec<&'static Ctor>) {
     }
 }
 
+#[cfg(test)]
 /// The property reference of `docs/language.md`, generated from this table (a test
 /// keeps the document in step with the schema).
 pub fn reference_markdown() -> String {
@@ -1363,4 +1368,34 @@ pub fn reference_markdown() -> String {
     }
     out.push('\n');
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    const BEGIN: &str = "<!-- BEGIN GENERATED: schema::reference_markdown() -->\n";
+    const END: &str = "<!-- END GENERATED -->";
+
+    /// The property reference in `docs/language.md` is generated from the schema; this
+    /// test fails when they drift. `GEAR_BLESS=1 cargo test --lib schema::tests` rewrites
+    /// the section.
+    #[test]
+    fn language_reference_matches_schema() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/language.md");
+        let doc = std::fs::read_to_string(&path).unwrap();
+        let (head, rest) = doc
+            .split_once(BEGIN)
+            .expect("generated section start marker");
+        let (_, tail) = rest.split_once(END).expect("generated section end marker");
+        let want = format!("{head}{BEGIN}{}{END}{tail}", super::reference_markdown());
+        if std::env::var_os("GEAR_BLESS").is_some() {
+            std::fs::write(&path, &want).unwrap();
+            return;
+        }
+        assert!(
+            doc == want,
+            "docs/language.md is out of date with src/schema.rs: run `GEAR_BLESS=1 cargo test --lib schema::tests`"
+        );
+    }
 }

@@ -38,6 +38,7 @@ use std::sync::OnceLock;
 mod lyapunov;
 pub use lyapunov::{rigid_modes, step_lyapunov, LyapunovInput, StepLyapunov};
 
+use crate::analysis::KeptByDefault;
 pub use crate::analysis::{Direction, Discard, SweepParam, SweepSettings, SweepSpec};
 
 /// One direction of a sweep.
@@ -528,27 +529,17 @@ struct TimeCounts {
 }
 
 impl TimeCounts {
-    /// From the flags `a` over the block `block` and the defaults `d`: the block's
-    /// `discard` and `keep` without `cycles` say how many cycles to run; without either,
-    /// a quarter of the cycles is kept.
+    /// From the flags `a` over the block `block` and the defaults `d`: the cycle counts
+    /// by the one resolver, [`crate::analysis::CycleCounts::resolve`] (a quarter of the
+    /// cycles kept when neither gives `keep` or `discard`).
     fn of(
         a: &SweepSettings,
         block: Option<&SweepSettings>,
         d: &SweepSpec,
     ) -> Result<TimeCounts, SweepError> {
         let usage = SweepError::Usage;
-        let block_discard = block.and_then(|b| b.discard);
-        let block_count = match block_discard {
-            Some(Discard::Cycles(n)) => Some(n),
-            _ => None,
-        };
-        let block_keep = block.and_then(|b| b.keep);
-        let block_total = block_count.zip(block_keep).map(|(t, r)| t + r);
-        let cycles = a
-            .cycles
-            .or(block.and_then(|b| b.cycles))
-            .or(block_total)
-            .unwrap_or(d.cycles);
+        let below = block.map(SweepSettings::cycle_counts).unwrap_or_default();
+        let window = a.cycle_counts().over(below).resolve(KeptByDefault::SWEEP);
         let points_per_cycle = a
             .points_per_cycle
             .or(block.and_then(|b| b.points_per_cycle))
@@ -557,28 +548,13 @@ impl TimeCounts {
             .tolerance
             .or(block.and_then(|b| b.tolerance))
             .unwrap_or(d.tolerance);
-        crate::limits::check_time_options(cycles, points_per_cycle, None, tolerance)
+        crate::limits::check_time_options(window.cycles, points_per_cycle, None, tolerance)
             .map_err(usage)?;
-        let kept_default = || block_keep.unwrap_or(cycles / 4).clamp(1, cycles);
-        let auto_discard = a.discard == Some(Discard::Auto)
-            || (a.discard.is_none() && block_discard == Some(Discard::Auto));
-        let discard = match a.discard {
-            // Placeholder keeping the kept cycles; `run_sweep` sets the count.
-            _ if auto_discard => cycles - kept_default(),
-            Some(Discard::Cycles(n)) => n,
-            _ => block_count
-                .or_else(|| block_keep.map(|r| cycles.saturating_sub(r)))
-                .unwrap_or_else(|| cycles - cycles / 4),
-        };
-        if discard >= cycles {
-            return Err(usage(format!(
-                "--discard {discard} leaves no kept cycle of --cycles {cycles}"
-            )));
-        }
+        window.check().map_err(usage)?;
         Ok(TimeCounts {
-            cycles,
-            discard,
-            auto_discard,
+            cycles: window.cycles,
+            discard: window.discard,
+            auto_discard: window.auto,
             points_per_cycle,
             tolerance,
         })

@@ -70,10 +70,10 @@ fn corpus() -> Vec<Case> {
         .map(|p| {
             let file_name = p.file_name().unwrap().to_string_lossy().into_owned();
             // Decoded as the checker does: a corpus file may hold bytes that are not UTF-8.
-            let (text, _) = gear::syntax::decode(std::fs::read(p).expect("readable corpus file"));
+            let (text, _) = gear::decode(std::fs::read(p).expect("readable corpus file"));
             // Any line end ends the first line (some files test CR line ends).
             let first = text
-                .trim_start_matches(gear::syntax::BOM)
+                .trim_start_matches('\u{feff}')
                 .split(['\n', '\r'])
                 .next()
                 .unwrap_or("");
@@ -193,8 +193,11 @@ fn every_diagnostic_has_a_primary_location() {
     for case in corpus() {
         let out = check(&case);
         // A diagnostic at the end of the file sits on the line after the last newline.
-        let lines = gear::syntax::unix_line_ends(&case.text)
-            .matches('\n')
+        // CR LF, CR and LF each end a line.
+        let lines = case
+            .text
+            .replace("\r\n", "\n")
+            .matches(['\n', '\r'])
             .count()
             + 1;
         for d in &out.diagnostics {

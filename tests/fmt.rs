@@ -1,10 +1,11 @@
 //! The formatter: a fixed point on every `.gear` file in the repository, the same
-//! syntax tree and the same checked model before and after, and one canonical
-//! output whatever the spacing of the input.
+//! checked model before and after, and one canonical output whatever the spacing of
+//! the input. (That it keeps the syntax tree and every comment is tested inside the
+//! crate, `fmt::tests`, where the syntax tree is visible.)
 
 mod common;
 
-use gear::fmt::{format_source, same_structure};
+use gear::fmt::format_source;
 use proptest::prelude::*;
 
 #[test]
@@ -29,24 +30,6 @@ fn every_file_is_a_fixed_point_and_keeps_its_meaning() {
             "{}: formatting is not idempotent",
             path.display()
         );
-        let (a, b) = (
-            gear::syntax::parse(&text).unwrap(),
-            gear::syntax::parse(&once).unwrap(),
-        );
-        assert!(
-            same_structure(&a, &b),
-            "{}: formatting changed the syntax tree",
-            path.display()
-        );
-        assert_eq!(
-            a.comments.len(),
-            b.comments.len(),
-            "{}: formatting lost a comment",
-            path.display()
-        );
-        for (x, y) in a.comments.iter().zip(&b.comments) {
-            assert_eq!(x.text, y.text, "{}: a comment changed", path.display());
-        }
         // Same checked model: the semantic diff sees nothing, and the diagnostics agree.
         let (ca, cb) = (
             gear::check_source(&text, &Default::default()),
@@ -174,44 +157,4 @@ proptest! {
             prop_assert_eq!(&f, &canonical, "{}", path.display());
         }
     }
-
-    #[test]
-    fn generated_expressions_print_and_reparse(e in expr_strategy()) {
-        let src = format!("param p = {e}\n");
-        let Ok(file) = gear::syntax::parse(&src) else { return Ok(()) };
-        let f = format_source(&src).unwrap();
-        let again = gear::syntax::parse(&f).unwrap();
-        prop_assert!(same_structure(&file, &again), "{} -> {}", src, f);
-        prop_assert_eq!(format_source(&f).unwrap(), f);
-    }
-}
-
-fn expr_strategy() -> impl Strategy<Value = String> {
-    let leaf = prop_oneof![
-        (
-            0u32..1000,
-            prop::sample::select(vec![
-                "", " mm", " N/m", " deg", " kg*m^2", " N*s/m", "e3 GPa"
-            ])
-        )
-            .prop_map(|(n, u)| format!("{n}{u}")),
-        prop::sample::select(vec!["a", "b", "pi", "speed"]).prop_map(str::to_string),
-    ];
-    leaf.prop_recursive(4, 24, 3, |inner| {
-        prop_oneof![
-            (
-                inner.clone(),
-                prop::sample::select(vec!["+", "-", "*", "/"]),
-                inner.clone()
-            )
-                .prop_map(|(a, o, b)| format!("{a} {o} {b}")),
-            inner.clone().prop_map(|a| format!("({a})")),
-            inner.clone().prop_map(|a| format!("-{a}")),
-            inner.clone().prop_map(|a| format!("sqrt({a})")),
-            proptest::collection::vec(inner.clone(), 0..4)
-                .prop_map(|v| format!("[{}]", v.join(", "))),
-            (inner.clone(), inner)
-                .prop_map(|(a, b)| format!("harmonic(mean = {a}, amplitude = {b})")),
-        ]
-    })
 }

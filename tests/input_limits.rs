@@ -42,8 +42,9 @@ fn deep_expressions_are_a_diagnostic_not_a_stack_overflow() {
 
 #[test]
 fn a_sum_just_inside_the_limit_checks_and_formats() {
-    // 256 terms: 255 additions, then the number itself is the 256th level.
-    let n = gear::syntax::MAX_EXPR_DEPTH;
+    // 256 terms: 255 additions, then the number itself is the 256th level (the limit of
+    // docs/errors/E0740.md).
+    let n = 256;
     let text = format!(
         "param p = {}\nnode n1 {{}}\nbearing b1 {{ at = n1  clearance = p }}\n",
         vec!["1 mm"; n].join(" + ")

@@ -233,6 +233,34 @@ fn kahraman_sweep(points: usize) -> Sweep {
     }
 }
 
+/// The figure of docs/validation.md: the same sweep as the command line runs it (`gear
+/// sweep`, RK4, continuation up and down), its RMS figure and the test's table copied
+/// into docs/figures.
+fn write_kahraman_figure(table: &str) {
+    let out = std::env::temp_dir().join(format!("gear_kahraman_figure_{}", std::process::id()));
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_gear"))
+        .args(["sweep", "models/kahraman_spur.gear", "--param", "speed"])
+        .args(["--from", "500rpm", "--to", "4000rpm", "--steps", "21"])
+        .args([
+            "--direction",
+            "both",
+            "--integrator",
+            "rk4",
+            "--cycles",
+            "200",
+        ])
+        .args(["--discard", "190", "--points-per-cycle", "100", "--out"])
+        .arg(&out)
+        .current_dir(root())
+        .status()
+        .unwrap();
+    assert!(status.success(), "gear sweep: {status}");
+    let dir = root().join("docs/figures");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(out.join("rms.svg"), dir.join("kahraman_rms_sweep.svg")).unwrap();
+    std::fs::write(dir.join("kahraman_rms_sweep.txt"), table).unwrap();
+}
+
 /// Paper 004 (Samani, Molaie, Pellicano 2019, Fig. 7 and sec. 4) reproduces the
 /// Kahraman-Blankenship result: the RMS DTE has its primary resonance with contact
 /// loss and a softening jump, the up and down sweeps following different branches over
@@ -258,26 +286,7 @@ fn kahraman_blankenship_primary_resonance_and_softening_jump() {
     }
     eprintln!("{table}");
     if std::env::var_os("GEAR_WRITE_FIGURES").is_some() {
-        let fig = gear::plot::Figure::new(
-            "Kahraman-Blankenship spur pair: RMS DTE against speed (RK4, continuation)",
-            "pinion speed (rpm)",
-            "RMS DTE (um)",
-        );
-        let curves = [
-            (gear::plot::Direction::Up, &s.up),
-            (gear::plot::Direction::Down, &s.down),
-        ]
-        .map(|(direction, v)| gear::plot::SweepCurve {
-            mesh: "spur_mesh".into(),
-            direction,
-            param: s.rpm.clone(),
-            values: v.iter().map(|x| x * 1e6).collect(),
-        });
-        let svg = gear::plot::rms_curves(&fig, &curves).unwrap();
-        let dir = root().join("docs/figures");
-        std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(dir.join("kahraman_rms_sweep.svg"), svg).unwrap();
-        std::fs::write(dir.join("kahraman_rms_sweep.txt"), &table).unwrap();
+        write_kahraman_figure(&table);
     }
     let n = s.rpm.len();
     let lo = (0..n).find(|&i| s.rpm[i] >= 2000.0).unwrap();

@@ -605,26 +605,31 @@ impl SmallLu {
         true
     }
 
-    /// Solves in place after [`SmallLu::factor`].
-    #[allow(clippy::needless_range_loop)]
+    /// Solves in place after [`SmallLu::factor`]. Each row's sum is taken term by term
+    /// in column order (a fold, not a `sum()`), so the rounding is that of the loop
+    /// `s -= a[i][j] * b[j]` the band kernels use.
     pub(crate) fn solve(&self, b: &mut [f64]) {
         let m = self.m;
-        for k in 0..m {
-            b.swap(k, self.piv[k]);
+        if m == 0 {
+            return;
         }
-        for i in 0..m {
-            let mut s = b[i];
-            for j in 0..i {
-                s -= self.a[i * m + j] * b[j];
-            }
-            b[i] = s;
+        for (k, &p) in self.piv.iter().enumerate().take(m) {
+            b.swap(k, p);
         }
-        for i in (0..m).rev() {
-            let mut s = b[i];
-            for j in i + 1..m {
-                s -= self.a[i * m + j] * b[j];
-            }
-            b[i] = s / self.a[i * m + i];
+        for (i, row) in self.a.chunks_exact(m).enumerate().take(m) {
+            let (solved, rest) = b.split_at_mut(i);
+            rest[0] = row[..i]
+                .iter()
+                .zip(solved.iter())
+                .fold(rest[0], |s, (a, x)| s - a * x);
+        }
+        for (i, row) in self.a.chunks_exact(m).enumerate().take(m).rev() {
+            let (head, solved) = b.split_at_mut(i + 1);
+            let s = row[i + 1..]
+                .iter()
+                .zip(solved.iter())
+                .fold(head[i], |s, (a, x)| s - a * x);
+            head[i] = s / row[i];
         }
     }
 }

@@ -45,7 +45,7 @@ pub use newmark::{LinearSolver, Newmark, NewmarkParams};
 pub use rk::{DormandPrince, Rk4, Rk45Options, Rk4Options, StabilityLimit};
 pub use system::{
     Clearance, Coupling, DivergenceCheck, Friction, FrictionArm, Load, LoadFn, LoadTerm, Mesh,
-    Observer, RunStats, Sampling, SecondOrderSystem, State, FLUSH_BELOW,
+    Observer, PinionGeometry, RunStats, Sampling, SecondOrderSystem, State, FLUSH_BELOW,
 };
 
 /// Errors of the dynamics layer, worded for the person running the model.

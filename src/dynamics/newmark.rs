@@ -52,7 +52,7 @@ use super::linalg::{bandwidth, permuted, reverse_cuthill_mckee, Band, BandRows, 
 use super::mesh_law::{Excitation, MeshEval};
 use super::system::{
     check_divergence, emit_between, emit_initial, flushed, whole_steps, Clock, DivergenceCheck,
-    Elem, Observer, RunStats, Sampling, SecondOrderSystem, State,
+    Elem, Observer, RunStats, Sampling, SecondOrderSystem, State, StepEnds,
 };
 use super::{invalid, DynamicsError, Result};
 
@@ -158,6 +158,31 @@ impl Linear {
             }
         }
     }
+}
+
+/// What the contact residual of a step reads: the elements, their excitations, the
+/// projected compliance `P` with friction (`pe`, row-major), the displacements without
+/// contact `u*`, the predictor parts `s` and the Newmark factor `a1`.
+struct ResidualInputs<'s, 'a> {
+    elems: &'s [Elem<'a>],
+    tilt_row: &'s [Option<usize>],
+    row_owner: &'s [usize],
+    exc: &'s [Excitation],
+    pe: &'s [f64],
+    ustar: &'s [f64],
+    s: &'s [f64],
+    a1: f64,
+}
+
+/// What it writes: the forces `f`, their derivatives `df` (dF/du), `dx` (dF/dw) and
+/// `dg` (dM/dw), the residual `g` and each element's evaluation.
+struct ResidualOutputs<'s> {
+    f: &'s mut [f64],
+    df: &'s mut [f64],
+    dx: &'s mut [f64],
+    dg: &'s mut [f64],
+    g: &'s mut [f64],
+    evals: &'s mut [MeshEval],
 }
 
 /// The Newmark integrator for one system and one step; see the module documentation.
@@ -662,24 +687,25 @@ impl<'a> Newmark<'a> {
     /// rows after the elements) into `f`, the derivatives `df` (dF/du), `dx` (dF/dw =
     /// dM/du) and `dg` (dM/dw), and the residual `g = u + P F - u*`; returns
     /// `max_j |g_j| / scale_j`.
-    #[allow(clippy::too_many_arguments)]
-    fn residual(
-        elems: &[Elem<'_>],
-        tilt_row: &[Option<usize>],
-        row_owner: &[usize],
-        exc: &[Excitation],
-        pe: &[f64],
-        ustar: &[f64],
-        s: &[f64],
-        a1: f64,
-        u: &[f64],
-        f: &mut [f64],
-        df: &mut [f64],
-        dx: &mut [f64],
-        dg: &mut [f64],
-        g: &mut [f64],
-        evals: &mut [MeshEval],
-    ) -> f64 {
+    fn residual(inputs: &ResidualInputs<'_, '_>, u: &[f64], out: ResidualOutputs<'_>) -> f64 {
+        let &ResidualInputs {
+            elems,
+            tilt_row,
+            row_owner,
+            exc,
+            pe,
+            ustar,
+            s,
+            a1,
+        } = inputs;
+        let ResidualOutputs {
+            f,
+            df,
+            dx,
+            dg,
+            g,
+            evals,
+        } = out;
         let m = elems.len();
         let rows = u.len();
         for i in 0..m {
@@ -764,22 +790,27 @@ impl<'a> Newmark<'a> {
             }
         }
         let tol = self.params.newton_tolerance;
-        let mut norm = Self::residual(
-            &self.elems,
-            &self.tilt_row,
-            &self.row_owner,
-            &self.exc,
-            &self.pe,
-            &self.ustar,
-            &self.s,
+        let inputs = ResidualInputs {
+            elems: &self.elems,
+            tilt_row: &self.tilt_row,
+            row_owner: &self.row_owner,
+            exc: &self.exc,
+            pe: &self.pe,
+            ustar: &self.ustar,
+            s: &self.s,
             a1,
+        };
+        let mut norm = Self::residual(
+            &inputs,
             &self.u,
-            &mut self.f,
-            &mut self.df,
-            &mut self.dx,
-            &mut self.dg,
-            &mut self.g,
-            &mut self.evals,
+            ResidualOutputs {
+                f: &mut self.f,
+                df: &mut self.df,
+                dx: &mut self.dx,
+                dg: &mut self.dg,
+                g: &mut self.g,
+                evals: &mut self.evals,
+            },
         );
         let mut it = 0;
         while norm > tol {
@@ -832,21 +863,16 @@ impl<'a> Newmark<'a> {
                     self.ut[j] = self.u[j] + lam * self.du[j];
                 }
                 let nt = Self::residual(
-                    &self.elems,
-                    &self.tilt_row,
-                    &self.row_owner,
-                    &self.exc,
-                    &self.pe,
-                    &self.ustar,
-                    &self.s,
-                    a1,
+                    &inputs,
                     &self.ut,
-                    &mut self.ft,
-                    &mut self.dft,
-                    &mut self.dxt,
-                    &mut self.dgt,
-                    &mut self.gt,
-                    &mut self.evals,
+                    ResidualOutputs {
+                        f: &mut self.ft,
+                        df: &mut self.dft,
+                        dx: &mut self.dxt,
+                        dg: &mut self.dgt,
+                        g: &mut self.gt,
+                        evals: &mut self.evals,
+                    },
                 );
                 if nt <= (1.0 - 1e-4 * lam) * norm || lam < 1e-3 || nt <= tol {
                     std::mem::swap(&mut self.u, &mut self.ut);
@@ -897,19 +923,16 @@ impl<'a> Newmark<'a> {
             // Time from the step count, not accumulated.
             state.t = t0 + (k + 1) as f64 * self.h;
             stats.steps += 1;
-            emit_between(
-                &mut clock,
-                tp,
-                state.t,
-                &self.q_prev,
-                &self.v_prev,
-                state.q.as_slice(),
-                state.v.as_slice(),
-                &mut self.bq,
-                &mut self.bv,
-                obs,
-                &mut stats,
-            );
+            let ends = StepEnds {
+                t0: tp,
+                t1: state.t,
+                q0: &self.q_prev,
+                v0: &self.v_prev,
+                q1: state.q.as_slice(),
+                v1: state.v.as_slice(),
+            };
+            let buffer = (&mut self.bq[..], &mut self.bv[..]);
+            emit_between(&mut clock, &ends, buffer, obs, &mut stats);
         }
         stats.newton_iterations = self.newton_total;
         stats.subdivided_steps = self.subdivided;

@@ -14,7 +14,7 @@ use nalgebra::{Cholesky, Complex, DMatrix, DVector, Dyn, Schur, SymmetricEigen};
 use super::mesh_law::Excitation;
 use super::system::{
     check_divergence, emit_between, emit_initial, flush_tiny, whole_steps, Clock, DivergenceCheck,
-    Elem, LoadFn, LoadTerm, Observer, RunStats, Sampling, SecondOrderSystem, State,
+    Elem, LoadFn, LoadTerm, Observer, RunStats, Sampling, SecondOrderSystem, State, StepEnds,
 };
 use super::{invalid, DynamicsError, Result};
 
@@ -538,19 +538,16 @@ impl<'a> Rk4<'a> {
             }
             let (q0, v0) = self.prev.split_at(n);
             let (q1, v1) = self.y.split_at(n);
-            emit_between(
-                &mut clock,
-                t,
+            let ends = StepEnds {
+                t0: t,
                 t1,
                 q0,
                 v0,
                 q1,
                 v1,
-                &mut self.bq,
-                &mut self.bv,
-                obs,
-                &mut stats,
-            );
+            };
+            let buffer = (&mut self.bq[..], &mut self.bv[..]);
+            emit_between(&mut clock, &ends, buffer, obs, &mut stats);
             t = t1;
         }
         state.t = t;

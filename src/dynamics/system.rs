@@ -141,6 +141,21 @@ pub struct FrictionArm {
     pub span: f64,
 }
 
+/// The pinion geometry the sliding direction of paper 001's friction follows from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PinionGeometry {
+    /// Addendum (tip) radius `r_a1` (m).
+    pub addendum_radius: f64,
+    /// Base radius `r_b1` (m).
+    pub base_radius: f64,
+    /// Base pitch `p_b1 = 2 pi r_b1 / z_1` (m).
+    pub base_pitch: f64,
+    /// Transverse contact ratio `eps` (plain).
+    pub contact_ratio: f64,
+    /// Pressure angle `alpha_n` (rad; the transverse one for a helical pair).
+    pub pressure_angle: f64,
+}
+
 impl Friction {
     /// Friction with a constant direction switching at `pitch_fraction`.
     pub fn new(coefficient: f64, direction: Coupling, pitch_fraction: f64) -> Self {
@@ -153,20 +168,22 @@ impl Friction {
     }
 
     /// Paper 001's geometry: the pitch fraction and the friction arm from the pinion's
-    /// addendum radius `r_a1`, base radius `r_b1`, base pitch `p_b1`, the contact ratio
-    /// `eps` and the pressure angle `alpha_n`: `l_p(s) = sqrt(r_a1^2 - r_b1^2) - eps p_b1
-    /// + s p_b1`, `eta = sign(l_p - r_b1 tan alpha_n)`.
-    #[allow(clippy::too_many_arguments)]
+    /// `geometry` (addendum radius `r_a1`, base radius `r_b1`, base pitch `p_b1`, the
+    /// contact ratio `eps` and the pressure angle `alpha_n`): `l_p(s) = sqrt(r_a1^2 -
+    /// r_b1^2) - eps p_b1 + s p_b1`, `eta = sign(l_p - r_b1 tan alpha_n)`.
     pub fn from_pinion_geometry(
         coefficient: f64,
         direction: Coupling,
         arm_direction: Option<Coupling>,
-        addendum_radius: f64,
-        base_radius: f64,
-        base_pitch: f64,
-        contact_ratio: f64,
-        pressure_angle: f64,
+        geometry: &PinionGeometry,
     ) -> Result<Self> {
+        let &PinionGeometry {
+            addendum_radius,
+            base_radius,
+            base_pitch,
+            contact_ratio,
+            pressure_angle,
+        } = geometry;
         if !(addendum_radius > base_radius && base_radius > 0.0 && base_pitch > 0.0) {
             return Err(invalid(
                 "friction geometry",
@@ -871,24 +888,37 @@ fn diverged(
     }
 }
 
-/// Hands the samples in `(t0, t1]` to the observer, interpolating between the states
-/// `(q0, v0)` at `t0` and `(q1, v1)` at `t1` with cubic Hermite polynomials
-/// (fourth-order accurate in `q`), or using the end state when a sample falls on `t1`.
-#[allow(clippy::too_many_arguments)]
+/// One step of an integrator: the state `(q0, v0)` at `t0` and `(q1, v1)` at `t1`.
+pub(crate) struct StepEnds<'s> {
+    pub(crate) t0: f64,
+    pub(crate) t1: f64,
+    pub(crate) q0: &'s [f64],
+    pub(crate) v0: &'s [f64],
+    pub(crate) q1: &'s [f64],
+    pub(crate) v1: &'s [f64],
+}
+
+/// Hands the samples in `(t0, t1]` of the step `ends` to the observer, interpolating
+/// between its two states with cubic Hermite polynomials (fourth-order accurate in `q`)
+/// into `buffer` (displacements, velocities), or using the end state when a sample
+/// falls on `t1`.
 #[inline]
 pub(crate) fn emit_between<O: Observer + ?Sized>(
     clock: &mut Clock<'_>,
-    t0: f64,
-    t1: f64,
-    q0: &[f64],
-    v0: &[f64],
-    q1: &[f64],
-    v1: &[f64],
-    bq: &mut [f64],
-    bv: &mut [f64],
+    ends: &StepEnds<'_>,
+    buffer: (&mut [f64], &mut [f64]),
     obs: &mut O,
     stats: &mut RunStats,
 ) {
+    let StepEnds {
+        t0,
+        t1,
+        q0,
+        v0,
+        q1,
+        v1,
+    } = *ends;
+    let (bq, bv) = buffer;
     if clock.every_step() {
         obs.observe(t1, q1, v1);
         stats.samples += 1;

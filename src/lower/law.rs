@@ -47,8 +47,8 @@ use super::stiffness::StiffnessLaw;
 use super::{v3, HelicalParts, Lowerer, MeshElement};
 use crate::diagnostics::{codes, Diagnostic};
 use crate::dynamics::{
-    Coupling, DampingMode, Friction, MeshLaw, PeriodicTable, Stiffness, TiltStiffness,
-    TransmissionError,
+    Coupling, DampingMode, Friction, MeshLaw, PeriodicTable, PinionGeometry, Stiffness,
+    TiltStiffness, TransmissionError,
 };
 use crate::elements::GearMesh;
 use crate::model::{Checked, Model, ModelItem, Value};
@@ -355,7 +355,14 @@ impl Lowerer<'_> {
         let direction = Coupling::sparse(&entries);
         let friction = match (geometry, me.contact_ratio) {
             (Some((ra, rb, pb)), Some(eps)) => {
-                Friction::from_pinion_geometry(mu, direction, None, ra, rb, pb, eps, alpha_t)
+                let pinion = PinionGeometry {
+                    addendum_radius: ra,
+                    base_radius: rb,
+                    base_pitch: pb,
+                    contact_ratio: eps,
+                    pressure_angle: alpha_t,
+                };
+                Friction::from_pinion_geometry(mu, direction, None, &pinion)
                     .map_err(|e| {
                         Diagnostic::error(codes::ELEMENT, format!("mesh `{}`: {e}", me.name))
                             .primary(me.span, "friction on this mesh")

@@ -17,7 +17,7 @@ mod signal;
 mod sweep;
 
 pub use map::{class_map, heat_map, ClassMap, HeatMap};
-pub use png::{png_beside_svgs, svg_to_png, PNG_SCALE};
+pub use png::{png_beside_svgs, svg_to_png};
 pub use response::{bode_plot, BodeCurve};
 pub use shape::{mode_shape_plot, ShapeLine, ShapeSymbol};
 pub use signal::{phase_portrait, poincare_map, spectrum_plot, time_history, OrderMarker, Trace};

@@ -16,6 +16,8 @@ pub mod lyapunov;
 pub mod poincare;
 pub mod spectrum;
 pub mod stats;
+#[cfg(test)]
+mod validation_tests;
 
 pub use classify::{
     classify_motion, correlation_dimension, order_preservation, system_motion, transient_visible,

@@ -89,12 +89,6 @@ impl BinOp {
             BinOp::Div => "/",
         }
     }
-    pub fn precedence(self) -> u8 {
-        match self {
-            BinOp::Add | BinOp::Sub => 1,
-            BinOp::Mul | BinOp::Div => 2,
-        }
-    }
 }
 
 /// A unit expression as written after a number: `N*s/m`, `kg/m^3`.
@@ -172,6 +166,7 @@ impl Expr {
     }
 
     /// Structural equality ignoring spans (used by the formatter's meaning test).
+    #[cfg(test)]
     pub fn same_as(&self, other: &Expr) -> bool {
         use ExprKind::*;
         match (&self.kind, &other.kind) {

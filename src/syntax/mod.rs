@@ -8,7 +8,7 @@ pub mod ast;
 mod comments;
 mod parser;
 
-pub use parser::{expression_too_deep, parse, parse_expr, MAX_EXPR_DEPTH, MAX_NESTING};
+pub use parser::{expression_too_deep, parse, parse_expr, MAX_EXPR_DEPTH};
 
 use std::borrow::Cow;
 

@@ -43,7 +43,7 @@ pub fn models() -> Vec<PathBuf> {
 pub fn read(p: &Path) -> String {
     // Decoded as `gear` does: a corpus file may hold a byte that is not UTF-8.
     let bytes = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-    gear::syntax::decode(bytes).0
+    gear::decode(bytes).0
 }
 
 /// The char boundary at or before `i % (len + 1)` of `s`: where a text mutation may cut a

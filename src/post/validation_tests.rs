@@ -1,9 +1,9 @@
-//! Validation of the post-processing layer (`gear::post`) on signals with known
-//! answers; every expected number cites its source.
+//! Validation of the post-processing layer (`post`) and the figures drawn from its
+//! results (`plot`) on signals with known answers; every expected number cites its source.
 
 use std::f64::consts::PI;
 
-use gear::post::{
+use crate::post::{
     amplitude_spectrum, assign_orders, classify_motion, dominant_peaks, group_jumps, line_fraction,
     lyapunov_benettin, lyapunov_rosenstein, poincare_points, poincare_samples, window_stats,
     BaseFrequency, BenettinOptions, Classification, ClassifyOptions, JumpOptions, MeshCurve,
@@ -448,16 +448,17 @@ fn reference_sweep_steps_recomputed_and_classified() {
 
 // ---- figures ----
 
-use gear::plot::{
+use crate::plot::{
     bifurcation_diagram, phase_portrait, poincare_map, rms_curves, spectrum_plot, time_history,
     BifurcationSet, Direction, Figure, OrderMarker, SweepCurve, Trace,
 };
 
-/// Write a figure where a person can look at it (the target's temp dir), atomically.
+/// Write a figure where a person can look at it (`gear-post-figures` in the system's
+/// temporary directory), atomically.
 fn keep(name: &str, svg: &str) {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("figures");
+    let dir = std::env::temp_dir().join("gear-post-figures");
     std::fs::create_dir_all(&dir).unwrap();
-    gear::post::write_atomic(&dir.join(name), svg.as_bytes()).unwrap();
+    crate::post::write_atomic(&dir.join(name), svg.as_bytes()).unwrap();
 }
 
 /// Draw twice: the same bytes, a well-formed SVG document, every label in it.
