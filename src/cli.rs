@@ -252,6 +252,8 @@ enum Command {
         /// Print one JSON document instead of text.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        reduction: ReductionFlag,
         /// Override a parameter: `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
@@ -329,6 +331,8 @@ enum Command {
         /// Print one JSON document instead of text.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        reduction: ReductionFlag,
         /// Override a parameter: `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
@@ -430,6 +434,8 @@ enum Command {
         /// Print one JSON document instead of text.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        reduction: ReductionFlag,
         /// Override a parameter: `--set backlash=0.08mm` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
@@ -495,6 +501,30 @@ enum Command {
 }
 
 /// `gear map`'s flags: the sweep's, the rows' range, the shard and the Slurm script.
+/// `--reduction` (simulate, sweep, map, continue): the time response's reduction, over
+/// the model's `reduction` setting.
+#[derive(clap::Args, Debug, Clone, Default)]
+struct ReductionFlag {
+    /// Reduction of the linear part in the time response: `none`, `modal(N)` (the N
+    /// lowest modes) or `craig_bampton(N)` (every DOF a mesh, clearance or load touches
+    /// kept, N fixed-interface modes of the rest); over the model's `reduction`.
+    #[arg(long, value_name = "none|modal(N)|craig_bampton(N)", value_parser = reduction_arg)]
+    reduction: Option<crate::reduction::Reduction>,
+}
+
+impl ReductionFlag {
+    /// The model compiled with the flag laid over its `reduction` setting.
+    fn apply(&self, c: &mut crate::pipeline::Compiled) {
+        if let Some(r) = self.reduction {
+            c.set_reduction(r);
+        }
+    }
+}
+
+fn reduction_arg(s: &str) -> Result<crate::reduction::Reduction, String> {
+    crate::reduction::Reduction::parse(s)
+}
+
 #[derive(clap::Args)]
 struct MapArgs {
     /// The model file.
@@ -581,6 +611,8 @@ struct MapArgs {
     /// Print one JSON document instead of text.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    reduction: ReductionFlag,
     /// Override a parameter: `--set backlash=0.08mm` (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
@@ -635,6 +667,7 @@ pub fn main() -> ExitCode {
             format,
             resume,
             json,
+            reduction,
             set,
         } => {
             let flags = crate::analysis::SweepSettings {
@@ -656,7 +689,11 @@ pub fn main() -> ExitCode {
                 dimensionless,
             };
             let range = [from, to];
-            let code = sweep_cmd(&file, flags, &range, out.as_deref(), resume, json, &set);
+            let model = ModelFlags {
+                set: &set,
+                reduction: &reduction,
+            };
+            let code = sweep_cmd(&file, flags, &range, out.as_deref(), resume, json, model);
             png_figures(code, out.as_deref(), format)
         }
         Command::Run {
@@ -710,6 +747,7 @@ pub fn main() -> ExitCode {
             out,
             overlay,
             json,
+            reduction,
             set,
         } => {
             let args = crate::continuation::command::ContinueArgs {
@@ -726,7 +764,7 @@ pub fn main() -> ExitCode {
                 overlay: overlay.map(Into::into),
                 json,
             };
-            continue_cmd(&file, &args, &set)
+            continue_cmd(&file, &args, &set, &reduction)
         }
         Command::Build {
             file,
@@ -751,6 +789,7 @@ pub fn main() -> ExitCode {
             out,
             format,
             json,
+            reduction,
             set,
         } => {
             let speed = match speed_arg(speed.as_deref(), "speed") {
@@ -772,7 +811,7 @@ pub fn main() -> ExitCode {
                     .map(|p| crate::analysis::ProbeName::flag(p))
                     .collect(),
             };
-            let code = simulate(&file, &flags, out.as_deref(), json, &set);
+            let code = simulate(&file, &flags, out.as_deref(), json, &set, &reduction);
             png_figures(code, out.as_deref(), format)
         }
         Command::Response {
@@ -1341,11 +1380,16 @@ fn simulate(
     out: Option<&str>,
     json: bool,
     set: &[String],
+    reduction: &ReductionFlag,
 ) -> ExitCode {
-    let (model, sys) = match compiled_model(path, set, None) {
+    let (model, mut sys) = match compiled_model(path, set, None) {
         Ok(x) => x,
         Err(c) => return c,
     };
+    if let Some(r) = reduction.reduction {
+        sys.graph.reduction = r;
+        sys.graph.reduction_span = None;
+    }
     let block = match crate::lower::analysis::first_of(&model, "simulate") {
         Some(crate::analysis::Analysis::Simulate(s)) => s,
         _ => Default::default(),
@@ -1356,6 +1400,9 @@ fn simulate(
         Err(e) => return analysis_error(path, e),
     };
     print_diagnostics(path, &warnings);
+    if let Some(e) = &r.reduction {
+        eprintln!("{}", e.render());
+    }
     if let Some(dir) = out {
         if let Err(e) = crate::results::write_simulation(std::path::Path::new(dir), &r) {
             eprintln!("error: cannot write results to `{dir}`: {e}");
@@ -1474,6 +1521,12 @@ fn compiled_once(
     }
 }
 
+/// What a command compiles the model with: the `--set` overrides and `--reduction`.
+struct ModelFlags<'a> {
+    set: &'a [String],
+    reduction: &'a ReductionFlag,
+}
+
 fn sweep_cmd(
     path: &str,
     mut flags: crate::analysis::SweepSettings,
@@ -1481,12 +1534,13 @@ fn sweep_cmd(
     out: Option<&str>,
     resume: bool,
     json: bool,
-    set: &[String],
+    model: ModelFlags<'_>,
 ) -> ExitCode {
-    let compiled = match compiled_once(path, set, false) {
+    let mut compiled = match compiled_once(path, model.set, false) {
         Ok(c) => c,
         Err(c) => return c,
     };
+    model.reduction.apply(&mut compiled);
     let block = match crate::lower::analysis::first_of(&compiled.model, "sweep") {
         Some(crate::analysis::Analysis::Sweep(s)) => Some(s),
         _ => None,
@@ -1520,6 +1574,9 @@ fn sweep_cmd(
     if resume && out.is_none() {
         eprintln!("error: --resume continues the sweep in --out DIR; give --out");
         return ExitCode::from(2);
+    }
+    if let Some(e) = crate::sweep::reduction_estimate(&compiled.system) {
+        eprintln!("{}", e.render());
     }
     let bar = Bar::new();
     match crate::results::sweep_to(
@@ -1589,10 +1646,11 @@ fn snapshot(path: &str, snap: Option<&str>, update: bool, set: &[String]) -> Exi
 }
 
 fn map_cmd(a: MapArgs) -> ExitCode {
-    let compiled = match compiled_once(&a.file, &a.set, false) {
+    let mut compiled = match compiled_once(&a.file, &a.set, false) {
         Ok(c) => c,
         Err(c) => return c,
     };
+    a.reduction.apply(&mut compiled);
     let flags = crate::analysis::MapSettings {
         sweep: crate::analysis::SweepSettings {
             param: a.param.as_deref().map(crate::analysis::SweepParam::parse),
@@ -1827,11 +1885,13 @@ fn continue_cmd(
     path: &str,
     args: &crate::continuation::command::ContinueArgs,
     set: &[String],
+    reduction: &ReductionFlag,
 ) -> ExitCode {
-    let compiled = match compiled_once(path, set, false) {
+    let mut compiled = match compiled_once(path, set, false) {
         Ok(c) => c,
         Err(c) => return c,
     };
+    reduction.apply(&mut compiled);
     let bar = Bar::new();
     let started = std::sync::atomic::AtomicBool::new(false);
     let progress = |done: usize, total: usize| {

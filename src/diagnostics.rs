@@ -169,6 +169,14 @@ pub mod codes {
     /// `gear simulate`: the kept window begins before the slowest mode's transient decayed.
     pub const UNSETTLED: Code = Code("W1015");
     pub const IMPLAUSIBLE_MAGNITUDE: Code = Code("W1006");
+    /// `reduction`: a part of the interior is free when the boundary DOFs are held.
+    pub const REDUCTION_FREE_INTERIOR: Code = Code("E1040");
+    /// `reduction`: more modes asked for than the model has (or `modal(count = 0)`).
+    pub const REDUCTION_COUNT: Code = Code("E1041");
+    /// `reduction`: the mass matrix is not positive definite (a massless DOF).
+    pub const REDUCTION_MASS: Code = Code("E1042");
+    /// `reduction`: a load given as a function (library users) cannot be projected.
+    pub const REDUCTION_CUSTOM_LOAD: Code = Code("E1043");
     /// `gear merge`: a shard of the map is not among the folders given.
     pub const MAP_SHARD_MISSING: Code = Code("E1050");
     /// `gear merge`: two folders hold the same shard.

@@ -49,13 +49,19 @@ pub(crate) const SIMULATE: &str = "\
 Examples:
   gear simulate models/kahraman_spur.gear --speed 3000rpm --cycles 60 --keep 20 --out sim
   gear simulate models/kahraman_spur.gear --speed 3000rpm --cycles 40 --keep 10 --json
-  gear simulate models/spiral_bevel_pte.gear --cycles 40 --keep 10 --out bevel --format png";
+  gear simulate models/spiral_bevel_pte.gear --cycles 40 --keep 10 --out bevel --format png
+  gear simulate models/split_torque_face_gear.gear --cycles 20 --keep 5 --reduction craig_bampton:20
+
+--reduction craig_bampton:20 (or 'craig_bampton(20)', modal:N, none) integrates the
+model reduced (docs/language.md, `model { reduction = ... }`) and prints on stderr how
+far its frequencies are from the full model's.";
 
 pub(crate) const SWEEP: &str = "\
 Examples:
   gear sweep models/kahraman_spur.gear --param speed --from 2000rpm --to 4000rpm --steps 5 --cycles 40 --discard 30
   gear sweep models/kahraman_spur.gear --param backlash_total --from 0.05mm --to 0.2mm --steps 4 --cycles 40 --discard 30
-  gear sweep models/kahraman_spur.gear --param frequency_ratio --from 0.5 --to 1.5 --steps 3 --cycles 40 --discard 30 --out sweep";
+  gear sweep models/kahraman_spur.gear --param frequency_ratio --from 0.5 --to 1.5 --steps 3 --cycles 40 --discard 30 --out sweep
+  gear sweep models/split_torque_face_gear.gear --from 7000rpm --to 9000rpm --steps 3 --cycles 20 --discard 10 --reduction craig_bampton:20";
 
 pub(crate) const RUN: &str = "\
 Examples:
@@ -93,6 +99,7 @@ Examples:
   gear map models/kahraman_spur.gear --param speed --from 2000rpm --to 3000rpm --steps 3 --over backlash_total --over-from 0.05mm --over-to 0.1mm --over-steps 2 --cycles 20 --discard 10 --out map
   gear map models/kahraman_spur.gear --param speed --from 2000rpm --to 3000rpm --steps 3 --over backlash_total --over-from 0.05mm --over-to 0.1mm --over-steps 2 --cycles 20 --discard 10 --out shard1 --shard 1/2
   gear map models/kahraman_spur.gear --param speed --from 500rpm --to 5000rpm --steps 400 --over backlash_total --over-from 0.05mm --over-to 0.3mm --over-steps 50 --out map --slurm-script map.sbatch --shards 16
+  gear map models/split_torque_face_gear.gear --param speed --from 7000rpm --to 9000rpm --steps 2 --over backlash --over-from 0.05mm --over-to 0.07mm --over-steps 2 --cycles 10 --discard 5 --out map --reduction craig_bampton:20
 
 docs/maps.md shows a worked example and the Slurm job array.";
 
@@ -116,7 +123,8 @@ pub(crate) const CONTINUE: &str = "\
 Examples:
   gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark
   gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --json
-  gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --out branch";
+  gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --out branch
+  gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --reduction craig_bampton:0";
 
 pub(crate) const RESPONSE: &str = "\
 Examples:

@@ -109,6 +109,7 @@ pub mod pipeline;
 pub mod plot;
 pub mod post;
 pub(crate) mod probe;
+pub(crate) mod reduction;
 pub(crate) mod render;
 pub(crate) mod report;
 pub(crate) mod response;

@@ -308,9 +308,20 @@ impl Compiled {
         let built = lower_and_assemble(String::new(), out, None);
         let has_errors = built.has_errors();
         match (built.model, built.system) {
-            (Some(model), Some(system)) if !has_errors => Ok((system, model)),
+            (Some(model), Some(mut system)) if !has_errors => {
+                // A reduction the command line set (`--reduction`) holds for every value.
+                system.graph.reduction = self.system.graph.reduction;
+                Ok((system, model))
+            }
             _ => Err(built.diagnostics),
         }
+    }
+
+    /// Run the time responses of this model in the coordinates of `reduction`
+    /// (`--reduction`, over the model's `reduction` setting).
+    pub(crate) fn set_reduction(&mut self, reduction: crate::reduction::Reduction) {
+        self.system.graph.reduction = reduction;
+        self.system.graph.reduction_span = None;
     }
 }
 

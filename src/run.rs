@@ -228,6 +228,7 @@ pub fn simulate_analysis(
         None
     };
     let mut r = crate::simulate::simulate_probed(&dm, None, &opts, &probes)?;
+    r.reduction = crate::simulate::reduction_estimate(&at_run_speed, &dm)?;
     r.title = sys.graph.title.clone();
     if let Some(s) = &scales {
         r.make_dimensionless(s);

@@ -238,6 +238,22 @@ const MODEL: &[Prop] = &[
     opt("speed", Ty::Qty(Dim::SPEED), Range::Any, "Reference speed of `reference`, signed about its axis."),
     def("reference_frame", Ty::Word(&["absolute", "relative"]), Range::Any, "absolute",
         "`relative` writes torsional coordinates relative to the rigid-body rotation (paper 002)."),
+    def("reduction", Ty::Either(&[Ty::Word(&["none"]), Ty::Ctor(REDUCTIONS)]), Range::Any, "none",
+        "Reduction of the linear part in the time response (simulate, sweep, map, continue): `none`, `craig_bampton(modes = N)` (every DOF a mesh, clearance or load touches kept, the interior by its static shapes and `N` fixed-interface modes) or `modal(count = N)` (the `N` lowest modes of the whole system). `--reduction` overrides it."),
+];
+
+/// The reductions of `model { reduction = ... }` (`crate::reduction`).
+const REDUCTIONS: &[Ctor] = &[
+    Ctor {
+        name: "craig_bampton",
+        args: &[req("modes", Ty::Int, Range::NonNegative, "Fixed-interface modes of the interior kept (lowest first, over every shaft).")],
+        doc: "Craig-Bampton reduction: the boundary DOFs (every DOF a mesh, clearance or load touches) kept, the interior by its static shapes and its lowest fixed-interface modes.",
+    },
+    Ctor {
+        name: "modal",
+        args: &[req("count", Ty::Int, Range::Positive, "Modes of the whole system kept (lowest first).")],
+        doc: "Modal truncation: the lowest modes of the whole system, meshes at their mean stiffness.",
+    },
 ];
 
 const MATERIAL: &[Prop] = &[

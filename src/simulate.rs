@@ -93,6 +93,9 @@ pub struct DynamicModel {
     pub speed: f64,
     /// Static equilibrium under the mean loads (the start of a run), when it exists.
     pub static_state: Option<Vec<f64>>,
+    /// The reduction `system` is in (`crate::reduction`): its states are reduced
+    /// coordinates `p`, the full DOFs `T p`. `None`: the full system.
+    pub(crate) reduced: Option<crate::reduction::Basis>,
 }
 
 fn faer_to_na(m: &faer::Mat<f64>) -> DMatrix<f64> {
@@ -122,13 +125,58 @@ pub fn dynamic_model(sys: &System, speed: f64) -> Result<DynamicModel, Vec<Diagn
     if !errors.is_empty() {
         return Err(errors);
     }
-    Ok(DynamicModel {
+    let dm = DynamicModel {
         system: out,
         meshes,
         clearances,
         speed,
         static_state,
+        reduced: None,
+    };
+    reduced(dm, &sys)
+}
+
+/// `dm` in the coordinates of the reduction its graph asks for (`crate::reduction`): the
+/// basis from `M` and the assembled `K`, every DOF a coupling of `dm.system` touches kept
+/// as a boundary DOF.
+fn reduced(dm: DynamicModel, sys: &System) -> Result<DynamicModel, Vec<Diagnostic>> {
+    let reduction = sys.graph.reduction;
+    let boundary = crate::reduction::touched_dofs(&dm.system);
+    let m = &dm.system.mass;
+    let refused = |e| vec![crate::reduction::diagnostic(reduction, &e, &sys.graph)];
+    let Some(basis) = crate::reduction::basis(reduction, m, &faer_to_na(&sys.k), &boundary)
+        .map_err(refused)?
+    else {
+        return Ok(dm);
+    };
+    let system = crate::reduction::reduce_system(&dm.system, &basis).map_err(refused)?;
+    let static_state = match &dm.static_state {
+        Some(x) => Some(basis.coordinates_of(m, x).ok_or_else(|| {
+            refused(crate::reduction::ReductionError::Mass { dof: None })
+        })?),
+        None => None,
+    };
+    Ok(DynamicModel {
+        system,
+        static_state,
+        reduced: Some(basis),
+        ..dm
     })
+}
+
+/// The estimate of the error the reduction of `dm` makes ([`crate::reduction::estimate`]),
+/// `None` without a reduction; `sys` is the system `dm` was built from.
+pub(crate) fn reduction_estimate(
+    sys: &System,
+    dm: &DynamicModel,
+) -> Result<Option<crate::reduction::ReductionEstimate>, Vec<Diagnostic>> {
+    let Some(basis) = &dm.reduced else {
+        return Ok(None);
+    };
+    let reduction = sys.graph.reduction;
+    crate::reduction::estimate(reduction, basis, &faer_to_na(&sys.m), &faer_to_na(&sys.k))
+        .map(Some)
+        .map_err(|e| vec![crate::reduction::diagnostic(reduction, &e, &sys.graph)])
 }
 
 /// `M`, `C + G(speed)` and `K` without the meshes' mean stiffness and damping and the
@@ -491,6 +539,9 @@ pub struct DimensionlessScales {
 /// A run: summary per mesh and the kept records (time, DTE, force per mesh).
 #[derive(Debug, Clone, Serialize)]
 pub struct SimulateResult {
+    /// What the reduction keeps and the error it makes (`None`: the full model).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) reduction: Option<crate::reduction::ReductionEstimate>,
     /// The model's title, for the figures (`run::simulate_analysis` sets it).
     #[serde(skip)]
     pub title: Option<String>,
@@ -971,6 +1022,14 @@ pub(crate) fn simulate_probed(
 ) -> Result<SimulateResult, SimulateError> {
     let n = dm.system.ndof();
     let grid = Grid::of(dm, opts).map_err(SimulateError::Failed)?;
+    let projected;
+    let probes = match &dm.reduced {
+        Some(basis) => {
+            projected = crate::reduction::project_probes(basis, probes);
+            &projected[..]
+        }
+        None => probes,
+    };
     let (q0, v0) = match start {
         Some((q, v)) => (q.to_vec(), v.to_vec()),
         None if opts.from_rest => (vec![0.0; n], vec![0.0; n]),
@@ -1027,6 +1086,7 @@ pub(crate) fn simulate_probed(
         ));
     }
     Ok(SimulateResult {
+        reduction: None,
         title: None,
         speed_rpm: dm.speed * 60.0 / (2.0 * PI),
         integrator: opts.integrator,

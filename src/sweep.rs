@@ -163,6 +163,10 @@ pub struct SweepResult {
     pub natural_frequency_rad_s: Option<f64>,
     pub runs: Vec<Run>,
     pub jumps: Vec<JumpGroup>,
+    /// What the reduction keeps and the error it makes, at the model's reference speed
+    /// (`None`: the full model).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) reduction: Option<crate::reduction::ReductionEstimate>,
 }
 
 /// Reported after every step (from the thread that computed it).
@@ -684,7 +688,21 @@ pub fn run_sweep(
         natural_frequency_rad_s: axis.natural_frequency,
         runs,
         jumps,
+        reduction: reduction_estimate(sys),
     })
+}
+
+/// The estimate of the error the sweep's reduction makes, at the model's reference
+/// speed (the basis does not depend on the speed); a reduction that cannot be built has
+/// failed the steps already.
+pub(crate) fn reduction_estimate(
+    sys: &crate::assemble::System,
+) -> Option<crate::reduction::ReductionEstimate> {
+    if sys.graph.reduction == crate::reduction::Reduction::None {
+        return None;
+    }
+    let dm = simulate::dynamic_model(sys, sys.speed).ok()?;
+    simulate::reduction_estimate(sys, &dm).ok().flatten()
 }
 
 /// What a sweep's parameter is: where each step's system comes from, the unit of the
@@ -976,6 +994,14 @@ fn lyapunov_of(
     rigid: &[(Vec<f64>, Vec<f64>)],
 ) -> Option<StepLyapunov> {
     let (q, v) = r.end_state.as_ref()?;
+    let projected;
+    let rigid = match &dm.reduced {
+        Some(basis) => {
+            projected = crate::reduction::project_rigid(basis, &dm.system.mass, rigid);
+            &projected[..]
+        }
+        None => rigid,
+    };
     let period = r.step_s * r.points_per_cycle as f64;
     step_lyapunov(&LyapunovInput {
         system: &dm.system,

@@ -4,7 +4,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use gear::dynamics::synthetic::{chain, face_gear_8dof};
+use gear::dynamics::synthetic::{chain, chain_reduced, face_gear_8dof};
 use gear::dynamics::{
     DormandPrince, LinearSolver, Newmark, NewmarkParams, Rk4, Rk45Options, Rk4Options, Sampling,
     State,
@@ -70,6 +70,26 @@ fn step_loops_do_not_allocate() {
         assert_eq!(allocations() - before, 0, "Newmark {solver:?} run");
         assert_eq!(stats.samples, 1516);
     }
+
+    // Newmark and RK4 on the same chain reduced by Craig-Bampton (`reduction =
+    // craig_bampton(modes = 20)`): the reduced system is dense within each part.
+    let reduced = chain_reduced(33, 10, 20).expect("the chain reduces");
+    assert!(reduced.ndof() < sys.ndof(), "{}", reduced.ndof());
+    let mut nm = Newmark::new(&reduced, 1e-5, NewmarkParams::default()).unwrap();
+    let mut s = State::rest(reduced.ndof());
+    nm.start(&s).unwrap();
+    let before = allocations();
+    for _ in 0..500 {
+        nm.step(&mut s).unwrap();
+    }
+    assert_eq!(allocations() - before, 0, "Newmark step, reduced");
+    let mut rk = Rk4::new(&reduced, 1e-6, Rk4Options::default()).unwrap();
+    let mut s = State::rest(reduced.ndof());
+    let before = allocations();
+    for _ in 0..500 {
+        rk.step(&mut s).unwrap();
+    }
+    assert_eq!(allocations() - before, 0, "RK4 step, reduced");
 
     // RK4 and RK45 on the 8-DOF face-gear model with friction and clearances.
     let sys = face_gear_8dof(true);

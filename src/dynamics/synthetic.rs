@@ -166,3 +166,21 @@ pub fn face_gear_8dof(clearances: bool) -> SecondOrderSystem {
     );
     sys
 }
+
+/// [`chain`] reduced by Craig-Bampton (`crate::reduction`) with `modes` fixed-interface
+/// modes, every DOF its meshes touch kept: the system the integrators step when a model
+/// sets `reduction = craig_bampton(modes = N)`. `None` when the reduction cannot be built
+/// (more modes than the interior has).
+pub fn chain_reduced(nodes: usize, meshes: usize, modes: usize) -> Option<SecondOrderSystem> {
+    use crate::reduction::{basis, reduce_system, touched_dofs, Reduction};
+    let full = chain(nodes, meshes);
+    let boundary = touched_dofs(&full);
+    let b = basis(
+        Reduction::CraigBampton { modes },
+        &full.mass,
+        &full.stiffness,
+        &boundary,
+    )
+    .ok()??;
+    reduce_system(&full, &b).ok()
+}

@@ -188,6 +188,10 @@ pub struct ElementGraph {
     pub reference_speed: Option<f64>,
     /// The reference body, if given.
     pub reference: Option<String>,
+    /// The reduction of the time response (`model { reduction = ... }`, `--reduction`).
+    pub(crate) reduction: crate::reduction::Reduction,
+    /// Where the model sets it (`None`: the default, or `--reduction`).
+    pub(crate) reduction_span: Option<Span>,
     /// Warnings found while lowering.
     pub warnings: Vec<Diagnostic>,
 }
@@ -339,6 +343,14 @@ impl<'a> Lowerer<'a> {
             unbalances,
             reference_speed: mi.and_then(|m| m.si("speed")),
             reference: mi.and_then(|m| m.word("reference")).map(str::to_string),
+            reduction: mi
+                .and_then(|m| m.get("reduction"))
+                .map(reduction_of)
+                .unwrap_or_default(),
+            reduction_span: mi
+                .and_then(|m| m.get("reduction"))
+                .filter(|c| !c.defaulted)
+                .map(|c| c.span),
             warnings: std::mem::take(&mut self.warnings),
         }
     }
@@ -828,3 +840,24 @@ fn section(c: &Checked) -> Option<ShaftSection> {
 
 #[cfg(test)]
 pub(crate) mod tests;
+
+/// The checked `reduction` value: `none` or a constructor call with its one whole-number
+/// argument (the checker has checked the name, argument and range).
+fn reduction_of(c: &crate::model::Checked) -> crate::reduction::Reduction {
+    use crate::reduction::Reduction;
+    let count = |args: &std::collections::BTreeMap<String, crate::model::Checked>, key: &str| {
+        args.get(key).and_then(|a| match a.value {
+            Value::Int(i) => usize::try_from(i).ok(),
+            _ => a.si().map(|x| x as usize),
+        })
+    };
+    match &c.value {
+        Value::Call { name, args } if name == "craig_bampton" => count(args, "modes")
+            .map(|modes| Reduction::CraigBampton { modes })
+            .unwrap_or_default(),
+        Value::Call { name, args } if name == "modal" => count(args, "count")
+            .map(|count| Reduction::Modal { count })
+            .unwrap_or_default(),
+        _ => Reduction::None,
+    }
+}
