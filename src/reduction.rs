@@ -144,7 +144,10 @@ impl Basis {
     /// The full DOFs of reduced coordinates `p`: `T p`.
     #[cfg(test)]
     pub(crate) fn expand(&self, p: &[f64]) -> Vec<f64> {
-        (&self.t * DVector::from_column_slice(p)).iter().copied().collect()
+        (&self.t * DVector::from_column_slice(p))
+            .iter()
+            .copied()
+            .collect()
     }
 }
 
@@ -319,7 +322,12 @@ fn craig_bampton(
     let mut all: Vec<(f64, usize, usize)> = parts
         .iter()
         .enumerate()
-        .flat_map(|(p, part)| part.modes.iter().enumerate().map(move |(j, md)| (md.0, p, j)))
+        .flat_map(|(p, part)| {
+            part.modes
+                .iter()
+                .enumerate()
+                .map(move |(j, md)| (md.0, p, j))
+        })
         .collect();
     all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
     if modes > all.len() {
@@ -362,7 +370,10 @@ fn undamped(
     k: &DMatrix<f64>,
 ) -> Result<(Vec<f64>, DMatrix<f64>), ReductionError> {
     let n = m.nrows();
-    let chol = m.clone().cholesky().ok_or(ReductionError::Mass { dof: None })?;
+    let chol = m
+        .clone()
+        .cholesky()
+        .ok_or(ReductionError::Mass { dof: None })?;
     let l_inv = chol
         .l()
         .solve_lower_triangular(&DMatrix::identity(n, n))
@@ -492,7 +503,10 @@ pub(crate) fn estimate(
     k: &DMatrix<f64>,
 ) -> Result<ReductionEstimate, ReductionError> {
     let (full, _) = undamped(m, k)?;
-    let (reduced, _) = undamped(&basis.project_matrix(m), &symmetric(basis.project_matrix(k)))?;
+    let (reduced, _) = undamped(
+        &basis.project_matrix(m),
+        &symmetric(basis.project_matrix(k)),
+    )?;
     let top = full.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
     let rigid = 1e-10 * top;
     let cut = basis.first_dropped.unwrap_or(f64::INFINITY);

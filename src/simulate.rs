@@ -144,16 +144,18 @@ fn reduced(dm: DynamicModel, sys: &System) -> Result<DynamicModel, Vec<Diagnosti
     let boundary = crate::reduction::touched_dofs(&dm.system);
     let m = &dm.system.mass;
     let refused = |e| vec![crate::reduction::diagnostic(reduction, &e, &sys.graph)];
-    let Some(basis) = crate::reduction::basis(reduction, m, &faer_to_na(&sys.k), &boundary)
-        .map_err(refused)?
+    let Some(basis) =
+        crate::reduction::basis(reduction, m, &faer_to_na(&sys.k), &boundary).map_err(refused)?
     else {
         return Ok(dm);
     };
     let system = crate::reduction::reduce_system(&dm.system, &basis).map_err(refused)?;
     let static_state = match &dm.static_state {
-        Some(x) => Some(basis.coordinates_of(m, x).ok_or_else(|| {
-            refused(crate::reduction::ReductionError::Mass { dof: None })
-        })?),
+        Some(x) => Some(
+            basis
+                .coordinates_of(m, x)
+                .ok_or_else(|| refused(crate::reduction::ReductionError::Mass { dof: None }))?,
+        ),
         None => None,
     };
     Ok(DynamicModel {

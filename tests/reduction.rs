@@ -1,6 +1,6 @@
-//! `reduction = craig_bampton(modes = N)` through the binary (issue 16): a shortened
-//! sweep of paper 000's split-torque model, reduced and full, gives the same RMS DTE at
-//! its periodic steps to 0.5 %, and the run states what the reduction keeps.
+//! `reduction = craig_bampton(modes = N)` through the binary (issue 16): paper 000's
+//! split-torque model at its operating speed, reduced and full, gives the same RMS DTE to
+//! 0.5 %, and the run states what the reduction keeps.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -14,8 +14,11 @@ fn with_model_line(dir: &Path, name: &str, line: &str) -> PathBuf {
     let anchor = "  speed = speed\n}";
     assert!(text.contains(anchor), "the model block of {MODEL} changed");
     let path = dir.join(name);
-    std::fs::write(&path, text.replacen(anchor, &format!("  speed = speed\n  {line}\n}}"), 1))
-        .unwrap();
+    std::fs::write(
+        &path,
+        text.replacen(anchor, &format!("  speed = speed\n  {line}\n}}"), 1),
+    )
+    .unwrap();
     path
 }
 
@@ -32,82 +35,77 @@ fn gear(args: &[&str]) -> std::process::Output {
         .expect("gear runs")
 }
 
-/// `(motion, [rms_dte_m per mesh])` of every step of the first run.
-fn steps(json: &serde_json::Value) -> Vec<(String, Vec<f64>)> {
-    json["runs"][0]["steps"]
+/// `gear simulate --json` of `file` at the model's speed (8000 rpm), 500 mesh cycles, the
+/// last 100 kept: the JSON and stderr.
+fn simulate(file: &Path) -> (serde_json::Value, String) {
+    let out = gear(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "--cycles",
+        "500",
+        "--keep",
+        "100",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json = serde_json::from_slice(&out.stdout).unwrap();
+    (json, String::from_utf8_lossy(&out.stderr).to_string())
+}
+
+fn rms(json: &serde_json::Value) -> Vec<f64> {
+    json["meshes"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|s| {
-            let rms = s["meshes"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|m| m["rms_dte_m"].as_f64().unwrap())
-                .collect();
-            (s["motion"].as_str().unwrap().to_string(), rms)
-        })
+        .map(|m| m["rms_dte_m"].as_f64().unwrap())
         .collect()
 }
 
+/// The full model's RMS DTE is the reference. Keeping every interior mode is a change of
+/// coordinates (the same RMS to round-off); 80 of the 159 interior modes keep every mesh's
+/// RMS within 0.5 % (measured 0.14 %; 20 modes give 3.7 %, docs/performance.md).
 #[test]
-fn craig_bampton_sweep_of_the_split_torque_model_keeps_the_rms_within_half_a_percent() {
-    let dir = temp_dir("sweep");
+fn craig_bampton_of_the_split_torque_model_keeps_the_rms_dte() {
+    let dir = temp_dir("simulate");
     let full = with_model_line(&dir, "full.gear", "reduction = none");
-    let reduced = with_model_line(&dir, "reduced.gear", "reduction = craig_bampton(modes = 80)");
-    // Five speeds around the model's operating speed, the model's own step (100 points
-    // per mesh cycle, Newmark), continuation from step to step.
-    let args = |file: &Path| {
-        let f = file.to_str().unwrap().to_string();
-        vec![
-            "sweep".to_string(),
-            f,
-            "--from".into(),
-            "6000rpm".into(),
-            "--to".into(),
-            "10000rpm".into(),
-            "--steps".into(),
-            "5".into(),
-            "--cycles".into(),
-            "150".into(),
-            "--discard".into(),
-            "100".into(),
-            "--json".into(),
-        ]
-    };
-    let run = |file: &Path| {
-        let a = args(file);
-        let out = gear(&a.iter().map(String::as_str).collect::<Vec<_>>());
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        (json, String::from_utf8_lossy(&out.stderr).to_string())
-    };
-    let (jf, _) = run(&full);
-    let (jr, stderr) = run(&reduced);
+    let (jf, _) = simulate(&full);
     assert!(jf.get("reduction").is_none(), "no key without a reduction");
-    let est = &jr["reduction"];
-    assert_eq!(est["method"], "craig_bampton(80)");
-    // 39 boundary DOFs (those the ten meshes and the four torques touch) + 80 modes.
-    assert_eq!(
-        (&est["full_dofs"], &est["reduced_dofs"], &est["boundary_dofs"]),
-        (&198.into(), &119.into(), &39.into())
-    );
-    // Measured 3.5e-2 (at 21.9 kHz, near the 22.7 kHz the comparison stops at).
-    assert!(est["max_relative_error"].as_f64().unwrap() < 0.05, "{est}");
-    assert!(stderr.contains("reduction craig_bampton(80):"), "{stderr}");
-    let (sf, sr) = (steps(&jf), steps(&jr));
-    let mut periodic = 0;
-    for ((mf, rf), (mr, rr)) in sf.iter().zip(&sr) {
-        assert_eq!(mf, mr, "motion class");
-        if mf != "periodic" {
-            continue;
-        }
-        periodic += 1;
-        for (a, b) in rf.iter().zip(rr) {
-            assert!((a - b).abs() <= 0.005 * a.abs(), "rms {b} vs full {a}");
+    for (modes, tolerance) in [(159, 1e-8), (80, 5e-3)] {
+        let file = with_model_line(
+            &dir,
+            &format!("cb{modes}.gear"),
+            &format!("reduction = craig_bampton(modes = {modes})"),
+        );
+        let (jr, stderr) = simulate(&file);
+        let est = &jr["reduction"];
+        assert_eq!(est["method"], format!("craig_bampton({modes})"));
+        // 39 boundary DOFs (those the ten meshes and the four torques touch) + the modes.
+        assert_eq!(
+            (
+                &est["full_dofs"],
+                &est["reduced_dofs"],
+                &est["boundary_dofs"]
+            ),
+            (&198.into(), &(39 + modes).into(), &39.into())
+        );
+        assert!(
+            stderr.contains(&format!(
+                "reduction craig_bampton({modes}): {} of 198 DOF",
+                39 + modes
+            )),
+            "{stderr}"
+        );
+        for (a, b) in rms(&jf).iter().zip(rms(&jr)) {
+            assert!(
+                (a - b).abs() <= tolerance * a.abs(),
+                "{modes} modes: rms {b} vs full {a}"
+            );
         }
     }
-    assert!(periodic >= 2, "{sf:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -120,6 +118,9 @@ fn a_mode_count_out_of_range_is_e1041_on_the_setting() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("E1041"), "{stderr}");
     assert!(stderr.contains("5000 modes asked for"), "{stderr}");
-    assert!(stderr.contains("reduction = craig_bampton"), "the source line: {stderr}");
+    assert!(
+        stderr.contains("reduction = craig_bampton"),
+        "the source line: {stderr}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -2,7 +2,7 @@
 """Compare two `gear sweep --json` documents of the same sweep (issue 16): a reduced
 model's against the full model's.
 
-For every direction and step where the full model's motion is `periodic`, the relative
+For every direction and step where the full model's motion is periodic (`period-N`), the relative
 difference of every mesh's RMS DTE; and the group jumps (`jumps`: direction and step
 index) of both, matched to within one step.
 
@@ -27,7 +27,7 @@ def main():
             steps += 1
             if sf["motion"] != sr["motion"]:
                 class_changed += 1
-            if sf["motion"] != "periodic":
+            if not sf["motion"].startswith("period"):
                 continue
             periodic += 1
             for mf, mr in zip(sf["meshes"], sr["meshes"]):

@@ -10,20 +10,44 @@ fn cantilever(elements: usize, ei: f64, rho_a: f64, length: f64) -> (DMatrix<f64
         4,
         4,
         &[
-            12.0, 6.0 * l, -12.0, 6.0 * l, //
-            6.0 * l, 4.0 * l * l, -6.0 * l, 2.0 * l * l, //
-            -12.0, -6.0 * l, 12.0, -6.0 * l, //
-            6.0 * l, 2.0 * l * l, -6.0 * l, 4.0 * l * l,
+            12.0,
+            6.0 * l,
+            -12.0,
+            6.0 * l, //
+            6.0 * l,
+            4.0 * l * l,
+            -6.0 * l,
+            2.0 * l * l, //
+            -12.0,
+            -6.0 * l,
+            12.0,
+            -6.0 * l, //
+            6.0 * l,
+            2.0 * l * l,
+            -6.0 * l,
+            4.0 * l * l,
         ],
     ) * (ei / l.powi(3));
     let me = DMatrix::from_row_slice(
         4,
         4,
         &[
-            156.0, 22.0 * l, 54.0, -13.0 * l, //
-            22.0 * l, 4.0 * l * l, 13.0 * l, -3.0 * l * l, //
-            54.0, 13.0 * l, 156.0, -22.0 * l, //
-            -13.0 * l, -3.0 * l * l, -22.0 * l, 4.0 * l * l,
+            156.0,
+            22.0 * l,
+            54.0,
+            -13.0 * l, //
+            22.0 * l,
+            4.0 * l * l,
+            13.0 * l,
+            -3.0 * l * l, //
+            54.0,
+            13.0 * l,
+            156.0,
+            -22.0 * l, //
+            -13.0 * l,
+            -3.0 * l * l,
+            -22.0 * l,
+            4.0 * l * l,
         ],
     ) * (rho_a * l / 420.0);
     let n = 2 * elements;
@@ -84,15 +108,24 @@ fn craig_bampton_of_a_cantilever_keeps_its_low_frequencies() {
             .map(|i| (red[i] - full[i]) / full[i])
             .fold(0.0f64, |a, e| {
                 // Rayleigh-Ritz: a reduced model is never softer than the full one.
-                assert!(e > -1e-12, "{modes} modes: reduced below the full model by {e}");
+                assert!(
+                    e > -1e-12,
+                    "{modes} modes: reduced below the full model by {e}"
+                );
                 a.max(e.abs())
             });
         let to_closed = (0..4)
             .map(|i| ((red[i] - exact[i]) / exact[i]).abs())
             .fold(0.0f64, f64::max);
-        assert!(to_closed < worst + 1e-5, "{modes} modes: {to_closed} from the closed form");
+        assert!(
+            to_closed < worst + 1e-5,
+            "{modes} modes: {to_closed} from the closed form"
+        );
         eprintln!("craig_bampton({modes}): first four frequencies within {worst:.2e} of the full model, {to_closed:.2e} of the closed form");
-        assert!(worst < last, "{modes} modes: {worst} not better than {last}");
+        assert!(
+            worst < last,
+            "{modes} modes: {worst} not better than {last}"
+        );
         assert!(worst < bound, "{modes} modes: {worst}");
         last = worst;
     }
@@ -101,7 +134,10 @@ fn craig_bampton_of_a_cantilever_keeps_its_low_frequencies() {
     let est = estimate(Reduction::CraigBampton { modes: 8 }, &b, &m, &k).unwrap();
     assert!(est.modes_compared >= 4, "{est:?}");
     assert!(est.max_relative_error < 1e-2, "{est:?}");
-    assert_eq!((est.full_dofs, est.reduced_dofs, est.boundary_dofs), (n, 11, 3));
+    assert_eq!(
+        (est.full_dofs, est.reduced_dofs, est.boundary_dofs),
+        (n, 11, 3)
+    );
 }
 
 #[test]
@@ -194,7 +230,14 @@ fn parse_reads_every_form_and_refuses_the_rest() {
         Reduction::parse("craig_bampton:20"),
         Ok(Reduction::CraigBampton { modes: 20 })
     );
-    for bad in ["", "modal", "modal(x)", "craig_bampton(count=3)", "guyan(2)", "modal:"] {
+    for bad in [
+        "",
+        "modal",
+        "modal(x)",
+        "craig_bampton(count=3)",
+        "guyan(2)",
+        "modal:",
+    ] {
         assert!(Reduction::parse(bad).is_err(), "{bad}");
     }
     let r = Reduction::CraigBampton { modes: 7 };
