@@ -113,7 +113,14 @@ fn craig_bampton_of_the_split_torque_model_keeps_the_rms_dte() {
 fn a_mode_count_out_of_range_is_e1041_on_the_setting() {
     let dir = temp_dir("count");
     let file = with_model_line(&dir, "m.gear", "reduction = craig_bampton(modes = 5000)");
-    let out = gear(&["simulate", file.to_str().unwrap(), "--cycles", "2"]);
+    let out = gear(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "--cycles",
+        "10",
+        "--keep",
+        "5",
+    ]);
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("E1041"), "{stderr}");
