@@ -180,12 +180,46 @@ impl System {
         }
         g
     }
-    /// The same system at another reference speed (rad/s).
+    /// The same system at another reference speed (rad/s): the one place every solver
+    /// takes K, C and G at a speed from. `G = speed G_unit`; the speed-dependent
+    /// contributions the graph keeps (`ElementGraph::bearing_laws` with tables: their
+    /// coefficients read at the bearing's shaft speed) are rebuilt, so K and C are those
+    /// of the model assembled at that speed. A system without them is only re-labelled.
     pub fn at_speed(&self, speed: f64) -> System {
-        System {
-            speed,
-            ..self.clone()
+        if !self.is_speed_dependent() {
+            return System {
+                speed,
+                ..self.clone()
+            };
         }
+        build(&graph_at_speed(&self.graph, speed), speed)
+    }
+
+    /// Whether K or C depend on the speed (bearing coefficient tables).
+    pub fn is_speed_dependent(&self) -> bool {
+        self.graph
+            .bearing_laws
+            .iter()
+            .any(|l| l.coefficients.is_speed_dependent())
+    }
+
+    /// Whether K or C have a non-symmetric part (cross-coupled bearings).
+    pub fn is_cross_coupled(&self) -> bool {
+        self.graph
+            .bearing_laws
+            .iter()
+            .any(|l| l.coefficients.is_cross_coupled())
+    }
+
+    /// The diagnostic for reference speed `speed` (rad/s) outside a bearing's coefficient
+    /// table (E1101), naming the bearing and the table's range.
+    pub fn speed_outside_tables(&self, speed: f64) -> Option<Diagnostic> {
+        self.graph.bearing_laws.iter().find_map(|law| {
+            let (coefficient, table, shaft) = law.outside_table(speed)?;
+            Some(crate::lower::bearing_law::outside_table_diagnostic(
+                &law.name, coefficient, table, shaft, table.span,
+            ))
+        })
     }
     /// Label of DOF `i`, `node.dof`.
     pub fn dof_label(&self, i: usize) -> String {
@@ -485,6 +519,19 @@ fn build_sparse(n: usize, t: &[(usize, usize, f64)], sym: Symmetry) -> SparseMat
 /// Assemble at reference speed `speed` (rad/s; the model's own speed when `None`, else 0).
 /// A DOF without mass is a diagnostic naming its node.
 pub fn assemble(graph: &ElementGraph, speed: Option<f64>) -> Result<System, Vec<Diagnostic>> {
+    let speed = speed.or(graph.reference_speed).unwrap_or(0.0);
+    let sys = build(&graph_at_speed(graph, speed), speed);
+    let errors = massless_dofs(graph, &sys.m);
+    if errors.is_empty() {
+        Ok(sys)
+    } else {
+        Err(errors)
+    }
+}
+
+/// The system of `graph` at reference speed `speed` (rad/s), its element matrices as the
+/// graph holds them.
+fn build(graph: &ElementGraph, speed: f64) -> System {
     let n = graph.dofs.len();
     let kept = &graph.dofs.kept;
     let nk = kept.len();
@@ -500,7 +547,16 @@ pub fn assemble(graph: &ElementGraph, speed: Option<f64>) -> Result<System, Vec<
             DMatrix::from_fn(6, nk, |r, j| t[(r, kept[j])])
         })
         .collect();
-    for e in &graph.elements {
+    // The triplets of the cross-coupled elements' K and C, whose skew part the
+    // symmetrisation would drop (module `lower::bearing_law`).
+    let (mut skew_k, mut skew_c) = (Vec::new(), Vec::new());
+    let mut cross_coupled = graph
+        .bearing_laws
+        .iter()
+        .filter(|b| b.coefficients.is_cross_coupled())
+        .map(|b| b.element)
+        .peekable();
+    for (ei, e) in graph.elements.iter().enumerate() {
         let ne = e.nodes.len();
         let mut p = DMatrix::<f64>::zeros(6 * ne, nk * ne);
         let mut idx = Vec::with_capacity(nk * ne);
@@ -528,6 +584,10 @@ pub fn assemble(graph: &ElementGraph, speed: Option<f64>) -> Result<System, Vec<
         add(tc, &e.c);
         add(tg, &e.g);
         let kr = add(tk, &e.k);
+        if cross_coupled.next_if_eq(&ei).is_some() {
+            add(&mut skew_c, &e.c);
+            add(&mut skew_k, &e.k);
+        }
         element_dofs.push(ElementDofs {
             idx: idx.clone(),
             k: kr.unwrap_or_else(|| DMatrix::zeros(idx.len(), idx.len())),
@@ -536,41 +596,11 @@ pub fn assemble(graph: &ElementGraph, speed: Option<f64>) -> Result<System, Vec<
     let [tm, tc, tg, tk] = trip;
     let sparse = SparseMatrices {
         m: build_sparse(n, &tm, Symmetry::Symmetric),
-        c: build_sparse(n, &tc, Symmetry::Symmetric),
+        c: with_skew_part(build_sparse(n, &tc, Symmetry::Symmetric), &skew_c),
         g_unit: build_sparse(n, &tg, Symmetry::Skew),
-        k: build_sparse(n, &tk, Symmetry::Symmetric),
+        k: with_skew_part(build_sparse(n, &tk, Symmetry::Symmetric), &skew_k),
     };
     let m = sparse.m.to_dense();
-    // Massless DOFs.
-    let maxdiag = (0..n).map(|i| m[(i, i)].abs()).fold(0.0, f64::max);
-    let mut errors = Vec::new();
-    let mut by_node: Vec<Vec<&str>> = vec![Vec::new(); graph.nodes.len()];
-    for i in 0..n {
-        if m[(i, i)] <= 1e-14 * maxdiag || !m[(i, i)].is_finite() {
-            let (node, d) = graph.dofs.labels[i];
-            by_node[node].push(DOF_NAMES[d]);
-        }
-    }
-    for (node, dofs) in by_node.iter().enumerate() {
-        if !dofs.is_empty() {
-            let nd = &graph.nodes[node];
-            errors.push(
-                Diagnostic::error(
-                    codes::MASSLESS_DOF,
-                    format!(
-                        "node `{}` has no mass or inertia in {}",
-                        nd.name,
-                        dofs.join(", ")
-                    ),
-                )
-                .primary(nd.span, "this node")
-                .help("put a gear, disk or shaft at the node, or leave these DOFs out with `dofs`"),
-            );
-        }
-    }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
     let mut f = vec![0.0; n];
     for t in &graph.torques {
         if let Some(i) = graph.dofs.index(t.node, 5) {
@@ -610,18 +640,113 @@ pub fn assemble(graph: &ElementGraph, speed: Option<f64>) -> Result<System, Vec<
         })
         .collect();
     let _ = ElementKind::Mesh;
-    Ok(System {
+    System {
         graph: graph.clone(),
         c: sparse.c.to_dense(),
         g_unit: sparse.g_unit.to_dense(),
         k: sparse.k.to_dense(),
         m,
         sparse,
-        speed: speed.or(graph.reference_speed).unwrap_or(0.0),
+        speed,
         f,
         meshes,
         element_dofs,
-    })
+    }
+}
+
+/// `graph` with the elements of its speed-dependent bearings at reference speed `speed`
+/// (rad/s); `graph` itself when it has none.
+fn graph_at_speed(graph: &ElementGraph, speed: f64) -> std::borrow::Cow<'_, ElementGraph> {
+    let mut laws = graph
+        .bearing_laws
+        .iter()
+        .filter(|l| l.coefficients.is_speed_dependent())
+        .peekable();
+    if laws.peek().is_none() {
+        return std::borrow::Cow::Borrowed(graph);
+    }
+    let mut at = graph.clone();
+    for law in laws {
+        // Lowering built the element from the same coefficients: at another speed they
+        // only change value, so it still builds.
+        if let Ok((k, c)) = law.matrices_at(speed) {
+            let e = &mut at.elements[law.element];
+            e.k = Some(k);
+            e.c = c;
+        }
+    }
+    std::borrow::Cow::Owned(at)
+}
+
+/// A diagnostic per node with a DOF that has no mass.
+fn massless_dofs(graph: &ElementGraph, m: &Mat<f64>) -> Vec<Diagnostic> {
+    let n = m.nrows();
+    let maxdiag = (0..n).map(|i| m[(i, i)].abs()).fold(0.0, f64::max);
+    let mut errors = Vec::new();
+    let mut by_node: Vec<Vec<&str>> = vec![Vec::new(); graph.nodes.len()];
+    for i in 0..n {
+        if m[(i, i)] <= 1e-14 * maxdiag || !m[(i, i)].is_finite() {
+            let (node, d) = graph.dofs.labels[i];
+            by_node[node].push(DOF_NAMES[d]);
+        }
+    }
+    for (node, dofs) in by_node.iter().enumerate() {
+        if !dofs.is_empty() {
+            let nd = &graph.nodes[node];
+            errors.push(
+                Diagnostic::error(
+                    codes::MASSLESS_DOF,
+                    format!(
+                        "node `{}` has no mass or inertia in {}",
+                        nd.name,
+                        dofs.join(", ")
+                    ),
+                )
+                .primary(nd.span, "this node")
+                .help("put a gear, disk or shaft at the node, or leave these DOFs out with `dofs`"),
+            );
+        }
+    }
+    errors
+}
+
+/// `sym` (the symmetrised sum) plus the skew part `(A - A^T) / 2` of the triplets `skew`
+/// of the cross-coupled elements: their matrices come out whole, every other element's
+/// as before (its skew part is round-off). Without cross-coupled elements `sym` itself.
+fn with_skew_part(sym: SparseMat, skew: &[(usize, usize, f64)]) -> SparseMat {
+    if skew.is_empty() {
+        return sym;
+    }
+    let n = sym.nrows();
+    let part = build_sparse(n, skew, Symmetry::Skew);
+    let mut t = triplets_of(&sym);
+    t.extend(triplets_of(&part));
+    let (ap, ai, ax) = compress(n, &t);
+    let (mut col_ptr, mut rows, mut vals) = (vec![0usize; n + 1], Vec::new(), Vec::new());
+    for j in 0..n {
+        for p in ap[j]..ap[j + 1] {
+            if ax[p] != 0.0 {
+                rows.push(ai[p]);
+                vals.push(ax[p]);
+            }
+        }
+        col_ptr[j + 1] = rows.len();
+    }
+    SparseColMat::new(
+        SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows),
+        vals,
+    )
+}
+
+/// The stored entries of `a` as `(row, col, value)`, column by column.
+fn triplets_of(a: &SparseMat) -> Vec<(usize, usize, f64)> {
+    let mut t = Vec::with_capacity(a.compute_nnz());
+    for j in 0..a.ncols() {
+        let rows = a.row_idx_of_col_raw(j);
+        let vals = a.val_of_col(j);
+        t.extend(rows.iter().zip(vals).map(|(&i, &v)| (i, j, v)));
+    }
+    t
 }
 
 /// Parse, check, lower and assemble at the model's speed.

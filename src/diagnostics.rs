@@ -191,6 +191,12 @@ pub mod codes {
     /// `gear response`: the dynamic stiffness is singular at an excitation frequency, or a
     /// static (zero-frequency) harmonic pushes a free rigid-body motion.
     pub const SINGULAR_RESPONSE: Code = Code("E1073");
+    /// A bearing coefficient's `table(speed, value)`: speeds not strictly increasing,
+    /// fewer than two, or not as many values as speeds.
+    pub const BEARING_TABLE: Code = Code("E1100");
+    /// A speed the model runs at (an analysis block's, the model's, `--speed`) turns a
+    /// bearing's shaft outside its coefficient table.
+    pub const BEARING_TABLE_RANGE: Code = Code("E1101");
 
     /// Every code with a one-line title, for `docs/errors/` and `gear explain CODE`.
     pub const ALL: &[(Code, &str)] = &[
@@ -326,6 +332,11 @@ pub mod codes {
         (
             SINGULAR_RESPONSE,
             "frequency response at a frequency where the system cannot respond",
+        ),
+        (BEARING_TABLE, "bearing coefficient table that is not a table"),
+        (
+            BEARING_TABLE_RANGE,
+            "speed outside a bearing's coefficient table",
         ),
         (
             IMPLAUSIBLE_MAGNITUDE,

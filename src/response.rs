@@ -47,6 +47,15 @@ pub(crate) struct LinearMatrices {
 /// response reads the system's matrices per speed (speed-dependent bearing coefficients
 /// go here).
 pub(crate) fn linear_matrices_at(sys: &System, speed: f64) -> LinearMatrices {
+    if sys.is_speed_dependent() {
+        let at = sys.at_speed(speed);
+        return LinearMatrices {
+            g: at.g_sparse(),
+            k: at.sparse.k,
+            m: at.sparse.m,
+            c: at.sparse.c,
+        };
+    }
     LinearMatrices {
         k: sys.sparse.k.clone(),
         m: sys.sparse.m.clone(),

@@ -410,6 +410,31 @@ const TST: Ty = Ty::Qty(Dim::TORSIONAL_STIFFNESS);
 const DA: Ty = Ty::Qty(Dim::DAMPING);
 const TDA: Ty = Ty::Qty(Dim::TORSIONAL_DAMPING);
 
+const SPEEDS: Ty = Ty::List(&Ty::Qty(Dim::SPEED));
+
+/// The `table(speed, value)` form of one bearing coefficient's dimension and range.
+macro_rules! speed_table_ctor {
+    ($value:expr, $range:expr) => {
+        &[Ctor {
+            name: "table",
+            args: &[
+                req("speed", SPEEDS, Range::NonNegative,
+                    "Speeds of the shaft at `at` (magnitude; e.g. `[1000 rpm, 2000 rpm]`), strictly increasing, at least two."),
+                req("value", Ty::List(&$value), $range,
+                    "The coefficient at each speed, as many as `speed`; linear interpolation between them, outside their range a diagnostic."),
+            ],
+            doc: "A bearing coefficient over the speed of its shaft, interpolated linearly (fluid-film bearing data).",
+        }]
+    };
+}
+
+const ST_OR_TABLE: Ty = Ty::Either(&[ST, Ty::Ctor(speed_table_ctor!(ST, Range::NonNegative))]);
+const CROSS_ST_OR_TABLE: Ty = Ty::Either(&[ST, Ty::Ctor(speed_table_ctor!(ST, Range::Any))]);
+const TST_OR_TABLE: Ty = Ty::Either(&[TST, Ty::Ctor(speed_table_ctor!(TST, Range::NonNegative))]);
+const DA_OR_TABLE: Ty = Ty::Either(&[DA, Ty::Ctor(speed_table_ctor!(DA, Range::NonNegative))]);
+const CROSS_DA_OR_TABLE: Ty = Ty::Either(&[DA, Ty::Ctor(speed_table_ctor!(DA, Range::Any))]);
+const TDA_OR_TABLE: Ty = Ty::Either(&[TDA, Ty::Ctor(speed_table_ctor!(TDA, Range::NonNegative))]);
+
 const BEARING: &[Prop] = &[
     req("at", NODE, Range::Any, "Node the bearing supports."),
     opt(
@@ -418,78 +443,23 @@ const BEARING: &[Prop] = &[
         Range::Any,
         "Second node for a bearing between two shafts; ground when omitted.",
     ),
-    def(
-        "kx",
-        ST,
-        Range::NonNegative,
-        "0 N/m",
-        "Radial stiffness along the node frame's x.",
-    ),
-    def(
-        "ky",
-        ST,
-        Range::NonNegative,
-        "0 N/m",
-        "Radial stiffness along y.",
-    ),
-    def("kz", ST, Range::NonNegative, "0 N/m", "Axial stiffness."),
-    def(
-        "krx",
-        TST,
-        Range::NonNegative,
-        "0 N*m/rad",
-        "Tilting stiffness about x.",
-    ),
-    def(
-        "kry",
-        TST,
-        Range::NonNegative,
-        "0 N*m/rad",
-        "Tilting stiffness about y.",
-    ),
-    def(
-        "krz",
-        TST,
-        Range::NonNegative,
-        "0 N*m/rad",
-        "Torsional stiffness about the axis (usually 0).",
-    ),
-    def(
-        "cx",
-        DA,
-        Range::NonNegative,
-        "0 N*s/m",
-        "Radial damping along x.",
-    ),
-    def(
-        "cy",
-        DA,
-        Range::NonNegative,
-        "0 N*s/m",
-        "Radial damping along y.",
-    ),
-    def("cz", DA, Range::NonNegative, "0 N*s/m", "Axial damping."),
-    def(
-        "crx",
-        TDA,
-        Range::NonNegative,
-        "0 N*m*s/rad",
-        "Tilting damping about x.",
-    ),
-    def(
-        "cry",
-        TDA,
-        Range::NonNegative,
-        "0 N*m*s/rad",
-        "Tilting damping about y.",
-    ),
-    def(
-        "crz",
-        TDA,
-        Range::NonNegative,
-        "0 N*m*s/rad",
-        "Torsional damping.",
-    ),
+    def("kx", ST_OR_TABLE, Range::NonNegative, "0 N/m", "Radial stiffness k_xx along the node frame's x."),
+    def("ky", ST_OR_TABLE, Range::NonNegative, "0 N/m", "Radial stiffness k_yy along y."),
+    def("kz", ST_OR_TABLE, Range::NonNegative, "0 N/m", "Axial stiffness."),
+    def("krx", TST_OR_TABLE, Range::NonNegative, "0 N*m/rad", "Tilting stiffness about x."),
+    def("kry", TST_OR_TABLE, Range::NonNegative, "0 N*m/rad", "Tilting stiffness about y."),
+    def("krz", TST_OR_TABLE, Range::NonNegative, "0 N*m/rad", "Torsional stiffness about the axis (usually 0)."),
+    def("kxy", CROSS_ST_OR_TABLE, Range::Any, "0 N/m",
+        "Cross-coupled stiffness k_xy: force along -x per unit displacement along y (force `-[kxx kxy; kyx kyy] [x; y]`; a fluid film's circulatory term, any sign)."),
+    def("kyx", CROSS_ST_OR_TABLE, Range::Any, "0 N/m", "Cross-coupled stiffness k_yx: force along -y per unit displacement along x."),
+    def("cx", DA_OR_TABLE, Range::NonNegative, "0 N*s/m", "Radial damping c_xx along x."),
+    def("cy", DA_OR_TABLE, Range::NonNegative, "0 N*s/m", "Radial damping c_yy along y."),
+    def("cz", DA_OR_TABLE, Range::NonNegative, "0 N*s/m", "Axial damping."),
+    def("crx", TDA_OR_TABLE, Range::NonNegative, "0 N*m*s/rad", "Tilting damping about x."),
+    def("cry", TDA_OR_TABLE, Range::NonNegative, "0 N*m*s/rad", "Tilting damping about y."),
+    def("crz", TDA_OR_TABLE, Range::NonNegative, "0 N*m*s/rad", "Torsional damping."),
+    def("cxy", CROSS_DA_OR_TABLE, Range::Any, "0 N*s/m", "Cross-coupled damping c_xy: force along -x per unit velocity along y (any sign)."),
+    def("cyx", CROSS_DA_OR_TABLE, Range::Any, "0 N*s/m", "Cross-coupled damping c_yx: force along -y per unit velocity along x."),
     def(
         "clearance",
         LENGTH,

@@ -32,13 +32,22 @@ pub fn rigid_offset(r: &Vector3<f64>) -> Mat6 {
     t
 }
 
-/// Bearing with diagonal stiffness and damping on `[x, y, z, rx, ry, rz]`.
+/// Bearing with direct stiffness and damping on `[x, y, z, rx, ry, rz]` and the radial
+/// cross-coupled terms of rotordynamics: the force on the journal is
+/// `-[kxx kxy; kyx kyy] [x; y] - [cxx cxy; cyx cyy] [x'; y']` in the bearing's own lateral
+/// axes (the node frame's x and y). With `kxy != kyx` (a fluid film's circulatory term) the
+/// stiffness is not symmetric.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bearing {
     /// `k_xx, k_yy, k_zz` (N/m) and `k_rx, k_ry, k_rz` (N m/rad).
     pub k: [f64; 6],
     /// `c_xx, c_yy, c_zz` (N s/m) and `c_rx, c_ry, c_rz` (N m s/rad).
     pub c: [f64; 6],
+    /// Cross-coupled stiffness `[k_xy, k_yx]` (N/m): force along x per unit y, and along y
+    /// per unit x.
+    pub k_cross: [f64; 2],
+    /// Cross-coupled damping `[c_xy, c_yx]` (N s/m).
+    pub c_cross: [f64; 2],
 }
 
 impl Bearing {
@@ -50,7 +59,36 @@ impl Bearing {
         for v in c {
             non_negative("bearing damping", v)?;
         }
-        Ok(Self { k, c })
+        Ok(Self {
+            k,
+            c,
+            k_cross: [0.0; 2],
+            c_cross: [0.0; 2],
+        })
+    }
+
+    /// The same bearing with cross-coupled stiffness `[k_xy, k_yx]` and damping
+    /// `[c_xy, c_yx]` (any sign, finite).
+    pub fn with_cross(self, k_cross: [f64; 2], c_cross: [f64; 2]) -> Result<Self, ElementError> {
+        for v in k_cross.into_iter().chain(c_cross) {
+            if !v.is_finite() {
+                return Err(ElementError::NotFinite {
+                    what: "bearing cross-coupled coefficient",
+                    value: v,
+                });
+            }
+        }
+        Ok(Self {
+            k_cross,
+            c_cross,
+            ..self
+        })
+    }
+
+    /// Whether any cross-coupled coefficient is nonzero (the matrices may then be
+    /// non-symmetric).
+    pub fn is_cross_coupled(&self) -> bool {
+        self.k_cross.iter().chain(&self.c_cross).any(|&v| v != 0.0)
     }
 
     /// Radial-only bearing (x and y), free axially, in tilt and in torsion.
@@ -61,14 +99,14 @@ impl Bearing {
         )
     }
 
-    /// 6x6 stiffness to ground at the node.
+    /// 6x6 stiffness to ground at the node (`K[x][y] = k_xy`, `K[y][x] = k_yx`).
     pub fn stiffness(&self) -> Mat6 {
-        Mat6::from_diagonal(&self.k.into())
+        with_cross(Mat6::from_diagonal(&self.k.into()), self.k_cross)
     }
 
-    /// 6x6 damping to ground at the node.
+    /// 6x6 damping to ground at the node (`C[x][y] = c_xy`, `C[y][x] = c_yx`).
     pub fn damping(&self) -> Mat6 {
-        Mat6::from_diagonal(&self.c.into())
+        with_cross(Mat6::from_diagonal(&self.c.into()), self.c_cross)
     }
 
     /// 12x12 `[K -K; -K K]` between two coincident nodes (e.g. shaft and housing).
@@ -132,6 +170,13 @@ impl Bearing {
         let t = rigid_offset(&(s - p));
         t.transpose() * self.damping() * t
     }
+}
+
+/// `a` with the lateral cross terms `a[x][y] = xy`, `a[y][x] = yx`.
+fn with_cross(mut a: Mat6, [xy, yx]: [f64; 2]) -> Mat6 {
+    a[(0, 1)] = xy;
+    a[(1, 0)] = yx;
+    a
 }
 
 /// `[A -A; -A A]`.

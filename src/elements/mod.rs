@@ -80,6 +80,14 @@ pub enum ElementError {
         /// The value given.
         value: f64,
     },
+    /// A quantity that may have any sign was not finite.
+    #[error("{what} must be finite, got {value}")]
+    NotFinite {
+        /// Name of the quantity.
+        what: &'static str,
+        /// The value given.
+        value: f64,
+    },
     /// Bore not smaller than the outer diameter.
     #[error("inner diameter {id} must be in [0, od) with od = {od}")]
     BadBore {

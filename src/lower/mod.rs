@@ -22,6 +22,7 @@
 //! so `G(speed) = speed * G_unit`.
 
 pub mod analysis;
+pub mod bearing_law;
 pub mod clearance;
 pub mod helical;
 pub mod law;
@@ -40,6 +41,7 @@ use crate::elements::{
 use crate::model::{Checked, Model, ModelItem, Value};
 use crate::syntax::ast::Span;
 
+pub use bearing_law::{BearingCoefficients, BearingLaw, BearingPlacement};
 pub use clearance::ClearanceElement;
 pub use law::{MeshDynamics, MeshFriction};
 pub use mesh::{DampingRatio, HelicalParts, MeshElement};
@@ -181,6 +183,9 @@ pub struct ElementGraph {
     pub meshes: Vec<MeshElement>,
     /// Bearing and spline clearances (module `clearance`), in item order.
     pub clearances: Vec<ClearanceElement>,
+    /// The cross-coupled and speed-dependent bearings (module `bearing_law`), in item
+    /// order: what the system needs to form their matrices at any speed.
+    pub bearing_laws: Vec<BearingLaw>,
     pub bodies: Vec<Body>,
     pub torques: Vec<TorqueLoad>,
     pub unbalances: Vec<UnbalanceLoad>,
@@ -306,10 +311,11 @@ impl<'a> Lowerer<'a> {
         let mut elements = Vec::new();
         self.nodes_and_shafts(&mut elements);
         let bodies = self.bodies(&mut elements);
+        let mut bearing_laws = Vec::new();
         // Bearings, couplings.
         for it in model.order.iter().filter_map(|n| model.items.get(n)) {
             match it.kind.as_str() {
-                "bearing" => self.bearing(it, &mut elements),
+                "bearing" => self.bearing(it, &mut elements, &mut bearing_laws),
                 "coupling" | "spline" => self.coupling(it, &bodies, &mut elements),
                 _ => {}
             }
@@ -334,6 +340,7 @@ impl<'a> Lowerer<'a> {
             elements,
             meshes,
             clearances: std::mem::take(&mut self.clearances),
+            bearing_laws,
             bodies,
             torques,
             unbalances,
@@ -688,49 +695,45 @@ impl<'a> Lowerer<'a> {
         Some(prev)
     }
 
-    fn bearing(&mut self, it: &ModelItem, elements: &mut Vec<Element>) {
+    /// A bearing's element at the model's reference speed; a cross-coupled or
+    /// speed-dependent one also leaves its [`BearingLaw`] in `laws`.
+    fn bearing(&mut self, it: &ModelItem, elements: &mut Vec<Element>, laws: &mut Vec<BearingLaw>) {
         let Some(a) = it.word("at").and_then(|n| self.index.get(n).copied()) else {
             return;
         };
-        let get = |p: &str| it.si(p).unwrap_or(0.0);
-        let k = [
-            get("kx"),
-            get("ky"),
-            get("kz"),
-            get("krx"),
-            get("kry"),
-            get("krz"),
-        ];
-        let c = [
-            get("cx"),
-            get("cy"),
-            get("cz"),
-            get("crx"),
-            get("cry"),
-            get("crz"),
-        ];
-        let b = match Bearing::new(k, c) {
-            Ok(b) => b,
+        let coefficients = BearingCoefficients::of(it);
+        let r = self.nodes[a].frame;
+        let to = it.word("to").and_then(|n| self.index.get(n).copied());
+        let placement = BearingPlacement {
+            frame: r,
+            // Offsets in the frame of `at`, bearing point at `at`.
+            between: to.map(|t| {
+                (
+                    r.transpose() * v3(self.nodes[a].position),
+                    r.transpose() * v3(self.nodes[t].position),
+                )
+            }),
+        };
+        let law = BearingLaw {
+            element: elements.len(),
+            name: it.name.clone(),
+            span: it.name_span,
+            coefficients,
+            placement,
+            speed_ratio: self.nodes[a].speed_ratio,
+        };
+        let reference = self
+            .model
+            .model_item()
+            .and_then(|m| m.si("speed"))
+            .unwrap_or(0.0);
+        let (km, cm) = match law.matrices_at(reference) {
+            Ok(m) => m,
             Err(e) => return self.err_item(it, e),
         };
-        let r = self.nodes[a].frame;
-        let has_c = c.iter().any(|&v| v > 0.0);
-        let (nodes, km, cm) = match it.word("to").and_then(|n| self.index.get(n).copied()) {
-            None => (
-                vec![a],
-                dm(&to_global6(&b.stiffness(), &r)),
-                dm(&to_global6(&b.damping(), &r)),
-            ),
-            Some(t) => {
-                // Offsets in the frame of `at`, bearing point at `at`.
-                let p1 = r.transpose() * v3(self.nodes[a].position);
-                let p2 = r.transpose() * v3(self.nodes[t].position);
-                (
-                    vec![a, t],
-                    dm(&to_global12(&b.stiffness_between_offset(&p1, &p2, &p1), &r)),
-                    dm(&to_global12(&b.damping_between_offset(&p1, &p2, &p1), &r)),
-                )
-            }
+        let nodes = match to {
+            None => vec![a],
+            Some(t) => vec![a, t],
         };
         self.bearing_clearances(it, &nodes);
         elements.push(Element {
@@ -741,9 +744,12 @@ impl<'a> Lowerer<'a> {
             nodes,
             m: None,
             k: Some(km),
-            c: has_c.then_some(cm),
+            c: cm,
             g: None,
         });
+        if law.coefficients.is_speed_dependent() || law.coefficients.is_cross_coupled() {
+            laws.push(law);
+        }
     }
 
     fn coupling(&mut self, it: &ModelItem, bodies: &[Body], elements: &mut Vec<Element>) {

@@ -69,6 +69,19 @@ pub struct CurveEvent {
     pub frequency_hz: f64,
 }
 
+/// The onset speed of instability: the lowest speed at which a mode's damping ratio
+/// crosses below zero.
+#[derive(Debug, Clone, Serialize)]
+pub struct InstabilityOnset {
+    pub speed_rpm: f64,
+    /// The damped frequency of the mode that goes unstable there (Hz).
+    pub frequency_hz: f64,
+    pub whirl: Whirl,
+    /// True when a mode is unstable at the first speed already: the onset is at or below
+    /// it, outside the range.
+    pub at_first_speed: bool,
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct CampbellResult {
     pub speeds_rpm: Vec<f64>,
@@ -76,6 +89,9 @@ pub struct CampbellResult {
     pub orders: Vec<ExcitationOrder>,
     pub critical_speeds: Vec<CriticalSpeed>,
     pub events: Vec<CurveEvent>,
+    /// Where the rotor goes unstable (JSON key only when it does within the range).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub instability_onset: Option<InstabilityOnset>,
     /// The reference body whose speed is the speed axis (named in the plot).
     #[serde(skip)]
     pub reference: Option<String>,
@@ -151,7 +167,12 @@ fn solve_speed(
     keep: usize,
 ) -> Result<Vec<Point>, SolveError> {
     let s = sys.at_speed(rpm / RPM);
-    let eig = pre.flexible_eigen(s.speed, rigid_omega, w0)?;
+    // Speed-dependent bearings change M^-1 K and M^-1 C at every speed.
+    let eig = if sys.is_speed_dependent() {
+        MassSolved::new(&s)?.flexible_eigen(s.speed, rigid_omega, w0)?
+    } else {
+        pre.flexible_eigen(s.speed, rigid_omega, w0)?
+    };
     Ok(eig
         .into_iter()
         .take(keep)
@@ -172,6 +193,74 @@ fn solve_speed(
             }
         })
         .collect())
+}
+
+/// What solves the modes at one speed of a Campbell diagram.
+struct SpeedSolver<'a> {
+    sys: &'a System,
+    pre: &'a MassSolved,
+    rigid_omega: f64,
+    w0: f64,
+    keep: usize,
+}
+
+impl SpeedSolver<'_> {
+    fn points(&self, rpm: f64) -> Result<Vec<Point>, SolveError> {
+        solve_speed(self.sys, self.pre, rpm, self.rigid_omega, self.w0, self.keep)
+    }
+}
+
+/// The least-damped of `points`.
+fn least_damped(points: &[Point]) -> Option<&Point> {
+    points.iter().min_by(|a, b| a.zeta.total_cmp(&b.zeta))
+}
+
+/// Bisection steps on the damping ratio: the onset to `2^-60` of one Campbell interval.
+const ONSET_BISECTIONS: usize = 60;
+
+/// The onset of instability: at the first Campbell speed where a mode is unstable
+/// (damping ratio below [`UNSTABLE_ZETA`]), bisection between it and the speed before on
+/// the sign of the smallest damping ratio of the modes solved there.
+fn instability_onset(
+    solver: &SpeedSolver<'_>,
+    speeds: &[f64],
+    points: &[Vec<Point>],
+) -> Result<Option<InstabilityOnset>, SolveError> {
+    let Some(s) = points
+        .iter()
+        .position(|p| least_damped(p).is_some_and(|m| m.zeta < UNSTABLE_ZETA))
+    else {
+        return Ok(None);
+    };
+    let onset = |rpm: f64, p: &Point, at_first_speed: bool| InstabilityOnset {
+        speed_rpm: rpm,
+        frequency_hz: p.freq,
+        whirl: p.whirl,
+        at_first_speed,
+    };
+    if s == 0 {
+        return Ok(least_damped(&points[0]).map(|p| onset(speeds[0], p, true)));
+    }
+    // zeta_min(lo) >= 0 > zeta_min(hi), kept through the bisection.
+    let (mut lo, mut hi) = (speeds[s - 1], speeds[s]);
+    if least_damped(&points[s - 1]).is_some_and(|p| p.zeta < 0.0) {
+        return Ok(least_damped(&points[s - 1]).map(|p| onset(lo, p, false)));
+    }
+    let mut at_hi = solver.points(hi)?;
+    for _ in 0..ONSET_BISECTIONS {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        let at_mid = solver.points(mid)?;
+        if least_damped(&at_mid).is_some_and(|p| p.zeta < 0.0) {
+            hi = mid;
+            at_hi = at_mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok(least_damped(&at_hi).map(|p| onset(hi, p, false)))
 }
 
 /// `x^H y`.
@@ -437,16 +526,46 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
             .total_cmp(&y.speed_rpm)
             .then(x.curves.cmp(&y.curves))
     });
+    let solver = SpeedSolver {
+        sys,
+        pre,
+        rigid_omega,
+        w0,
+        keep,
+    };
+    let instability_onset = instability_onset(&solver, &speeds, &points)?;
     Ok(CampbellResult {
         speeds_rpm: speeds,
         curves,
         orders,
         critical_speeds: critical,
         events,
+        instability_onset,
         reference: sys.graph.reference.clone(),
         title: sys.graph.title.clone(),
         speed_unit: SpeedUnit::Rpm,
     })
+}
+
+impl InstabilityOnset {
+    /// The line of the text output, the speed in `unit` (already converted).
+    fn render(&self, unit: &str) -> String {
+        if self.at_first_speed {
+            format!(
+                "unstable from the first speed on: at {} {unit} a {} whirl mode at {} Hz has a negative damping ratio (the onset of instability is at or below this speed)\n",
+                number(self.speed_rpm),
+                self.whirl.name(),
+                number(self.frequency_hz)
+            )
+        } else {
+            format!(
+                "onset of instability at {} {unit}: above it a {} whirl mode at {} Hz has a negative damping ratio and grows (the rotor is unstable)\n",
+                number(self.speed_rpm),
+                self.whirl.name(),
+                number(self.frequency_hz)
+            )
+        }
+    }
 }
 
 impl CampbellResult {
@@ -488,6 +607,9 @@ impl CampbellResult {
         }
         for e in &mut r.events {
             e.speed_rpm *= k;
+        }
+        if let Some(o) = &mut r.instability_onset {
+            o.speed_rpm *= k;
         }
         r
     }
@@ -545,6 +667,9 @@ impl CampbellResult {
                 number(e.frequency_hz)
             ));
         }
+        if let Some(o) = &this.instability_onset {
+            s.push_str(&o.render(unit));
+        }
         s
     }
 
@@ -582,6 +707,18 @@ impl CampbellResult {
             entries.push((
                 "unstable (damping ratio < 0)".into(),
                 Glyph::Cross(st),
+                BLACK,
+            ));
+        }
+        if let Some(o) = self.instability_onset.as_ref().filter(|o| !o.at_first_speed) {
+            let st = ShapeStyle::from(&MAGENTA).stroke_width(2 * S);
+            entries.push((
+                format!(
+                    "onset of instability {} {}",
+                    number(o.speed_rpm),
+                    self.speed_unit.symbol()
+                ),
+                Glyph::Line(st),
                 BLACK,
             ));
         }
@@ -713,6 +850,15 @@ impl CampbellResult {
                     )
                     .map_err(err)?;
             }
+            if let Some(o) = this.instability_onset.as_ref().filter(|o| !o.at_first_speed) {
+                // The onset: a vertical line across the frame.
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        [(o.speed_rpm, 0.0), (o.speed_rpm, ymax)],
+                        MAGENTA.stroke_width(2 * S),
+                    )))
+                    .map_err(err)?;
+            }
             for (i, o) in this.orders.iter().enumerate() {
                 let c = order_color(i);
                 chart
@@ -798,9 +944,8 @@ impl CampbellResult {
     }
 }
 
-/// Damping ratios below this mark an unstable mode in the plot: the eigensolver's round-off
-/// on an undamped model gives damping ratios of 1e-12 either side of zero.
-const UNSTABLE_ZETA: f64 = -1e-6;
+/// Damping ratios below this mark an unstable mode (one threshold with `gear modes`).
+const UNSTABLE_ZETA: f64 = super::modes::UNSTABLE_DAMPING_RATIO;
 
 const MAGENTA: RGBColor = RGBColor(200, 0, 200);
 

@@ -59,6 +59,10 @@ pub struct Mode {
     /// `|lambda| / 2 pi` (Hz).
     pub undamped_frequency_hz: f64,
     pub damping_ratio: f64,
+    /// Logarithmic decrement `-2 pi Re(lambda) / Im(lambda)`: the natural log of the ratio
+    /// of two successive peaks of the free vibration (negative: the amplitude grows);
+    /// `None` for an overdamped mode, which does not oscillate.
+    pub log_decrement: Option<f64>,
     pub whirl: Whirl,
     pub rigid_body: bool,
     /// A real eigenvalue: a mode damped beyond oscillation (frequency 0, listed last).
@@ -120,6 +124,10 @@ pub struct ModesResult {
     pub modes: Vec<Mode>,
     /// Modes damped beyond oscillation (real eigenvalue pairs), by |lambda|.
     pub overdamped_modes: Vec<Mode>,
+    /// Indices of the modes with a negative damping ratio: their free vibration grows,
+    /// the rotor is unstable at this speed (JSON key only when there is one).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub unstable_modes: Vec<usize>,
 }
 
 const RPM: f64 = 60.0 / (2.0 * std::f64::consts::PI);
@@ -417,6 +425,7 @@ fn make_mode(sys: &System, lam: c64, shape: Vec<c64>, rigid: bool) -> Mode {
         } else {
             0.0
         },
+        log_decrement: log_decrement(lam),
         whirl: if rigid {
             Whirl::None
         } else {
@@ -434,6 +443,29 @@ fn make_mode(sys: &System, lam: c64, shape: Vec<c64>, rigid: bool) -> Mode {
         shape,
         shape_table: None,
     }
+}
+
+/// The logarithmic decrement of eigenvalue `lambda = sigma + i w_d`: `-2 pi sigma / |w_d|`
+/// (`2 pi zeta / sqrt(1 - zeta^2)`); 0 at rest (a rigid-body mode), `None` without
+/// oscillation.
+pub(crate) fn log_decrement(lam: c64) -> Option<f64> {
+    if lam.norm() == 0.0 {
+        Some(0.0)
+    } else if lam.im == 0.0 {
+        None
+    } else {
+        Some(-2.0 * std::f64::consts::PI * lam.re / lam.im.abs())
+    }
+}
+
+/// Damping ratios below this are a growing mode, in `modes` and the Campbell diagram
+/// alike: the eigensolver's round-off on an undamped model gives damping ratios of 1e-12
+/// either side of zero, and a mode at `-1e-6` takes 1e5 periods to grow by e.
+pub(crate) const UNSTABLE_DAMPING_RATIO: f64 = -1e-6;
+
+/// Whether a mode of damping ratio `zeta` grows.
+pub(crate) fn is_unstable(zeta: f64) -> bool {
+    zeta < UNSTABLE_DAMPING_RATIO
 }
 
 /// Modes of `sys` at its speed.
@@ -484,11 +516,17 @@ fn modes_at(sys: &System, opts: &ModesOptions) -> Result<ModesResult, SolveError
     for (i, m) in out.iter_mut().enumerate() {
         m.index = i + 1;
     }
+    let unstable_modes = out
+        .iter()
+        .filter(|m| is_unstable(m.damping_ratio))
+        .map(|m| m.index)
+        .collect();
     Ok(ModesResult {
         speed_rpm: sys.speed * RPM,
         undamped: opts.undamped,
         modes: out,
         overdamped_modes: overdamped,
+        unstable_modes,
     })
 }
 
@@ -496,7 +534,7 @@ impl ModesResult {
     /// Deterministic table: index, frequency, damping ratio, whirl, description.
     pub fn render(&self) -> String {
         let mut s = format!(
-            "modes at {} rpm ({})\n{:>4}  {:>12}  {:>10}  {:<8}  description\n",
+            "modes at {} rpm ({})\n{:>4}  {:>12}  {:>10}  {:>10}  {:<8}  description\n",
             number(self.speed_rpm),
             if self.undamped {
                 "undamped"
@@ -506,14 +544,16 @@ impl ModesResult {
             "mode",
             "freq Hz",
             "zeta",
+            "log dec",
             "whirl"
         );
         for m in &self.modes {
             s.push_str(&format!(
-                "{:>4}  {:>12}  {:>10}  {:<8}  {}\n",
+                "{:>4}  {:>12}  {:>10}  {:>10}  {:<8}  {}\n",
                 m.index,
                 number(m.frequency_hz),
                 number(m.damping_ratio),
+                m.log_decrement.map(number).unwrap_or_else(|| "-".into()),
                 if m.rigid_body {
                     "rigid"
                 } else if m.overdamped {
@@ -523,6 +563,9 @@ impl ModesResult {
                 },
                 m.description
             ));
+        }
+        if let Some(line) = self.instability_line() {
+            s.push_str(&line);
         }
         if !self.overdamped_modes.is_empty() {
             s.push_str(&format!(
@@ -542,6 +585,34 @@ impl ModesResult {
         {
             m.shape_table = Some(shape_entries(sys, &m.shape));
         }
+    }
+
+    /// The sentence that says the rotor is unstable at this speed, naming the growing
+    /// modes; `None` when every mode decays.
+    fn instability_line(&self) -> Option<String> {
+        let growing: Vec<String> = self
+            .modes
+            .iter()
+            .filter(|m| self.unstable_modes.contains(&m.index))
+            .map(|m| {
+                format!(
+                    "mode {} ({} Hz, {} whirl, damping ratio {}, log decrement {})",
+                    m.index,
+                    number(m.frequency_hz),
+                    m.whirl.name(),
+                    number(m.damping_ratio),
+                    m.log_decrement.map(number).unwrap_or_else(|| "-".into())
+                )
+            })
+            .collect();
+        (!growing.is_empty()).then(|| {
+            format!(
+                "the rotor is unstable at {} rpm: {} {} a negative damping ratio, so a small disturbance grows without bound (cross-coupled bearing stiffness beyond what the damping carries?)\n",
+                number(self.speed_rpm),
+                growing.join("; "),
+                if growing.len() == 1 { "has" } else { "have" }
+            )
+        })
     }
 
     /// The shapes as CSV: one row per DOF (`node,dof`), the real and imaginary part of

@@ -278,18 +278,41 @@ fn solve_with_rigid_modes(
         let a = tk / tm;
         kr += (&mphi * mphi.transpose()) * faer::Scale(a);
     }
-    let llt = kr.llt(Side::Lower).map_err(|_| {
-        SolveError::Numerical(super::SolverError::new(
+    let b = Mat::from_fn(n, 1, |i, _| rhs[i]);
+    let x = if sys.is_cross_coupled() {
+        cross_coupled_solve(sys, &kr, &b)?
+    } else {
+        let llt = kr.llt(Side::Lower).map_err(|_| {
+            SolveError::Numerical(super::SolverError::new(
+                crate::diagnostics::codes::NOT_FINITE_MATRIX,
+                format!(
+                    "the constrained stiffness matrix is not positive definite; the largest stiffness is {}: a stiffness far outside any machine (see warning W1006), or not finite",
+                    super::stiffest_item(sys)
+                ),
+            ))
+        })?;
+        llt.solve(&b)
+    };
+    Ok(((0..n).map(|i| x[(i, 0)]).collect(), nr))
+}
+
+/// `K x = b` for a stiffness with cross-coupled bearings: not symmetric, so LU with
+/// partial pivoting instead of Cholesky. The rigid-body motions were found from the
+/// symmetric part (`undamped_of`); a singular or non-finite solution is the same error
+/// as a Cholesky failure.
+fn cross_coupled_solve(sys: &System, k: &Mat<f64>, b: &Mat<f64>) -> Result<Mat<f64>, SolveError> {
+    let x = k.partial_piv_lu().solve(b);
+    if (0..x.nrows()).all(|i| x[(i, 0)].is_finite()) {
+        Ok(x)
+    } else {
+        Err(SolveError::Numerical(super::SolverError::new(
             crate::diagnostics::codes::NOT_FINITE_MATRIX,
             format!(
-                "the constrained stiffness matrix is not positive definite; the largest stiffness is {}: a stiffness far outside any machine (see warning W1006), or not finite",
+                "the constrained stiffness matrix (non-symmetric: cross-coupled bearings) is singular; the largest stiffness is {}",
                 super::stiffest_item(sys)
             ),
-        ))
-    })?;
-    let b = Mat::from_fn(n, 1, |i, _| rhs[i]);
-    let x = llt.solve(&b);
-    Ok(((0..n).map(|i| x[(i, 0)]).collect(), nr))
+        )))
+    }
 }
 
 fn load_shares(sys: &System, forces: &mut [MeshForce]) {
