@@ -123,11 +123,30 @@ impl RunError {
     }
 }
 
-/// `sys` at `speed` (rad/s), or `sys` itself at the model's speed.
-fn at_speed(sys: &System, speed: Option<f64>) -> std::borrow::Cow<'_, System> {
+/// `sys` at `speed` (rad/s), or `sys` itself at the model's speed; a speed outside a
+/// bearing's coefficient table is refused (E1101).
+fn at_speed(sys: &System, speed: Option<f64>) -> Result<std::borrow::Cow<'_, System>, RunError> {
     match speed {
-        Some(w) => std::borrow::Cow::Owned(sys.at_speed(w)),
-        None => std::borrow::Cow::Borrowed(sys),
+        Some(w) => {
+            within_tables(sys, w, w)?;
+            Ok(std::borrow::Cow::Owned(sys.at_speed(w)))
+        }
+        None => Ok(std::borrow::Cow::Borrowed(sys)),
+    }
+}
+
+/// E1101 when a reference speed in `lo..=hi` (rad/s) turns a bearing's shaft outside its
+/// coefficient table: the ends are checked, and zero when the range holds it (tables
+/// are over the shaft speed's magnitude, linear in the reference speed).
+pub(crate) fn within_tables(sys: &System, lo: f64, hi: f64) -> Result<(), RunError> {
+    let zero = (lo < 0.0 && hi > 0.0).then_some(0.0);
+    match [lo, hi]
+        .into_iter()
+        .chain(zero)
+        .find_map(|w| sys.speed_outside_tables(w))
+    {
+        Some(d) => Err(RunError::Failed(vec![d])),
+        None => Ok(()),
     }
 }
 
@@ -136,10 +155,8 @@ pub fn static_analysis(
     sys: &System,
     settings: &StaticSettings,
 ) -> Result<crate::solve::static_::StaticResult, RunError> {
-    Ok(crate::solve::static_::static_solve(&at_speed(
-        sys,
-        settings.speed,
-    ))?)
+    let at = at_speed(sys, settings.speed)?;
+    Ok(crate::solve::static_::static_solve(&at)?)
 }
 
 /// The modal analysis of `sys` with `settings`.
@@ -148,7 +165,7 @@ pub fn modes_analysis(
     settings: &ModesSettings,
 ) -> Result<crate::solve::modes::ModesResult, RunError> {
     let (speed, opts) = settings.resolve();
-    let at = at_speed(sys, speed);
+    let at = at_speed(sys, speed)?;
     let mut r = crate::solve::modes::modes(&at, &opts)?;
     if settings.shapes {
         r.add_shapes(&at);
@@ -176,6 +193,11 @@ pub fn campbell_analysis(
 ) -> Result<CampbellResult, RunError> {
     let opts = settings.resolve(sys.speed).map_err(RunError::Usage)?;
     crate::limits::check_campbell(sys.n(), opts.steps, opts.count).map_err(RunError::Usage)?;
+    within_tables(
+        sys,
+        opts.from_rpm.min(opts.to_rpm) * std::f64::consts::PI / 30.0,
+        opts.from_rpm.max(opts.to_rpm) * std::f64::consts::PI / 30.0,
+    )?;
     Ok(crate::solve::campbell::campbell(sys, &opts)?)
 }
 
@@ -186,7 +208,7 @@ pub fn simulate_analysis(
     settings: &SimulateSettings,
 ) -> Result<(SimulateResult, Vec<Diagnostic>), RunError> {
     let run = settings.resolve().map_err(RunError::Usage)?;
-    let at_run_speed = at_speed(sys, run.speed);
+    let at_run_speed = at_speed(sys, run.speed)?;
     let dm = crate::simulate::dynamic_model(sys, at_run_speed.speed)?;
     let probes = crate::probe::resolve(&sys.graph, &run.probes)?;
     let probes = crate::probe::quantities(sys, &probes);
@@ -250,6 +272,9 @@ pub fn response_analysis(
     progress: &dyn Progress,
 ) -> Result<Outcome, RunError> {
     let speeds = settings.speeds(sys.speed).map_err(RunError::Usage)?;
+    for &w in &speeds {
+        within_tables(sys, w, w)?;
+    }
     let harmonics = settings.harmonics().map_err(RunError::Usage)?;
     let names = if settings.probes.is_empty() {
         default_probes(sys)

@@ -632,6 +632,15 @@ pub fn run_sweep(
         points_per_cycle: spec.points_per_cycle,
         keep_cycles: spec.cycles - spec.discard,
     };
+    // A speed sweep's steps inside every bearing coefficient table (E1101).
+    if let Source::Fixed(c) = &axis.source {
+        if let Some(d) = values(spec)
+            .into_iter()
+            .find_map(|v| c.system.speed_outside_tables(to_speed(v)))
+        {
+            return Err(SweepError::Model(c.text.clone(), vec![d]));
+        }
+    }
     let batch = if spec.continuation { 1 } else { workers };
     crate::limits::check_sweep(&size, spec.steps, dirs.len(), batch).map_err(SweepError::Usage)?;
     let vals = values(spec);

@@ -9,6 +9,7 @@
 //! Architecture invariant: the checker never prints and never panics; it returns
 //! `(Option<Model>, Vec<Diagnostic>)` and the model is present only without errors.
 
+mod bearing_tables;
 mod eval;
 mod geometry;
 mod items;
@@ -287,6 +288,7 @@ pub fn check_file_with(file: &File, opts: &Options, typed: &[Override]) -> Outco
     }
     ck.item_rules();
     ck.geometry();
+    ck.bearing_tables();
     ck.non_finite_derived();
     ck.topology();
     ck.unused_params();

@@ -275,3 +275,186 @@ pub fn outside_table_diagnostic(
 }
 
 const RPM: f64 = 60.0 / (2.0 * std::f64::consts::PI);
+
+#[cfg(test)]
+mod tests {
+    //! Cross-coupled and speed-dependent bearings against closed forms of a rigid disk
+    //! (mass `m`, lateral DOFs `x`, `y` only) on one bearing to ground.
+
+    use crate::assemble::{compile_system, System};
+    use crate::solve::campbell::{campbell, CampbellOptions};
+    use crate::solve::modes::{modes, ModesOptions};
+    use std::f64::consts::PI;
+
+    const M: f64 = 10.0;
+    const K: f64 = 1e6;
+    const C: f64 = 100.0;
+
+    /// A 10 kg disk at a lumped node on bearing `bearing` (its properties), at `rpm`.
+    fn disk(bearing: &str, rpm: f64) -> System {
+        let text = format!(
+            "node n {{}}
+disk d {{ at = n  mass = {M} kg  polar_inertia = 0.1 kg*m^2  diametral_inertia = 0.05 kg*m^2 }}
+bearing b {{ at = n  {bearing} }}
+model m {{ dofs = [x, y]  reference = d  speed = {rpm} rpm }}
+"
+        );
+        match compile_system(&text) {
+            Ok(s) => s,
+            Err(d) => panic!("{text}\n{d:?}"),
+        }
+    }
+
+    /// The damping ratios of the flexible modes, ascending.
+    fn damping_ratios(sys: &System) -> Vec<f64> {
+        let r = modes(sys, &ModesOptions::default()).expect("modes");
+        let mut z: Vec<f64> = r
+            .modes
+            .iter()
+            .filter(|m| !m.rigid_body)
+            .map(|m| m.damping_ratio)
+            .collect();
+        z.sort_by(f64::total_cmp);
+        z
+    }
+
+    fn cross_coupled(q: f64) -> System {
+        disk(
+            &format!("kx = {K} N/m  ky = {K} N/m  cx = {C} N*s/m  cy = {C} N*s/m  kxy = {q:e} N/m  kyx = {:e} N/m", -q),
+            0.0,
+        )
+    }
+
+    /// A disk of mass m on isotropic k, c with `kxy = -kyx = q`: with `z = x + i y` the
+    /// equations `m x'' + c x' + k x + q y = 0`, `m y'' + c y' + k y - q x = 0` are
+    /// `m z'' + c z' + (k - i q) z = 0`. On the stability boundary a root is `s = i w`:
+    /// `-m w^2 + k = 0` and `c w - q = 0`, so the forward whirl mode (`w > 0`) loses its
+    /// damping at `q* = c sqrt(k/m)` (its damping ratio changes sign there; the backward
+    /// mode's grows). Both sides of `q*` to 1e-6 relative.
+    #[test]
+    fn cross_coupling_destabilises_at_c_sqrt_k_over_m() {
+        let q_star = C * (K / M).sqrt();
+        let below = damping_ratios(&cross_coupled(q_star * (1.0 - 1e-6)));
+        let above = damping_ratios(&cross_coupled(q_star * (1.0 + 1e-6)));
+        assert!(below[0] > 0.0, "below q*: {below:?}");
+        assert!(above[0] < 0.0, "above q*: {above:?}");
+        // The other mode stays damped: the backward whirl gains what the forward loses.
+        assert!(above[1] > 0.0, "{above:?}");
+        // Far above, the whole closed-form root: s = (-c + sqrt(c^2 - 4 m (k - i q))) / 2m.
+        let q = 3.0 * q_star;
+        let sys = cross_coupled(q);
+        let disc = nalgebra::Complex::new(C * C - 4.0 * M * K, 4.0 * M * q).sqrt();
+        let s = (nalgebra::Complex::new(-C, 0.0) + disc) / (2.0 * M);
+        let r = modes(&sys, &ModesOptions::default()).unwrap();
+        let unstable = &r.modes[r.unstable_modes[0] - 1];
+        assert!((unstable.frequency_hz - s.im.abs() / (2.0 * PI)).abs() < 1e-9 * unstable.frequency_hz);
+        assert!((unstable.damping_ratio + s.re / s.norm()).abs() < 1e-9);
+        // Log decrement -2 pi Re / Im.
+        let logdec = unstable.log_decrement.unwrap();
+        assert!((logdec + 2.0 * PI * s.re / s.im.abs()).abs() < 1e-9 * logdec.abs());
+        assert!(r.render().contains("the rotor is unstable at 0 rpm"), "{}", r.render());
+    }
+
+    /// The assembled K and C carry the cross terms whole (not symmetrised away).
+    #[test]
+    fn assembled_matrices_keep_the_cross_terms() {
+        let sys = disk("kx = 1e6 N/m  ky = 2e6 N/m  kxy = 3e5 N/m  kyx = -1e5 N/m  cxy = 7 N*s/m  cyx = 5 N*s/m", 0.0);
+        assert!(sys.is_cross_coupled());
+        assert_eq!(sys.k[(0, 1)], 3e5);
+        assert_eq!(sys.k[(1, 0)], -1e5);
+        assert_eq!(sys.c[(0, 1)], 7.0);
+        assert_eq!(sys.c[(1, 0)], 5.0);
+        let s = &sys.sparse.k;
+        assert_eq!(s.to_dense(), sys.k);
+    }
+
+    /// At a table speed, the modes of a bearing given by tables equal those of the same
+    /// bearing with the table's values there as constants (the table's values at 2000 rpm).
+    #[test]
+    fn table_at_a_table_speed_is_the_constant_bearing() {
+        let tables = "kx = table(speed = [1000 rpm, 2000 rpm, 3000 rpm], value = [1e6 N/m, 2e6 N/m, 4e6 N/m])
+  ky = table(speed = [1000 rpm, 2000 rpm, 3000 rpm], value = [1.5e6 N/m, 2.5e6 N/m, 4e6 N/m])
+  kxy = table(speed = [1000 rpm, 2000 rpm, 3000 rpm], value = [1e4 N/m, 5e4 N/m, 1e5 N/m])
+  kyx = table(speed = [1000 rpm, 2000 rpm, 3000 rpm], value = [-1e4 N/m, -5e4 N/m, -1e5 N/m])
+  cx = table(speed = [1000 rpm, 2000 rpm, 3000 rpm], value = [50 N*s/m, 80 N*s/m, 90 N*s/m])
+  cy = 80 N*s/m";
+        let constants =
+            "kx = 2e6 N/m  ky = 2.5e6 N/m  kxy = 5e4 N/m  kyx = -5e4 N/m  cx = 80 N*s/m  cy = 80 N*s/m";
+        let a = modes(&disk(tables, 2000.0), &ModesOptions::default()).unwrap();
+        let b = modes(&disk(constants, 2000.0), &ModesOptions::default()).unwrap();
+        // The same speed reached through System::at_speed from another one.
+        let at = disk(tables, 1000.0).at_speed(2000.0 * PI / 30.0);
+        let c = modes(&at, &ModesOptions::default()).unwrap();
+        assert_eq!(a.modes.len(), b.modes.len());
+        for ((x, y), z) in a.modes.iter().zip(&b.modes).zip(&c.modes) {
+            for v in [x, z] {
+                assert!((v.frequency_hz - y.frequency_hz).abs() <= 1e-12 * y.frequency_hz);
+                assert!((v.damping_ratio - y.damping_ratio).abs() <= 1e-12);
+            }
+        }
+    }
+
+    /// Halfway between two table speeds the stiffness is the mean of the two values: the
+    /// undamped disk's frequency is `sqrt(k/m) / 2 pi` with k = (1e6 + 3e6) / 2.
+    #[test]
+    fn halfway_between_table_points_is_the_interpolated_disk() {
+        let sys = disk(
+            "kx = table(speed = [1000 rpm, 3000 rpm], value = [1e6 N/m, 3e6 N/m])  ky = table(speed = [1000 rpm, 3000 rpm], value = [1e6 N/m, 3e6 N/m])",
+            1000.0,
+        )
+        .at_speed(2000.0 * PI / 30.0);
+        let f = (2e6 / M).sqrt() / (2.0 * PI);
+        let r = modes(&sys, &ModesOptions::default()).unwrap();
+        assert_eq!(r.modes.len(), 2);
+        for m in &r.modes {
+            assert!((m.frequency_hz - f).abs() < 1e-10 * f, "{} vs {f}", m.frequency_hz);
+        }
+    }
+
+    /// Cross-coupling growing linearly with speed, `q = a W` (a table of two points,
+    /// exactly linear between them): by the closed form above the onset is where
+    /// `a W* = c sqrt(k/m)`. The Campbell diagram's bisection finds it to 1e-6 (its
+    /// speeds, 6000/7 rpm apart, do not hold it).
+    #[test]
+    fn campbell_onset_is_where_the_cross_coupling_reaches_the_threshold() {
+        let q_star = C * (K / M).sqrt();
+        // q = 0 at 0 rpm and 2 q* at 6000 rpm: onset at 3000 rpm.
+        let bearing = format!(
+            "kx = {K} N/m  ky = {K} N/m  cx = {C} N*s/m  cy = {C} N*s/m
+  kxy = table(speed = [0 rpm, 6000 rpm], value = [0 N/m, {:e} N/m])
+  kyx = table(speed = [0 rpm, 6000 rpm], value = [0 N/m, {:e} N/m])",
+            2.0 * q_star,
+            -2.0 * q_star
+        );
+        let sys = disk(&bearing, 0.0);
+        let opts = CampbellOptions {
+            from_rpm: 0.0,
+            to_rpm: 6000.0,
+            steps: 8,
+            count: 2,
+            ..Default::default()
+        };
+        let r = campbell(&sys, &opts).unwrap();
+        let onset = r.instability_onset.as_ref().expect("an onset");
+        assert!(!onset.at_first_speed);
+        assert!((onset.speed_rpm - 3000.0).abs() < 1e-6 * 3000.0, "{}", onset.speed_rpm);
+        assert!((onset.frequency_hz - (K / M).sqrt() / (2.0 * PI)).abs() < 1e-4 * onset.frequency_hz);
+        assert!(r.render().contains("onset of instability at 3000 rpm"), "{}", r.render());
+        let svg = r.to_svg().unwrap();
+        assert!(svg.contains("onset of instability 3000 rpm"));
+    }
+
+    #[test]
+    fn table_interpolates_and_holds_its_ends() {
+        let t = super::SpeedTable {
+            speed: vec![1.0, 2.0, 4.0],
+            value: vec![10.0, 20.0, 0.0],
+            span: Default::default(),
+        };
+        assert_eq!(t.at(1.5), 15.0);
+        assert_eq!(t.at(3.0), 10.0);
+        assert_eq!(t.at(2.0), 20.0);
+        assert_eq!(t.at(0.0), 10.0);
+        assert_eq!(t.at(9.0), 0.0);
+    }
+}
