@@ -171,6 +171,41 @@ const RUNS: &[Run] = &[
     },
 ];
 
+/// Runs of one shipped model only (its stem, the run), after the runs of every model:
+/// what the generic ranges above do not reach.
+const MODEL_RUNS: &[(&str, Run)] = &[
+    // The onset of instability inside the bearing tables' range (500-10000 rpm).
+    (
+        "cross_coupled_rotor",
+        Run {
+            name: "campbell_onset",
+            args: &[
+                "campbell",
+                "{model}",
+                "--from",
+                "500rpm",
+                "--to",
+                "10000rpm",
+                "--steps",
+                "20",
+                "--count",
+                "6",
+                "--json",
+                "--plot",
+                "{out}/campbell.svg",
+            ],
+        },
+    ),
+    // Above the onset: an unstable mode, said in words.
+    (
+        "cross_coupled_rotor",
+        Run {
+            name: "modes_unstable",
+            args: &["modes", "{model}", "--speed", "9000rpm", "--count", "6"],
+        },
+    ),
+];
+
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
@@ -257,7 +292,11 @@ fn every_command_on_every_shipped_model_gives_its_golden_bytes() {
             .and_then(|s| s.to_str())
             .unwrap_or("model")
             .to_string();
-        for run in RUNS {
+        let own = MODEL_RUNS
+            .iter()
+            .filter(|(m, _)| *m == stem)
+            .map(|(_, r)| r);
+        for run in RUNS.iter().chain(own) {
             let dir = root().join("tests/golden").join(&stem).join(run.name);
             let got = outputs(&model, run);
             if bless {

@@ -43,8 +43,31 @@ fn shipped_models_have_physical_matrices() {
             .unwrap_or_else(|| panic!("{}: no system", path.display()));
         let name = path.display();
         assert!(asym(&sys.m, false) < 1e-12, "{name}: M is not symmetric");
-        assert!(asym(&sys.k, false) < 1e-12, "{name}: K is not symmetric");
-        assert!(asym(&sys.c, false) < 1e-12, "{name}: C is not symmetric");
+        if sys.is_cross_coupled() {
+            // Cross-coupled bearings (kxy != kyx) make K and C non-symmetric; what stays
+            // is G skew and M symmetric positive definite.
+            assert!(
+                asym(&sys.k, false) > 1e-6,
+                "{name}: cross-coupled bearings, yet K is symmetric"
+            );
+            assert!(
+                asym(&sys.g(), true) < 1e-12,
+                "{name}: G is not skew-symmetric"
+            );
+            assert!(
+                sys.m.llt(Side::Lower).is_ok(),
+                "{name}: M is not positive definite"
+            );
+            continue;
+        }
+        assert!(
+            asym(&sys.k, false) < 1e-12,
+            "{name}: K is not symmetric (the model has no cross-coupled bearing)"
+        );
+        assert!(
+            asym(&sys.c, false) < 1e-12,
+            "{name}: C is not symmetric (the model has no cross-coupled bearing)"
+        );
         assert!(
             asym(&sys.g(), true) < 1e-12,
             "{name}: G is not skew-symmetric"
