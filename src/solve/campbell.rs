@@ -215,7 +215,9 @@ fn least_damped(points: &[Point]) -> Option<&Point> {
     points.iter().min_by(|a, b| a.zeta.total_cmp(&b.zeta))
 }
 
-/// Bisection steps on the damping ratio: the onset to `2^-60` of one Campbell interval.
+/// The bisection on the damping ratio stops when the bracket is this small relative to
+/// the speed (the text prints six significant digits), or after `ONSET_BISECTIONS`.
+const ONSET_TOLERANCE: f64 = 1e-7;
 const ONSET_BISECTIONS: usize = 60;
 
 /// The onset of instability: at the first Campbell speed where a mode is unstable
@@ -249,7 +251,7 @@ fn instability_onset(
     let mut at_hi = solver.points(hi)?;
     for _ in 0..ONSET_BISECTIONS {
         let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
+        if mid <= lo || mid >= hi || hi - lo <= ONSET_TOLERANCE * hi.abs().max(lo.abs()) {
             break;
         }
         let at_mid = solver.points(mid)?;
