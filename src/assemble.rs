@@ -14,7 +14,15 @@
 //! dropped). Summing in element order and symmetrising afterwards is the same
 //! arithmetic, term for term, as accumulating into dense arrays, so the dense views
 //! (`System::m`, `c`, `g_unit`, `k`, built once from the sparse ones) equal a dense assembly
-//! bit for bit, and symmetry is exact. The dense views are what the eigen- and time solvers use
+//! bit for bit, and symmetry is exact. The one exception is the skew part of a
+//! cross-coupled bearing's K and C (`kxy != kyx`, `lower::bearing_law`): it is assembled
+//! apart and added back (`with_skew_part`), so those matrices are not symmetric; a model
+//! without cross-coupled bearings assembles exactly as before.
+//!
+//! # Per speed
+//! [`System::at_speed`] is the one place K, C and G are formed at a reference speed:
+//! `G = speed G_unit`, and the speed-dependent contributions the element graph keeps
+//! (bearing coefficient tables) rebuilt and assembled again (`graph_at_speed`). The dense views are what the eigen- and time solvers use
 //! (the systems of the papers have at most a few hundred DOFs); the sparse form is used for
 //! products with `M` (mode tracking) and the Matrix Market output.
 
@@ -217,7 +225,11 @@ impl System {
         self.graph.bearing_laws.iter().find_map(|law| {
             let (coefficient, table, shaft) = law.outside_table(speed)?;
             Some(crate::lower::bearing_law::outside_table_diagnostic(
-                &law.name, coefficient, table, shaft, table.span,
+                &law.name,
+                coefficient,
+                table,
+                shaft,
+                table.span,
             ))
         })
     }

@@ -333,7 +333,10 @@ pub mod codes {
             SINGULAR_RESPONSE,
             "frequency response at a frequency where the system cannot respond",
         ),
-        (BEARING_TABLE, "bearing coefficient table that is not a table"),
+        (
+            BEARING_TABLE,
+            "bearing coefficient table that is not a table",
+        ),
         (
             BEARING_TABLE_RANGE,
             "speed outside a bearing's coefficient table",

@@ -211,7 +211,8 @@ pub fn simulate_analysis(
     let at_run_speed = at_speed(sys, run.speed)?;
     let dm = crate::simulate::dynamic_model(sys, at_run_speed.speed)?;
     let probes = crate::probe::resolve(&sys.graph, &run.probes)?;
-    let probes = crate::probe::quantities(sys, &probes);
+    // Bearing-force probes read the bearing's coefficients at the run's speed.
+    let probes = crate::probe::quantities(&at_run_speed, &probes);
     let mesh_frequency = crate::simulate::cycle_frequency(&dm).unwrap_or(0.0);
     // The slowest mode of the linearised system sets the discard of `--discard auto`
     // and the warning W1015 (one eigenproblem, only where a mesh cycle counts the time).

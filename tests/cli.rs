@@ -1087,3 +1087,30 @@ fn explain_json_is_one_json_document_with_si_keys() {
         .expect("the face gear's hand follows from its pinion's");
     assert_eq!(hand["value"], "left");
 }
+
+#[test]
+fn speeds_outside_a_bearing_table_are_refused_at_run_time() {
+    // models/cross_coupled_rotor.gear's bearing tables hold 500-10000 rpm (E1101).
+    let model = "models/cross_coupled_rotor.gear";
+    for args in [
+        vec!["modes", model, "--speed", "12000rpm"],
+        vec![
+            "campbell", model, "--from", "0rpm", "--to", "4000rpm", "--steps", "3",
+        ],
+        vec![
+            "response", model, "--from", "5000rpm", "--to", "11000rpm", "--steps", "3",
+        ],
+    ] {
+        let o = gear(&args, None);
+        assert_eq!(code(&o), 1, "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("error[E1101]"), "{args:?}: {err}");
+        assert!(err.contains("500 to 10000 rpm"), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "{args:?}: no partial output");
+    }
+    // Inside the tables the same commands run.
+    assert_eq!(
+        code(&gear(&["modes", model, "--speed", "9000rpm"], None)),
+        0
+    );
+}

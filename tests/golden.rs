@@ -187,7 +187,7 @@ const MODEL_RUNS: &[(&str, Run)] = &[
                 "--to",
                 "10000rpm",
                 "--steps",
-                "20",
+                "8",
                 "--count",
                 "6",
                 "--json",

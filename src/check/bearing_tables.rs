@@ -59,15 +59,19 @@ impl Checker {
             Some("needs at least two speeds".to_string())
         } else if t.speed.len() != t.value.len() {
             Some(format!(
-                "has {} speeds but {} values",
+                "has {} speeds but {} value{}",
                 t.speed.len(),
-                t.value.len()
+                t.value.len(),
+                if t.value.len() == 1 { "" } else { "s" }
             ))
         } else {
-            t.speed
-                .windows(2)
-                .position(|w| w[1] <= w[0])
-                .map(|i| format!("speeds are not strictly increasing (entry {} after entry {})", i + 2, i + 1))
+            t.speed.windows(2).position(|w| w[1] <= w[0]).map(|i| {
+                format!(
+                    "has speeds that do not increase strictly (entry {} is not above entry {})",
+                    i + 2,
+                    i + 1
+                )
+            })
         };
         let Some(problem) = problem else {
             return true;
@@ -97,7 +101,11 @@ impl Checker {
         for s in speeds {
             // The shaft speed's magnitude over the signed range [lo, hi].
             let (a, b) = ((s.lo * ratio).abs(), (s.hi * ratio).abs());
-            let low = if s.lo <= 0.0 && s.hi >= 0.0 { 0.0 } else { a.min(b) };
+            let low = if s.lo <= 0.0 && s.hi >= 0.0 {
+                0.0
+            } else {
+                a.min(b)
+            };
             let high = a.max(b);
             let outside = if low < tlo - tol {
                 low
@@ -138,10 +146,18 @@ impl Checker {
                 what,
             })
         };
-        for it in self.model.order.iter().filter_map(|n| self.model.items.get(n)) {
+        for it in self
+            .model
+            .order
+            .iter()
+            .filter_map(|n| self.model.items.get(n))
+        {
             match it.kind.as_str() {
                 "model" if it.get("reference").is_some() => {
-                    out.extend(it.get("speed").and_then(|c| one(c, format!("the speed of model `{}`", it.name))));
+                    out.extend(
+                        it.get("speed")
+                            .and_then(|c| one(c, format!("the speed of model `{}`", it.name))),
+                    );
                 }
                 "analysis" => {
                     let what = format!("analysis `{}`", it.name);

@@ -16,8 +16,8 @@ use nalgebra::{DMatrix, Matrix3, Vector3};
 
 use crate::diagnostics::{codes, Diagnostic};
 use crate::elements::{to_global12, to_global6, Bearing, ElementError};
-use crate::render::number;
 use crate::model::{Checked, ModelItem, Value};
+use crate::render::number;
 use crate::syntax::ast::Span;
 
 use super::dm;
@@ -347,12 +347,18 @@ model m {{ dofs = [x, y]  reference = d  speed = {rpm} rpm }}
         let s = (nalgebra::Complex::new(-C, 0.0) + disc) / (2.0 * M);
         let r = modes(&sys, &ModesOptions::default()).unwrap();
         let unstable = &r.modes[r.unstable_modes[0] - 1];
-        assert!((unstable.frequency_hz - s.im.abs() / (2.0 * PI)).abs() < 1e-9 * unstable.frequency_hz);
+        assert!(
+            (unstable.frequency_hz - s.im.abs() / (2.0 * PI)).abs() < 1e-9 * unstable.frequency_hz
+        );
         assert!((unstable.damping_ratio + s.re / s.norm()).abs() < 1e-9);
         // Log decrement -2 pi Re / Im.
         let logdec = unstable.log_decrement.unwrap();
         assert!((logdec + 2.0 * PI * s.re / s.im.abs()).abs() < 1e-9 * logdec.abs());
-        assert!(r.render().contains("the rotor is unstable at 0 rpm"), "{}", r.render());
+        assert!(
+            r.render().contains("the rotor is unstable at 0 rpm"),
+            "{}",
+            r.render()
+        );
     }
 
     /// The assembled K and C carry the cross terms whole (not symmetrised away).
@@ -407,7 +413,11 @@ model m {{ dofs = [x, y]  reference = d  speed = {rpm} rpm }}
         let r = modes(&sys, &ModesOptions::default()).unwrap();
         assert_eq!(r.modes.len(), 2);
         for m in &r.modes {
-            assert!((m.frequency_hz - f).abs() < 1e-10 * f, "{} vs {f}", m.frequency_hz);
+            assert!(
+                (m.frequency_hz - f).abs() < 1e-10 * f,
+                "{} vs {f}",
+                m.frequency_hz
+            );
         }
     }
 
@@ -437,9 +447,19 @@ model m {{ dofs = [x, y]  reference = d  speed = {rpm} rpm }}
         let r = campbell(&sys, &opts).unwrap();
         let onset = r.instability_onset.as_ref().expect("an onset");
         assert!(!onset.at_first_speed);
-        assert!((onset.speed_rpm - 3000.0).abs() < 1e-6 * 3000.0, "{}", onset.speed_rpm);
-        assert!((onset.frequency_hz - (K / M).sqrt() / (2.0 * PI)).abs() < 1e-4 * onset.frequency_hz);
-        assert!(r.render().contains("onset of instability at 3000 rpm"), "{}", r.render());
+        assert!(
+            (onset.speed_rpm - 3000.0).abs() < 1e-6 * 3000.0,
+            "{}",
+            onset.speed_rpm
+        );
+        assert!(
+            (onset.frequency_hz - (K / M).sqrt() / (2.0 * PI)).abs() < 1e-4 * onset.frequency_hz
+        );
+        assert!(
+            r.render().contains("onset of instability at 3000 rpm"),
+            "{}",
+            r.render()
+        );
         let svg = r.to_svg().unwrap();
         assert!(svg.contains("onset of instability 3000 rpm"));
     }

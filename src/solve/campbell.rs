@@ -206,7 +206,14 @@ struct SpeedSolver<'a> {
 
 impl SpeedSolver<'_> {
     fn points(&self, rpm: f64) -> Result<Vec<Point>, SolveError> {
-        solve_speed(self.sys, self.pre, rpm, self.rigid_omega, self.w0, self.keep)
+        solve_speed(
+            self.sys,
+            self.pre,
+            rpm,
+            self.rigid_omega,
+            self.w0,
+            self.keep,
+        )
     }
 }
 
@@ -712,7 +719,11 @@ impl CampbellResult {
                 BLACK,
             ));
         }
-        if let Some(o) = self.instability_onset.as_ref().filter(|o| !o.at_first_speed) {
+        if let Some(o) = self
+            .instability_onset
+            .as_ref()
+            .filter(|o| !o.at_first_speed)
+        {
             let st = ShapeStyle::from(&MAGENTA).stroke_width(2 * S);
             entries.push((
                 format!(
@@ -852,7 +863,11 @@ impl CampbellResult {
                     )
                     .map_err(err)?;
             }
-            if let Some(o) = this.instability_onset.as_ref().filter(|o| !o.at_first_speed) {
+            if let Some(o) = this
+                .instability_onset
+                .as_ref()
+                .filter(|o| !o.at_first_speed)
+            {
                 // The onset: a vertical line across the frame.
                 chart
                     .draw_series(std::iter::once(PathElement::new(
