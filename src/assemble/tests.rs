@@ -211,6 +211,12 @@ fn sparse_assembly_equals_dense_assembly_exactly() {
     // the sparse matrices, the sparse pattern must hold exactly the nonzero entries, and the
     // symmetry must be exact in the sparse form too.
     for (name, s) in shipped_and_test_systems() {
+        if s.is_cross_coupled() {
+            // The dense reference symmetrises K and C; a model with cross-coupled bearings
+            // keeps their skew part (`with_skew_part`), tested against the bearing's
+            // coefficients in `lower::bearing_law`'s tests.
+            continue;
+        }
         let reference = dense_reference(&s.graph);
         let n = s.n();
         let sp = &s.sparse;
