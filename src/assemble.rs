@@ -155,6 +155,9 @@ pub struct System {
     pub k: Mat<f64>,
     /// Reference speed (rad/s) the system is taken at.
     pub speed: f64,
+    /// A rotating carrier's frame: the stiffness at rest and the centripetal stiffness
+    /// (`k` and `sparse.k` hold their sum at `speed`); `None` without one.
+    pub carrier_frame: Option<CarrierFrameStiffness>,
     /// Mean external load.
     pub f: Vec<f64>,
     /// The meshes on the global DOFs, in model order.
@@ -180,12 +183,21 @@ impl System {
         }
         g
     }
-    /// The same system at another reference speed (rad/s).
+    /// The same system at another reference speed (rad/s); with a rotating carrier the
+    /// stiffness takes the carrier frame's centripetal term at that speed.
     pub fn at_speed(&self, speed: f64) -> System {
-        System {
+        let mut at = System {
             speed,
             ..self.clone()
+        };
+        if let Some(cf) = &self.carrier_frame {
+            (at.k, at.sparse.k) = cf.at(speed);
         }
+        at
+    }
+    /// The stiffness at rest: without a rotating carrier's centripetal term.
+    pub fn k_rest(&self) -> &Mat<f64> {
+        self.carrier_frame.as_ref().map_or(&self.k, |cf| &cf.k_rest)
     }
     /// Label of DOF `i`, `node.dof`.
     pub fn dof_label(&self, i: usize) -> String {
@@ -533,14 +545,28 @@ pub fn assemble(graph: &ElementGraph, speed: Option<f64>) -> Result<System, Vec<
             k: kr.unwrap_or_else(|| DMatrix::zeros(idx.len(), idx.len())),
         });
     }
-    let [tm, tc, tg, tk] = trip;
+    let [tm, tc, mut tg, tk] = trip;
+    let sparse_m = build_sparse(n, &tm, Symmetry::Symmetric);
+    let m = sparse_m.to_dense();
+    let sparse_k = build_sparse(n, &tk, Symmetry::Symmetric);
+    let speed = speed.or(graph.reference_speed).unwrap_or(0.0);
+    // A rotating carrier's frame (module `carrier_frame`): Coriolis into G, the
+    // centripetal stiffness into K at the system's speed.
+    let carrier_frame = carrier_frame::carrier_frame_terms(graph, &m, &sparse_k.to_dense())
+        .map(|(g_carrier, stiffness)| {
+            tg.extend(g_carrier);
+            stiffness
+        });
+    let (k, sparse_k) = match &carrier_frame {
+        Some(cf) => cf.at(speed),
+        None => (sparse_k.to_dense(), sparse_k),
+    };
     let sparse = SparseMatrices {
-        m: build_sparse(n, &tm, Symmetry::Symmetric),
+        m: sparse_m,
         c: build_sparse(n, &tc, Symmetry::Symmetric),
         g_unit: build_sparse(n, &tg, Symmetry::Skew),
-        k: build_sparse(n, &tk, Symmetry::Symmetric),
+        k: sparse_k,
     };
-    let m = sparse.m.to_dense();
     // Massless DOFs.
     let maxdiag = (0..n).map(|i| m[(i, i)].abs()).fold(0.0, f64::max);
     let mut errors = Vec::new();
@@ -614,10 +640,11 @@ pub fn assemble(graph: &ElementGraph, speed: Option<f64>) -> Result<System, Vec<
         graph: graph.clone(),
         c: sparse.c.to_dense(),
         g_unit: sparse.g_unit.to_dense(),
-        k: sparse.k.to_dense(),
+        k,
         m,
         sparse,
-        speed: speed.or(graph.reference_speed).unwrap_or(0.0),
+        speed,
+        carrier_frame,
         f,
         meshes,
         element_dofs,
@@ -630,6 +657,9 @@ pub fn compile_system(source: &str) -> Result<System, Vec<Diagnostic>> {
     let graph = crate::lower::lower(&model)?;
     assemble(&graph, None)
 }
+
+mod carrier_frame;
+pub use carrier_frame::CarrierFrameStiffness;
 
 #[cfg(test)]
 mod tests;

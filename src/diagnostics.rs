@@ -144,6 +144,14 @@ pub mod codes {
     pub const UNUSED_PARAM: Code = Code("W0803");
     pub const NO_SPEED: Code = Code("W0804");
     pub const FORCE_ARM: Code = Code("W0805");
+    /// A gear of a planetary that does not turn about the carrier's axis.
+    pub const CARRIER_AXIS: Code = Code("E1105");
+    /// `model.carrier` / `model.fixed` that cannot be used (no planet, no reference, fixed without carrier).
+    pub const CARRIER_RULE: Code = Code("E1106");
+    /// A planetary whose speeds contradict each other.
+    pub const CARRIER_SPEEDS: Code = Code("E1107");
+    /// A rotating carrier in a model that keeps tilts or has anisotropic supports.
+    pub const CARRIER_FRAME: Code = Code("W1105");
     /// Not a diagnostic of the model: a usage or I/O error, or a sweep step's failure
     /// whose message carries its own code; printed `error: message`. It has no page and
     /// is not in [`ALL`].
@@ -268,6 +276,10 @@ pub mod codes {
         (POWER_BALANCE, "loads not in power balance"),
         (UNUSED_PARAM, "parameter declared but never used"),
         (NO_SPEED, "rotating body whose speed cannot be derived"),
+        (CARRIER_AXIS, "planetary gear not turning about the carrier's axis"),
+        (CARRIER_RULE, "rotating carrier or fixed members that cannot be used"),
+        (CARRIER_SPEEDS, "planetary speeds that contradict each other"),
+        (CARRIER_FRAME, "carrier frame terms approximate for this model"),
         (
             FORCE_ARM,
             "force arm disagrees with pitch radius and pressure angle",

@@ -272,6 +272,23 @@ pub struct Model {
     pub derivations: Vec<Derivation>,
     /// Table files named by the model, keyed by the path as written.
     pub tables: BTreeMap<String, Table>,
+    /// The rotating carrier of a planetary (`model.carrier`), when the model declares one.
+    pub carrier: Option<Carrier>,
+}
+
+/// A planetary's rotating carrier as the checker resolved it (`check::epicyclic`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Carrier {
+    /// The body named by `model.carrier`.
+    pub body: String,
+    /// Its node.
+    pub node: String,
+    /// Its spin axis (global, unit): the axis the carrier frame turns about.
+    pub axis: [f64; 3],
+    /// Carrier speed over the reference speed.
+    pub ratio: f64,
+    /// The planets: gears whose node a bearing joins to the carrier's node.
+    pub planets: BTreeSet<String>,
 }
 
 impl Model {
@@ -323,6 +340,29 @@ impl Model {
             }
             _ => (0..6).collect(),
         }
+    }
+    /// Carrier speed over the reference speed for mesh `mesh`: the carrier's when either
+    /// gear is a planet (the mesh turns with the carrier), else 0 (a fixed-axis mesh).
+    pub fn mesh_carrier_ratio(&self, mesh: &MeshGeometry) -> f64 {
+        match &self.carrier {
+            Some(c) if c.planets.contains(&mesh.pinion) || c.planets.contains(&mesh.gear) => {
+                c.ratio
+            }
+            _ => 0.0,
+        }
+    }
+    /// Mesh frequency (Hz) at the model's speed: `z_p |w_p - w_c| / 2 pi`, the pinion's
+    /// spin relative to the carrier the mesh turns with (`w_c = 0` for a fixed-axis mesh).
+    pub fn mesh_frequency_hz(&self, mesh: &MeshGeometry) -> Option<f64> {
+        let pinion = self.gears.get(&mesh.pinion)?;
+        let w = self.body_speed(&mesh.pinion)?;
+        let w_c = self.carrier_speed().filter(|_| self.mesh_carrier_ratio(mesh) != 0.0);
+        let relative = w - w_c.unwrap_or(0.0);
+        Some(relative.abs() / (2.0 * std::f64::consts::PI) * pinion.teeth as f64)
+    }
+    /// The carrier's speed (rad/s), when the model has a rotating carrier and a speed.
+    pub fn carrier_speed(&self) -> Option<f64> {
+        self.node_speeds.get(&self.carrier.as_ref()?.node).copied()
     }
     /// Speed of a body (gear or disk) in rad/s.
     pub fn body_speed(&self, body: &str) -> Option<f64> {

@@ -102,13 +102,7 @@ pub fn summary(model: &Model) -> String {
         let _ = writeln!(s, "\nmeshes:");
         for m in model.meshes.values() {
             let mesh_hz = model
-                .gears
-                .get(&m.pinion)
-                .and_then(|g| {
-                    model
-                        .body_speed(&g.name)
-                        .map(|w| w.abs() / (2.0 * std::f64::consts::PI) * g.teeth as f64)
-                })
+                .mesh_frequency_hz(m)
                 .map(|f| format!("{} Hz", number(f)))
                 .unwrap_or_else(|| "-".into());
             let cp = m
@@ -254,11 +248,7 @@ pub fn summary_json(model: &Model) -> serde_json::Value {
         .meshes
         .values()
         .map(|m| {
-            let mesh_hz = model.gears.get(&m.pinion).and_then(|g| {
-                model
-                    .body_speed(&g.name)
-                    .map(|w| w.abs() / (2.0 * std::f64::consts::PI) * g.teeth as f64)
-            });
+            let mesh_hz = model.mesh_frequency_hz(m);
             json!({
                 "name": m.name,
                 "kind": m.kind.as_str(),
@@ -384,7 +374,7 @@ pub fn system_summary(sys: &crate::assemble::System) -> String {
                 .line_of_action
                 .map(|n| format!("[{}, {}, {}]", number(n[0]), number(n[1]), number(n[2])))
                 .unwrap_or_else(|| "(torsional)".into());
-            let pinion_speed = g.nodes[m.nodes[0]].speed_ratio * sys.speed;
+            let pinion_speed = m.pinion_relative_ratio() * sys.speed;
             let mesh_hz = pinion_speed.abs() / (2.0 * std::f64::consts::PI) * m.teeth[0] as f64;
             let phase = m
                 .phase

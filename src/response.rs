@@ -45,13 +45,15 @@ pub(crate) struct LinearMatrices {
 
 /// The linear matrices of `sys` at reference speed `speed` (rad/s). The one place the
 /// response reads the system's matrices per speed (speed-dependent bearing coefficients
-/// go here).
+/// go here). `System::at_speed` gives the stiffness with a rotating carrier's centripetal
+/// term at `speed` (the carrier frame, `assemble::carrier_frame`).
 pub(crate) fn linear_matrices_at(sys: &System, speed: f64) -> LinearMatrices {
+    let at = sys.at_speed(speed);
     LinearMatrices {
-        k: sys.sparse.k.clone(),
+        k: at.sparse.k.clone(),
         m: sys.sparse.m.clone(),
         c: sys.sparse.c.clone(),
-        g: sys.at_speed(speed).g_sparse(),
+        g: at.g_sparse(),
     }
 }
 
@@ -389,7 +391,7 @@ fn excitations_at(sys: &System, speed: f64, errors: &[Vec<c64>]) -> Vec<Excitati
         add(&mut out, w, &mut |x: &mut Excitation| x.rhs[dof] += p);
     }
     for (i, (me, sm)) in g.meshes.iter().zip(&sys.meshes).enumerate() {
-        let wm = (g.nodes[me.nodes[0]].speed_ratio * speed).abs() * me.teeth[0] as f64;
+        let wm = me.mesh_frequency(speed);
         for (j, e) in errors[i].iter().enumerate() {
             if e.norm() == 0.0 {
                 continue;

@@ -238,6 +238,8 @@ const MODEL: &[Prop] = &[
     opt("speed", Ty::Qty(Dim::SPEED), Range::Any, "Reference speed of `reference`, signed about its axis."),
     def("reference_frame", Ty::Word(&["absolute", "relative"]), Range::Any, "absolute",
         "`relative` writes torsional coordinates relative to the rigid-body rotation (paper 002)."),
+    opt("carrier", BODY, Range::Any, "The rotating carrier of a planetary: its planets are the gears on bearings from their node (`at`) to the carrier's node (`to`). Speeds follow from the meshes in the carrier frame, and every member's translations are described in the frame turning with the carrier (Coriolis and centripetal terms; docs/language.md, Planetary gears)."),
+    opt("fixed", Ty::List(&BODY), Range::Any, "Bodies the housing holds still (the fixed ring of a planetary): their speed is zero. Needs `carrier`."),
 ];
 
 const MATERIAL: &[Prop] = &[

@@ -298,8 +298,7 @@ fn add_meshes(
                 continue;
             }
         };
-        let pinion_speed = g.nodes[me.nodes[0]].speed_ratio * speed;
-        let wm = pinion_speed.abs() * me.teeth[0] as f64;
+        let wm = me.mesh_frequency(speed);
         if let Err(e) = out.add_mesh(mesh_at_speed(me, sm, dynamics, wm, speed)) {
             errors.push(
                 Diagnostic::error(codes::ELEMENT, format!("mesh `{}`: {e}", me.name))

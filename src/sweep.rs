@@ -338,7 +338,7 @@ pub fn mesh_natural_frequency(sys: &System) -> Result<(f64, f64), String> {
         return Err("the first mesh has no stiffness or no mass on its line of action".into());
     }
     let wn = (me.k * hmh).sqrt();
-    let per_speed = (sys.graph.nodes[gm.nodes[0]].speed_ratio * gm.teeth[0] as f64).abs();
+    let per_speed = gm.mesh_frequency(1.0);
     if per_speed <= 0.0 {
         return Err("the first mesh does not turn with the reference speed".into());
     }

@@ -106,8 +106,13 @@ fn check(case: &Case) -> Outcome {
             Err(e) => panic!("{}: {e}", case.path),
         };
         // Files that expect a lowering or solver code (E10xx, W10xx) go on through
-        // lower, assemble and the static solve, as `gear build` and `gear static` do.
-        if case.expect.iter().any(|c| c[1..].starts_with("10")) {
+        // lower, assemble and the static solve, as `gear build` and `gear static` do;
+        // so do the carrier frame's (E1105-E1109, W1105-W1109: lowering checks them too).
+        if case
+            .expect
+            .iter()
+            .any(|c| c[1..].starts_with("10") || ("1105".."1110").contains(&&c[1..]))
+        {
             if let Some(model) = &out.model {
                 out.diagnostics.extend(build_diagnostics(model));
             }

@@ -16,6 +16,8 @@ use crate::syntax::ast::Span;
 use crate::units::Dim;
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
+mod epicyclic;
+
 pub type V3 = [f64; 3];
 
 pub fn sub(a: V3, b: V3) -> V3 {
@@ -977,6 +979,10 @@ impl Checker {
         let nodes: Vec<String> = self.model.nodes.keys().cloned().collect();
         let mut uf = self.rotating_groups(&nodes);
         let adj = self.mesh_edges(meshes, &mut uf);
+        if self.declares_carrier() {
+            self.epicyclic_kinematics(meshes, &mut uf, &nodes);
+            return;
+        }
         // Reference group and speed.
         let reference = self.model.model_item().and_then(|mi| {
             let body = mi.word("reference")?.to_string();
@@ -1005,6 +1011,23 @@ impl Checker {
         if speed.is_some() {
             self.underived_speeds();
         }
+    }
+
+    /// Whether `model.carrier` names the rotating carrier of a planetary; `model.fixed`
+    /// without it is an error (fixed members only enter epicyclic kinematics).
+    fn declares_carrier(&mut self) -> bool {
+        let Some(mi) = self.model.model_item() else {
+            return false;
+        };
+        let (carrier, fixed) = (mi.get("carrier").is_some(), mi.get("fixed").cloned());
+        if let (false, Some(f)) = (carrier, fixed) {
+            self.push(
+                Diagnostic::error(codes::CARRIER_RULE, "`fixed` members need a rotating carrier (`carrier` in `model`)")
+                    .primary(f.span, "fixed members")
+                    .help("name the planetary's carrier with `carrier = BODY`, or ground the member with a `bearing` and leave out `fixed`"),
+            );
+        }
+        carrier
     }
 
     /// Rotating groups: nodes of one shaft turn together, and so do nodes joined by a

@@ -87,7 +87,8 @@ pub struct MeshFriction {
     pub line_of_action: [f64; 3],
     /// Pinion and gear axes (global).
     pub axes: [[f64; 3]; 2],
-    /// Pinion and gear speeds over the reference speed.
+    /// Pinion and gear speeds over the reference speed, relative to the carrier the mesh
+    /// turns with (the sliding is in the carrier frame).
     pub speed_ratios: [f64; 2],
 }
 
@@ -375,7 +376,10 @@ impl Lowerer<'_> {
             direction: [s.x, s.y, s.z],
             line_of_action: [n.x, n.y, n.z],
             axes: [[ap.x, ap.y, ap.z], [ag.x, ag.y, ag.z]],
-            speed_ratios: [nodes[np].speed_ratio, nodes[ng].speed_ratio],
+            speed_ratios: [
+                nodes[np].speed_ratio - me.carrier_speed_ratio,
+                nodes[ng].speed_ratio - me.carrier_speed_ratio,
+            ],
         })
     }
 }

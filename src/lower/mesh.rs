@@ -70,6 +70,9 @@ pub struct MeshElement {
     pub ratio: f64,
     /// Pinion speed over the reference speed.
     pub pinion_speed_ratio: f64,
+    /// Speed over the reference speed of the carrier this mesh turns with (a mesh with a
+    /// planet, `model.carrier`); 0 for a fixed-axis mesh.
+    pub carrier_speed_ratio: f64,
     /// Given mesh phase (rad); `None` for `auto`.
     pub phase: Option<f64>,
     /// Transverse contact ratio: the stiffness model's, or from the pair geometry (face
@@ -163,10 +166,19 @@ impl MeshElement {
         let h = nalgebra::DVector::from_column_slice(&self.h);
         &h * h.transpose() * self.damping
     }
-    /// Mesh frequency (Hz) at the reference speed `speed` (rad/s): `z_p |w_p| / 2 pi`.
+    /// Mesh frequency (Hz) at the reference speed `speed` (rad/s): `z_p |w_p - w_c| / 2 pi`.
     pub fn mesh_frequency_hz(&self, speed: f64) -> f64 {
-        self.teeth[0] as f64 * (self.pinion_speed_ratio * speed).abs()
-            / (2.0 * std::f64::consts::PI)
+        self.mesh_frequency(speed) / (2.0 * std::f64::consts::PI)
+    }
+    /// Mesh frequency (rad/s) at the reference speed `speed` (rad/s): the pinion's tooth
+    /// count times its spin relative to the carrier the mesh turns with (`w_c = 0` for a
+    /// fixed-axis mesh), the one home of a mesh's tooth-passing rate.
+    pub fn mesh_frequency(&self, speed: f64) -> f64 {
+        self.teeth[0] as f64 * (self.pinion_relative_ratio() * speed).abs()
+    }
+    /// Pinion speed relative to its carrier over the reference speed.
+    pub fn pinion_relative_ratio(&self) -> f64 {
+        self.pinion_speed_ratio - self.carrier_speed_ratio
     }
 }
 
@@ -268,7 +280,9 @@ impl Lowerer<'_> {
             .and_then(|p| it.si(p))
             .unwrap_or(0.0);
         let ratio_p = self.nodes[np].speed_ratio;
-        let s = self.pinion_spin_sign(ratio_p);
+        let carrier_ratio = model.mesh_carrier_ratio(geom);
+        // In the carrier frame the pinion's sense of rotation is its spin relative to it.
+        let s = self.pinion_spin_sign(ratio_p - carrier_ratio);
         let pair = MeshPair {
             it,
             geom,
@@ -327,6 +341,7 @@ impl Lowerer<'_> {
             teeth: [pg.teeth, gg.teeth],
             ratio: geom.ratio,
             pinion_speed_ratio: ratio_p,
+            carrier_speed_ratio: carrier_ratio,
             phase,
             contact_ratio: eps,
             overlap_ratio,

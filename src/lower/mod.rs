@@ -22,6 +22,7 @@
 //! so `G(speed) = speed * G_unit`.
 
 pub mod analysis;
+pub mod carrier;
 pub mod clearance;
 pub mod helical;
 pub mod law;
@@ -40,6 +41,7 @@ use crate::elements::{
 use crate::model::{Checked, Model, ModelItem, Value};
 use crate::syntax::ast::Span;
 
+pub use carrier::CarrierFrame;
 pub use clearance::ClearanceElement;
 pub use law::{MeshDynamics, MeshFriction};
 pub use mesh::{DampingRatio, HelicalParts, MeshElement};
@@ -190,6 +192,8 @@ pub struct ElementGraph {
     pub reference: Option<String>,
     /// Warnings found while lowering.
     pub warnings: Vec<Diagnostic>,
+    /// The frame turning with a planetary's carrier, when its translations are in it.
+    pub carrier_frame: Option<CarrierFrame>,
 }
 
 impl ElementGraph {
@@ -320,6 +324,7 @@ impl<'a> Lowerer<'a> {
         if !kept.contains(&5) {
             self.torques_without_spin(&torques);
         }
+        let carrier_frame = self.carrier_frame(&kept);
         let labels = (0..self.nodes.len())
             .flat_map(|n| kept.iter().map(move |&d| (n, d)))
             .collect();
@@ -340,6 +345,7 @@ impl<'a> Lowerer<'a> {
             reference_speed: mi.and_then(|m| m.si("speed")),
             reference: mi.and_then(|m| m.word("reference")).map(str::to_string),
             warnings: std::mem::take(&mut self.warnings),
+            carrier_frame,
         }
     }
 

@@ -222,7 +222,7 @@ pub fn excitation_orders(sys: &System, harmonics: usize) -> Vec<ExcitationOrder>
         .collect();
     let mut meshes: Vec<(f64, Vec<String>)> = Vec::new();
     for m in &g.meshes {
-        let c = m.teeth[0] as f64 * m.pinion_speed_ratio.abs();
+        let c = m.teeth[0] as f64 * m.pinion_relative_ratio().abs();
         if c == 0.0 {
             continue;
         }

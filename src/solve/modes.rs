@@ -151,20 +151,27 @@ fn mass_llt(sys: &System) -> Result<faer::linalg::solvers::Llt<f64>, SolveError>
 
 /// The speed-independent parts of the state matrix, `M^-1 K`, `M^-1 C` and `M^-1 G_unit`,
 /// solved once for a sweep over speeds (the Campbell diagram): at speed `s`,
-/// `M^-1 (C + s G_unit) = M^-1 C + s M^-1 G_unit`.
+/// `M^-1 (C + s G_unit) = M^-1 C + s M^-1 G_unit`; with a rotating carrier also
+/// `M^-1 K(s) = M^-1 K_rest + s^2 M^-1 K_centripetal`.
 pub(crate) struct MassSolved {
     mk: Mat<f64>,
     mc: Mat<f64>,
     mg: Mat<f64>,
+    /// `M^-1 K_centripetal` per (rad/s)^2 of the reference speed (carrier frame).
+    m_centripetal: Option<Mat<f64>>,
 }
 
 impl MassSolved {
     pub(crate) fn new(sys: &System) -> Result<Self, SolveError> {
         let llt = mass_llt(sys)?;
         Ok(MassSolved {
-            mk: llt.solve(&sys.k),
+            mk: llt.solve(sys.k_rest()),
             mc: llt.solve(&sys.c),
             mg: llt.solve(&sys.g_unit),
+            m_centripetal: sys
+                .carrier_frame
+                .as_ref()
+                .map(|cf| llt.solve(&cf.centripetal_unit)),
         })
     }
 
@@ -176,9 +183,13 @@ impl MassSolved {
         w0: f64,
     ) -> Result<Vec<(c64, Vec<c64>)>, SolveError> {
         let (mc, mg) = (&self.mc, &self.mg);
+        let mk = match &self.m_centripetal {
+            Some(mcf) => std::borrow::Cow::Owned(&self.mk + mcf * faer::Scale(speed * speed)),
+            None => std::borrow::Cow::Borrowed(&self.mk),
+        };
         state_eigen(
             self.mk.nrows(),
-            &self.mk,
+            &mk,
             |i, j| mc[(i, j)] + speed * mg[(i, j)],
             rigid_omega,
             w0,
