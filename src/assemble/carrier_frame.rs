@@ -179,7 +179,7 @@ mod tests {
         // give, with z = x + i y, z'' + 2 i W z' + (w_n^2 - W^2) z = 0, whose roots are
         // s = i (-W +- w_n): frequencies |w_n +- W| exactly (the inertial whirl at w_n seen
         // from a frame turning at W). Here w_n = sqrt(8e6 / 2) = 2000 rad/s, W = 300 rad/s.
-        let src = "model m { dofs = [x, y]  reference = d }
+        let src = "model m { dofs = [x, y]  reference = d  speed = 0 rpm }
             node n {}
             disk d { at = n  mass = 2 kg  polar_inertia = 1e-3 kg*m^2 }
             bearing b { at = n  kx = 8e6 N/m  ky = 8e6 N/m }";
@@ -302,6 +302,7 @@ mod tests {
                 .collect();
             let total: f64 = e.iter().sum();
             let share = |dofs: &[usize]| -> f64 {
+                let e = &e;
                 central.iter().flat_map(|&nd| dofs.iter().map(move |&d| e[nd * 3 + d])).sum::<f64>() / total
             };
             let (trans, rot) = (share(&[0, 1]), share(&[2]));
