@@ -552,11 +552,12 @@ pub fn assemble(graph: &ElementGraph, speed: Option<f64>) -> Result<System, Vec<
     let speed = speed.or(graph.reference_speed).unwrap_or(0.0);
     // A rotating carrier's frame (module `carrier_frame`): Coriolis into G, the
     // centripetal stiffness into K at the system's speed.
-    let carrier_frame = carrier_frame::carrier_frame_terms(graph, &m, &sparse_k.to_dense())
-        .map(|(g_carrier, stiffness)| {
+    let carrier_frame = carrier_frame::carrier_frame_terms(graph, &m, &sparse_k.to_dense()).map(
+        |(g_carrier, stiffness)| {
             tg.extend(g_carrier);
             stiffness
-        });
+        },
+    );
     let (k, sparse_k) = match &carrier_frame {
         Some(cf) => cf.at(speed),
         None => (sparse_k.to_dense(), sparse_k),

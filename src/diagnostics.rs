@@ -276,10 +276,22 @@ pub mod codes {
         (POWER_BALANCE, "loads not in power balance"),
         (UNUSED_PARAM, "parameter declared but never used"),
         (NO_SPEED, "rotating body whose speed cannot be derived"),
-        (CARRIER_AXIS, "planetary gear not turning about the carrier's axis"),
-        (CARRIER_RULE, "rotating carrier or fixed members that cannot be used"),
-        (CARRIER_SPEEDS, "planetary speeds that contradict each other"),
-        (CARRIER_FRAME, "carrier frame terms approximate for this model"),
+        (
+            CARRIER_AXIS,
+            "planetary gear not turning about the carrier's axis",
+        ),
+        (
+            CARRIER_RULE,
+            "rotating carrier or fixed members that cannot be used",
+        ),
+        (
+            CARRIER_SPEEDS,
+            "planetary speeds that contradict each other",
+        ),
+        (
+            CARRIER_FRAME,
+            "carrier frame terms approximate for this model",
+        ),
         (
             FORCE_ARM,
             "force arm disagrees with pitch radius and pressure angle",

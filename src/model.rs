@@ -356,7 +356,9 @@ impl Model {
     pub fn mesh_frequency_hz(&self, mesh: &MeshGeometry) -> Option<f64> {
         let pinion = self.gears.get(&mesh.pinion)?;
         let w = self.body_speed(&mesh.pinion)?;
-        let w_c = self.carrier_speed().filter(|_| self.mesh_carrier_ratio(mesh) != 0.0);
+        let w_c = self
+            .carrier_speed()
+            .filter(|_| self.mesh_carrier_ratio(mesh) != 0.0);
         let relative = w - w_c.unwrap_or(0.0);
         Some(relative.abs() / (2.0 * std::f64::consts::PI) * pinion.teeth as f64)
     }

@@ -124,7 +124,9 @@ fn carried_rotation(graph: &ElementGraph, kc: &mut Mat<f64>) {
             e[y] = -rx;
         }
     }
-    let v: Vec<f64> = (0..n).map(|i| (0..n).map(|j| kc[(i, j)] * e[j]).sum()).collect();
+    let v: Vec<f64> = (0..n)
+        .map(|i| (0..n).map(|j| kc[(i, j)] * e[j]).sum())
+        .collect();
     let s: f64 = (0..n).map(|i| e[i] * v[i]).sum();
     for i in 0..n {
         kc[(i, c)] += v[i];
@@ -174,7 +176,8 @@ mod tests {
     }
 
     #[test]
-    fn a_mass_on_an_isotropic_bearing_in_a_turning_frame_has_frequencies_omega_n_plus_minus_omega() {
+    fn a_mass_on_an_isotropic_bearing_in_a_turning_frame_has_frequencies_omega_n_plus_minus_omega()
+    {
         // Closed form: m (x'' - 2 W y' - W^2 x) + k x = 0 and m (y'' + 2 W x' - W^2 y) + k y = 0
         // give, with z = x + i y, z'' + 2 i W z' + (w_n^2 - W^2) z = 0, whose roots are
         // s = i (-W +- w_n): frequencies |w_n +- W| exactly (the inertial whirl at w_n seen
@@ -221,12 +224,22 @@ mod tests {
         // W_c / W_s = z_s / (z_s + z_r) = 24 / 96 and the carrier's own mass 5 kg (its pins'
         // bearings add no mass).
         let c = base.graph.node_index("carrier_node").unwrap();
-        let (x, y) = (base.graph.dofs.index(c, 0).unwrap(), base.graph.dofs.index(c, 1).unwrap());
-        assert!((base.g_unit[(y, x)] - 2.0 * 5.0 * 0.25).abs() < 1e-12, "{}", base.g_unit[(y, x)]);
+        let (x, y) = (
+            base.graph.dofs.index(c, 0).unwrap(),
+            base.graph.dofs.index(c, 1).unwrap(),
+        );
+        assert!(
+            (base.g_unit[(y, x)] - 2.0 * 5.0 * 0.25).abs() < 1e-12,
+            "{}",
+            base.g_unit[(y, x)]
+        );
         // The centripetal stiffness: -m W_c^2 on the carrier's translations.
         let w = 3000.0 * PI / 30.0;
         let dk = base.at_speed(w).k[(x, x)] - base.k_rest()[(x, x)];
-        assert!((dk + 5.0 * (0.25 * w).powi(2)).abs() < 1e-9 * 5.0 * (0.25 * w).powi(2), "{dk}");
+        assert!(
+            (dk + 5.0 * (0.25 * w).powi(2)).abs() < 1e-9 * 5.0 * (0.25 * w).powi(2),
+            "{dk}"
+        );
     }
 
     #[test]
@@ -249,7 +262,10 @@ mod tests {
         }
         // At speed they differ (the Coriolis split).
         let turning = frequencies(&planetary.at_speed(3000.0 * PI / 30.0), w0);
-        assert!(a.iter().zip(&turning).any(|(x, y)| (x - y).abs() > 1e-3 * x));
+        assert!(a
+            .iter()
+            .zip(&turning)
+            .any(|(x, y)| (x - y).abs() > 1e-3 * x));
     }
 
     #[derive(Debug, Clone, Copy, PartialEq)]
@@ -287,23 +303,34 @@ mod tests {
     fn structure(sys: &System) -> Vec<(f64, Vec<Class>)> {
         let g = &sys.graph;
         let n = sys.n();
-        let central: Vec<usize> = ["input_drive", "sun_node", "ring_node", "fan_node", "carrier_node"]
-            .iter()
-            .map(|s| g.node_index(s).unwrap())
-            .collect();
+        let central: Vec<usize> = [
+            "input_drive",
+            "sun_node",
+            "ring_node",
+            "fan_node",
+            "carrier_node",
+        ]
+        .iter()
+        .map(|s| g.node_index(s).unwrap())
+        .collect();
         let und = crate::solve::undamped(sys).unwrap();
         let modes = flexible_eigen(sys, und.rigid_threshold.sqrt(), und.state_scale()).unwrap();
         let classify = |phi: &[faer::c64]| -> Class {
             let e: Vec<f64> = (0..n)
                 .map(|r| {
-                    let mphi = (0..n).fold(faer::c64::new(0.0, 0.0), |a, c| a + phi[c] * sys.m[(r, c)]);
+                    let mphi =
+                        (0..n).fold(faer::c64::new(0.0, 0.0), |a, c| a + phi[c] * sys.m[(r, c)]);
                     (phi[r].conj() * mphi).re
                 })
                 .collect();
             let total: f64 = e.iter().sum();
             let share = |dofs: &[usize]| -> f64 {
                 let e = &e;
-                central.iter().flat_map(|&nd| dofs.iter().map(move |&d| e[nd * 3 + d])).sum::<f64>() / total
+                central
+                    .iter()
+                    .flat_map(|&nd| dofs.iter().map(move |&d| e[nd * 3 + d]))
+                    .sum::<f64>()
+                    / total
             };
             let (trans, rot) = (share(&[0, 1]), share(&[2]));
             let tol = 1e-8;
@@ -342,7 +369,10 @@ mod tests {
         let src = star_turned_planetary();
         let base = system(&src, None);
         let table = |groups: &[(f64, Vec<Class>)]| -> String {
-            groups.iter().map(|(hz, c)| format!("{hz:.4} Hz {c:?}\n")).collect()
+            groups
+                .iter()
+                .map(|(hz, c)| format!("{hz:.4} Hz {c:?}\n"))
+                .collect()
         };
         for (rpm, turning) in [(0.0, false), (9000.0, true)] {
             let sys = base.at_speed(rpm * PI / 30.0);
@@ -352,7 +382,10 @@ mod tests {
             let mut planet = 0;
             for (hz, classes) in &groups {
                 let class = classes[0];
-                assert!(classes.iter().all(|&c| c == class), "{rpm} rpm, {hz} Hz\n{t}");
+                assert!(
+                    classes.iter().all(|&c| c == class),
+                    "{rpm} rpm, {hz} Hz\n{t}"
+                );
                 let want = match class {
                     Class::Rotational => 1,
                     Class::Translational if turning => 1,
@@ -374,4 +407,3 @@ mod tests {
         assert_eq!(c.planets.len(), 5);
     }
 }
-

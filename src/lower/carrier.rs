@@ -58,7 +58,11 @@ impl Lowerer<'_> {
                     .help("keep the in-plane DOFs of Lin & Parker's model, `dofs = [x, y, rz]`, or read tilt results with this in mind"),
             );
         }
-        for b in self.model.items_of("bearing").filter(|b| b.word("to").is_none()) {
+        for b in self
+            .model
+            .items_of("bearing")
+            .filter(|b| b.word("to").is_none())
+        {
             let get = |p: &str| b.si(p).unwrap_or(0.0);
             if get("kx") != get("ky") || get("cx") != get("cy") {
                 self.warnings.push(

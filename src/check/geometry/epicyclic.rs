@@ -60,7 +60,8 @@ impl Checker {
             .enumerate()
             .map(|(i, g)| (g.as_str(), i))
             .collect();
-        let mut rows: Vec<(Vec<(usize, f64)>, f64)> = vec![(vec![(col[reference.as_str()], 1.0)], 1.0)];
+        let mut rows: Vec<(Vec<(usize, f64)>, f64)> =
+            vec![(vec![(col[reference.as_str()], 1.0)], 1.0)];
         for node in self.fixed_nodes() {
             rows.push((vec![(col[uf.find(&node).as_str()], 1.0)], 0.0));
         }
@@ -68,7 +69,10 @@ impl Checker {
             let Some(geom) = self.model.meshes.get(&m.name) else {
                 continue;
             };
-            let (Some(pg), Some(gg)) = (self.model.gears.get(&m.pinion), self.model.gears.get(&m.gear)) else {
+            let (Some(pg), Some(gg)) = (
+                self.model.gears.get(&m.pinion),
+                self.model.gears.get(&m.gear),
+            ) else {
                 continue;
             };
             let (a, b) = (uf.find(&pg.node), uf.find(&gg.node));
@@ -170,7 +174,10 @@ impl Checker {
     fn planet_axes(&mut self, meshes: &[MeshIn], uf: &mut UnionFind, carrier: &CarrierIn) -> bool {
         let mut ok = true;
         for m in meshes {
-            let (Some(pg), Some(gg)) = (self.model.gears.get(&m.pinion), self.model.gears.get(&m.gear)) else {
+            let (Some(pg), Some(gg)) = (
+                self.model.gears.get(&m.pinion),
+                self.model.gears.get(&m.gear),
+            ) else {
                 continue;
             };
             let (pn, gn) = (pg.node.clone(), gg.node.clone());
@@ -179,8 +186,13 @@ impl Checker {
             {
                 continue;
             }
-            for (gear, node, span) in [(&m.pinion, &pn, m.pinion_span), (&m.gear, &gn, m.gear_span)] {
-                let axis = self.model.nodes.get(node).map_or([0.0, 0.0, 1.0], |n| n.axis);
+            for (gear, node, span) in [(&m.pinion, &pn, m.pinion_span), (&m.gear, &gn, m.gear_span)]
+            {
+                let axis = self
+                    .model
+                    .nodes
+                    .get(node)
+                    .map_or([0.0, 0.0, 1.0], |n| n.axis);
                 let dot: f64 = axis.iter().zip(carrier.axis).map(|(a, b)| a * b).sum();
                 if dot < 1.0 - TOLERANCE {
                     ok = false;
@@ -210,9 +222,12 @@ impl Checker {
         if node.is_none() && mi.get("reference").is_none() {
             if let Some(c) = mi.get("carrier") {
                 self.push(
-                    Diagnostic::error(codes::CARRIER_RULE, "a rotating carrier needs a `reference` body whose speed the others follow")
-                        .primary(c.span, "the carrier")
-                        .help("give `reference` (e.g. the sun) and `speed` in `model`"),
+                    Diagnostic::error(
+                        codes::CARRIER_RULE,
+                        "a rotating carrier needs a `reference` body whose speed the others follow",
+                    )
+                    .primary(c.span, "the carrier")
+                    .help("give `reference` (e.g. the sun) and `speed` in `model`"),
                 );
             }
         }
@@ -236,7 +251,11 @@ impl Checker {
 
     /// Least-squares speeds of `rows` (`sum coef * w = rhs`), `None` per group the rows
     /// leave free; `None` after E1107 when the rows contradict each other.
-    fn solve_speeds(&mut self, rows: &[(Vec<(usize, f64)>, f64)], n: usize) -> Option<Vec<Option<f64>>> {
+    fn solve_speeds(
+        &mut self,
+        rows: &[(Vec<(usize, f64)>, f64)],
+        n: usize,
+    ) -> Option<Vec<Option<f64>>> {
         let mut a = DMatrix::<f64>::zeros(rows.len().max(n), n);
         let mut b = DVector::<f64>::zeros(rows.len().max(n));
         for (i, (coefs, rhs)) in rows.iter().enumerate() {
@@ -263,7 +282,11 @@ impl Checker {
             (0..n)
                 .map(|j| {
                     let loose = free.iter().any(|&k| v_t[(k, j)].abs() > TOLERANCE.sqrt());
-                    let w = if x[j].abs() <= TOLERANCE * largest { 0.0 } else { x[j] };
+                    let w = if x[j].abs() <= TOLERANCE * largest {
+                        0.0
+                    } else {
+                        x[j]
+                    };
                     (!loose).then_some(w)
                 })
                 .collect(),
@@ -319,7 +342,10 @@ impl Checker {
             let Some(geom) = self.model.meshes.get(&m.name) else {
                 continue;
             };
-            if self.model.mesh_carrier_ratio(geom) == 0.0 && !c.planets.contains(&m.pinion) && !c.planets.contains(&m.gear) {
+            if self.model.mesh_carrier_ratio(geom) == 0.0
+                && !c.planets.contains(&m.pinion)
+                && !c.planets.contains(&m.gear)
+            {
                 continue;
             }
             let Some(f) = self.model.mesh_frequency_hz(geom) else {
@@ -403,7 +429,11 @@ mod tests {
         assert!((rpm(&m, "carrier") - 2250.0).abs() < 1e-9);
         // Planet relative spin from the ring mesh: (w_r - w_c) z_r / z_p = 750 x 3 = 2250
         // rpm, absolute 4500 rpm; mesh frequency 72 x 750 / 60 = 900 Hz again.
-        assert!((rpm(&m, "planet1") - 4500.0).abs() < 1e-9, "{}", rpm(&m, "planet1"));
+        assert!(
+            (rpm(&m, "planet1") - 4500.0).abs() < 1e-9,
+            "{}",
+            rpm(&m, "planet1")
+        );
         let f = m.mesh_frequency_hz(&m.meshes["planet2_ring"]).unwrap();
         assert!((f - 900.0).abs() < 1e-9, "{f}");
         // Carrier fixed: the star arrangement, w_r = -w_s z_s / z_r = -1000 rpm, planets
@@ -428,10 +458,18 @@ mod tests {
         };
         // The reference held still.
         let held = PLANETARY.replace("fixed = [ring]", "fixed = [ring, sun]");
-        assert!(codes(&held).contains(&"E1107".to_string()), "{:?}", codes(&held));
+        assert!(
+            codes(&held).contains(&"E1107".to_string()),
+            "{:?}",
+            codes(&held)
+        );
         // Without a fixed member the carrier's speed is free: W0804 on it.
         let free = PLANETARY.replace("  fixed = [ring]\n", "");
-        assert!(codes(&free).contains(&"W0804".to_string()), "{:?}", codes(&free));
+        assert!(
+            codes(&free).contains(&"W0804".to_string()),
+            "{:?}",
+            codes(&free)
+        );
         // `fixed` without `carrier`.
         let no_carrier = PLANETARY.replace("  carrier = carrier\n", "");
         assert!(codes(&no_carrier).contains(&"E1106".to_string()));
