@@ -36,6 +36,9 @@ impl CarrierFrameStiffness {
     }
 }
 
+/// Matrix entries `(row, column, value)`, as the assembly collects them.
+type Triplets = Vec<(usize, usize, f64)>;
+
 /// For each DOF, its partner under `P` and the sign: `(P q)_i = s_i q_{partner(i)}`;
 /// `None` for DOFs other than the in-plane translations.
 fn rotation_generator(graph: &ElementGraph) -> Vec<Option<(usize, f64)>> {
@@ -56,7 +59,7 @@ pub(super) fn carrier_frame_terms(
     graph: &ElementGraph,
     m: &Mat<f64>,
     k_rest: &Mat<f64>,
-) -> Option<(Vec<(usize, usize, f64)>, CarrierFrameStiffness)> {
+) -> Option<(Triplets, CarrierFrameStiffness)> {
     let ratio = graph.carrier_frame.as_ref()?.ratio;
     let p = rotation_generator(graph);
     let n = m.nrows();
