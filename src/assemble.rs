@@ -163,6 +163,9 @@ pub struct System {
     pub k: Mat<f64>,
     /// Reference speed (rad/s) the system is taken at.
     pub speed: f64,
+    /// A rotating carrier's frame: the stiffness at rest and the centripetal stiffness
+    /// (`k` and `sparse.k` hold their sum at `speed`); `None` without one.
+    pub carrier_frame: Option<CarrierFrameStiffness>,
     /// Mean external load.
     pub f: Vec<f64>,
     /// The meshes on the global DOFs, in model order.
@@ -193,14 +196,24 @@ impl System {
     /// contributions the graph keeps (`ElementGraph::bearing_laws` with tables: their
     /// coefficients read at the bearing's shaft speed) are rebuilt, so K and C are those
     /// of the model assembled at that speed. A system without them is only re-labelled.
+    /// With a rotating carrier the stiffness takes the carrier frame's centripetal term at
+    /// that speed (`CarrierFrameStiffness::at`).
     pub fn at_speed(&self, speed: f64) -> System {
-        if !self.is_speed_dependent() {
-            return System {
-                speed,
-                ..self.clone()
-            };
+        if self.is_speed_dependent() {
+            return build(&graph_at_speed(&self.graph, speed), speed);
         }
-        build(&graph_at_speed(&self.graph, speed), speed)
+        let mut at = System {
+            speed,
+            ..self.clone()
+        };
+        if let Some(cf) = &self.carrier_frame {
+            (at.k, at.sparse.k) = cf.at(speed);
+        }
+        at
+    }
+    /// The stiffness at rest: without a rotating carrier's centripetal term.
+    pub fn k_rest(&self) -> &Mat<f64> {
+        self.carrier_frame.as_ref().map_or(&self.k, |cf| &cf.k_rest)
     }
 
     /// Whether K or C depend on the speed (bearing coefficient tables).
@@ -605,14 +618,28 @@ fn build(graph: &ElementGraph, speed: f64) -> System {
             k: kr.unwrap_or_else(|| DMatrix::zeros(idx.len(), idx.len())),
         });
     }
-    let [tm, tc, tg, tk] = trip;
+    let [tm, tc, mut tg, tk] = trip;
+    let sparse_m = build_sparse(n, &tm, Symmetry::Symmetric);
+    let m = sparse_m.to_dense();
+    let sparse_k = with_skew_part(build_sparse(n, &tk, Symmetry::Symmetric), &skew_k);
+    // A rotating carrier's frame (module `carrier_frame`): Coriolis into G, the
+    // centripetal stiffness into K at the system's speed.
+    let carrier_frame = carrier_frame::carrier_frame_terms(graph, &m, &sparse_k.to_dense()).map(
+        |(g_carrier, stiffness)| {
+            tg.extend(g_carrier);
+            stiffness
+        },
+    );
+    let (k, sparse_k) = match &carrier_frame {
+        Some(cf) => cf.at(speed),
+        None => (sparse_k.to_dense(), sparse_k),
+    };
     let sparse = SparseMatrices {
-        m: build_sparse(n, &tm, Symmetry::Symmetric),
+        m: sparse_m,
         c: with_skew_part(build_sparse(n, &tc, Symmetry::Symmetric), &skew_c),
         g_unit: build_sparse(n, &tg, Symmetry::Skew),
-        k: with_skew_part(build_sparse(n, &tk, Symmetry::Symmetric), &skew_k),
+        k: sparse_k,
     };
-    let m = sparse.m.to_dense();
     let mut f = vec![0.0; n];
     for t in &graph.torques {
         if let Some(i) = graph.dofs.index(t.node, 5) {
@@ -656,10 +683,11 @@ fn build(graph: &ElementGraph, speed: f64) -> System {
         graph: graph.clone(),
         c: sparse.c.to_dense(),
         g_unit: sparse.g_unit.to_dense(),
-        k: sparse.k.to_dense(),
+        k,
         m,
         sparse,
         speed,
+        carrier_frame,
         f,
         meshes,
         element_dofs,
@@ -767,6 +795,9 @@ pub fn compile_system(source: &str) -> Result<System, Vec<Diagnostic>> {
     let graph = crate::lower::lower(&model)?;
     assemble(&graph, None)
 }
+
+mod carrier_frame;
+pub use carrier_frame::CarrierFrameStiffness;
 
 #[cfg(test)]
 mod tests;

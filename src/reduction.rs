@@ -223,13 +223,13 @@ fn components(m: &DMatrix<f64>, k: &DMatrix<f64>, dofs: &[usize]) -> Vec<Vec<usi
     }
     let mut parts: Vec<Vec<usize>> = Vec::new();
     let mut index_of_root = vec![usize::MAX; n];
-    for a in 0..n {
+    for (a, &dof) in dofs.iter().enumerate().take(n) {
         let r = root(&mut parent, a);
         if index_of_root[r] == usize::MAX {
             index_of_root[r] = parts.len();
             parts.push(Vec::new());
         }
-        parts[index_of_root[r]].push(dofs[a]);
+        parts[index_of_root[r]].push(dof);
     }
     parts
 }

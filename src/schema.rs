@@ -240,6 +240,8 @@ const MODEL: &[Prop] = &[
         "`relative` writes torsional coordinates relative to the rigid-body rotation (paper 002)."),
     def("reduction", Ty::Either(&[Ty::Word(&["none"]), Ty::Ctor(REDUCTIONS)]), Range::Any, "none",
         "Reduction of the linear part in the time response (simulate, sweep, map, continue): `none`, `craig_bampton(modes = N)` (every DOF a mesh, clearance or load touches kept, the interior by its static shapes and `N` fixed-interface modes) or `modal(count = N)` (the `N` lowest modes of the whole system). `--reduction` overrides it."),
+    opt("carrier", BODY, Range::Any, "The rotating carrier of a planetary: its planets are the gears on bearings from their node (`at`) to the carrier's node (`to`). Speeds follow from the meshes in the carrier frame, and every member's translations are described in the frame turning with the carrier (Coriolis and centripetal terms; docs/language.md, Planetary gears)."),
+    opt("fixed", Ty::List(&BODY), Range::Any, "Bodies the housing holds still (the fixed ring of a planetary): their speed is zero. Needs `carrier`."),
 ];
 
 /// The reductions of `model { reduction = ... }` (`crate::reduction`).

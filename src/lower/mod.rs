@@ -23,6 +23,7 @@
 
 pub mod analysis;
 pub mod bearing_law;
+pub mod carrier;
 pub mod clearance;
 pub mod helical;
 pub mod law;
@@ -42,6 +43,7 @@ use crate::model::{Checked, Model, ModelItem, Value};
 use crate::syntax::ast::Span;
 
 pub use bearing_law::{BearingCoefficients, BearingLaw, BearingPlacement};
+pub use carrier::CarrierFrame;
 pub use clearance::ClearanceElement;
 pub use law::{MeshDynamics, MeshFriction};
 pub use mesh::{DampingRatio, HelicalParts, MeshElement};
@@ -199,6 +201,8 @@ pub struct ElementGraph {
     pub(crate) reduction_span: Option<Span>,
     /// Warnings found while lowering.
     pub warnings: Vec<Diagnostic>,
+    /// The frame turning with a planetary's carrier, when its translations are in it.
+    pub carrier_frame: Option<CarrierFrame>,
 }
 
 impl ElementGraph {
@@ -330,6 +334,7 @@ impl<'a> Lowerer<'a> {
         if !kept.contains(&5) {
             self.torques_without_spin(&torques);
         }
+        let carrier_frame = self.carrier_frame(&kept);
         let labels = (0..self.nodes.len())
             .flat_map(|n| kept.iter().map(move |&d| (n, d)))
             .collect();
@@ -359,6 +364,7 @@ impl<'a> Lowerer<'a> {
                 .filter(|c| !c.defaulted)
                 .map(|c| c.span),
             warnings: std::mem::take(&mut self.warnings),
+            carrier_frame,
         }
     }
 
