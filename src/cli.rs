@@ -567,9 +567,9 @@ struct ContinueArgs {
     /// Where the branch starts (default --from), integrated from the static equilibrium.
     #[arg(long, allow_hyphen_values = true)]
     start: Option<String>,
-    /// Mesh periods per orbit (a period-N branch; default 1).
+    /// Mesh periods per orbit, a whole number (a period-N branch; default 1).
     #[arg(long)]
-    period: Option<usize>,
+    period: Option<String>,
     /// Most points computed (default 200).
     #[arg(long = "max-points")]
     max_points: Option<usize>,

@@ -191,6 +191,18 @@ pub mod codes {
     /// `gear response`: the dynamic stiffness is singular at an excitation frequency, or a
     /// static (zero-frequency) harmonic pushes a free rigid-body motion.
     pub const SINGULAR_RESPONSE: Code = Code("E1073");
+    /// `gear continue`: nothing makes the system periodic in time.
+    pub const NOT_PERIODIC: Code = Code("E1090");
+    /// `gear continue`: Newton's method on the shooting residual did not converge.
+    pub const SHOOTING_NO_CONVERGENCE: Code = Code("E1091");
+    /// `gear continue`: the arclength step was halved below its minimum.
+    pub const CONTINUATION_STEP_TOO_SMALL: Code = Code("E1092");
+    /// `gear continue --param NAME`: no such param.
+    pub const UNKNOWN_CONTINUATION_PARAM: Code = Code("E1093");
+    /// `gear continue`: a period that is not a whole number of mesh periods.
+    pub const PERIOD_NOT_WHOLE: Code = Code("E1094");
+    /// `gear continue`: a singular continuation Jacobian or monodromy.
+    pub const CONTINUATION_SINGULAR: Code = Code("E1095");
 
     /// Every code with a one-line title, for `docs/errors/` and `gear explain CODE`.
     pub const ALL: &[(Code, &str)] = &[
@@ -327,6 +339,27 @@ pub mod codes {
             SINGULAR_RESPONSE,
             "frequency response at a frequency where the system cannot respond",
         ),
+        (
+            NOT_PERIODIC,
+            "continuation of a model that is not periodic in time",
+        ),
+        (
+            SHOOTING_NO_CONVERGENCE,
+            "periodic orbit whose shooting Newton did not converge",
+        ),
+        (
+            CONTINUATION_STEP_TOO_SMALL,
+            "continuation step below its minimum",
+        ),
+        (
+            UNKNOWN_CONTINUATION_PARAM,
+            "continuation of an unknown param",
+        ),
+        (
+            PERIOD_NOT_WHOLE,
+            "period that is not a whole number of mesh periods",
+        ),
+        (CONTINUATION_SINGULAR, "singular continuation Jacobian"),
         (
             IMPLAUSIBLE_MAGNITUDE,
             "magnitude far outside any machine (density, stiffness, mass, inertia)",

@@ -11,7 +11,7 @@ use super::{
     SweepArgs,
 };
 use crate::analysis::Analysis;
-use crate::diagnostics::Severity;
+use crate::diagnostics::{IntoDiagnostics, Severity};
 use crate::lower::analysis::first_of;
 use std::path::Path;
 use std::process::ExitCode;
@@ -744,8 +744,9 @@ pub(super) fn cmd_continue(a: ContinueArgs) -> ExitCode {
         Ok(text) if args.json => print_json(&text),
         Ok(text) => print_out(&text),
         Err(e) => {
-            eprintln!("error: {}", e.message());
-            ExitCode::from(e.exit_code())
+            let code = e.exit_code();
+            print_diagnostics(&a.file, &e.into_diagnostics());
+            ExitCode::from(code)
         }
     }
 }

@@ -16,9 +16,10 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+pub(crate) use super::error::ContinueError;
 use super::floquet::{multipliers, spectral_radius, unstable, Unstable};
 use super::shooting::{scaled_norm, ElementStats, PeriodProblem, Scheme, MAX_ITERATIONS};
-use crate::dynamics::SecondOrderSystem;
+use crate::dynamics::{DynamicsError, SecondOrderSystem};
 
 /// The system at one parameter value.
 pub(crate) struct Setting {
@@ -46,7 +47,27 @@ impl Setting {
 
 /// A one-parameter family of periodic problems.
 pub(crate) trait Family: Sync {
-    fn at(&self, lambda: f64) -> Result<Setting, String>;
+    fn at(&self, lambda: f64) -> Result<Setting, ContinueError>;
+    /// The parameter value `lambda` in the user's words (`1764.2 rpm`), for errors.
+    fn describe(&self, lambda: f64) -> String {
+        format!("{lambda}")
+    }
+}
+
+/// A time-integration error at `lambda`.
+fn dynamics_at(family: &dyn Family, lambda: f64) -> impl Fn(DynamicsError) -> ContinueError + '_ {
+    move |error| ContinueError::Dynamics {
+        at: family.describe(lambda),
+        error,
+    }
+}
+
+/// A linear-algebra failure at `lambda`.
+fn numerical_at(family: &dyn Family, lambda: f64, why: &str) -> ContinueError {
+    ContinueError::Numerical {
+        at: family.describe(lambda),
+        why: why.to_string(),
+    }
 }
 
 /// One point of a branch.
@@ -64,16 +85,6 @@ pub(crate) struct Point {
     /// Sign of `det [[Phi - I, G_lambda], [tau^T]]` (changes at a branch point).
     pub(crate) augmented_sign: f64,
     pub(crate) newton_iterations: usize,
-}
-
-/// Why a branch could not be computed.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct ContinueError(pub(crate) String);
-
-impl std::fmt::Display for ContinueError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
 }
 
 /// The scales of the unknowns.
@@ -129,21 +140,15 @@ fn evaluate(
     x: &DVector<f64>,
     lambda: f64,
 ) -> Result<Evaluation, ContinueError> {
-    let err = |e: String| ContinueError(format!("at {lambda}: {e}"));
-    let setting = family.at(lambda).map_err(err)?;
+    let err = dynamics_at(family, lambda);
+    let setting = family.at(lambda)?;
     let p = setting.problem();
-    let run = p.run(x).map_err(|e| err(e.to_string()))?;
+    let run = p.run(x).map_err(&err)?;
     let d = 1e-6 * sc.lambda;
-    let plus = family.at(lambda + d).map_err(err)?;
-    let minus = family.at(lambda - d).map_err(err)?;
-    let ep = plus
-        .problem()
-        .advance(x, 1)
-        .map_err(|e| err(e.to_string()))?;
-    let em = minus
-        .problem()
-        .advance(x, 1)
-        .map_err(|e| err(e.to_string()))?;
+    let plus = family.at(lambda + d)?;
+    let minus = family.at(lambda - d)?;
+    let ep = plus.problem().advance(x, 1).map_err(&err)?;
+    let em = minus.problem().advance(x, 1).map_err(&err)?;
     let g_lambda = (ep - em) / (2.0 * d);
     let n2 = x.len();
     let mut jacobian = DMatrix::zeros(n2, n2 + 1);
@@ -187,33 +192,43 @@ pub(crate) fn correct(
 ) -> Result<Point, ContinueError> {
     let mut z = z_pred.clone();
     let n2 = z.len() - 1;
+    let mut last = (f64::NAN, z_pred[n2] * sc.lambda);
     for it in 0..MAX_ITERATIONS.min(12) {
         let (x, lambda) = sc.unscaled(&z);
         let ev = evaluate(family, sc, &x, lambda)?;
         let h = tau.dot(&(&z - z_pred));
         let size = ev.residual.amax().max(h.abs());
         let a = augmented(&ev.jacobian, tau);
-        if size <= TOLERANCE * (1.0 + z.rows(0, n2).amax()) {
-            return point_of(ev, a, x, lambda, tau, it);
+        let bound = TOLERANCE * (1.0 + z.rows(0, n2).amax());
+        if size <= bound {
+            return point_of(family, ev, a, x, lambda, tau, it);
         }
+        last = (size / bound * TOLERANCE, lambda);
         let mut rhs = DVector::zeros(n2 + 1);
         rhs.rows_mut(0, n2).copy_from(&(-&ev.residual));
         rhs[n2] = -h;
         let dz = a
             .lu()
             .solve(&rhs)
-            .ok_or_else(|| ContinueError("the continuation Jacobian is singular".into()))?;
+            .ok_or_else(|| numerical_at(family, lambda, "the continuation Jacobian is singular"))?;
         if !dz.iter().all(|v| v.is_finite()) {
-            return Err(ContinueError("the corrector diverged".into()));
+            return Err(ContinueError::NoConvergence {
+                at: family.describe(lambda),
+                why: "the corrector's Newton step is not finite (it diverged)".into(),
+                residual: None,
+            });
         }
         z += dz;
     }
-    Err(ContinueError(
-        "the corrector did not converge; the branch may end or turn too sharply".into(),
-    ))
+    Err(ContinueError::NoConvergence {
+        at: family.describe(last.1),
+        why: "the corrector's Newton method did not converge in 12 iterations; the branch may end or turn too sharply".into(),
+        residual: Some(last.0),
+    })
 }
 
 fn point_of(
+    family: &dyn Family,
     ev: Evaluation,
     a: DMatrix<f64>,
     x: DVector<f64>,
@@ -227,14 +242,23 @@ fn point_of(
     let lu = a.lu();
     let augmented_sign = lu.determinant().signum();
     let t = lu.solve(&e).ok_or_else(|| {
-        ContinueError("the branch tangent is undefined (singular Jacobian)".into())
+        numerical_at(
+            family,
+            lambda,
+            "the branch tangent is undefined (singular Jacobian)",
+        )
     })?;
     let mut t = t.normalize();
     if t.dot(tau) < 0.0 {
         t = -t;
     }
-    let mu = multipliers(&ev.monodromy)
-        .ok_or_else(|| ContinueError("the Floquet multipliers did not converge".into()))?;
+    let mu = multipliers(&ev.monodromy).ok_or_else(|| {
+        numerical_at(
+            family,
+            lambda,
+            "the eigenvalues of the monodromy matrix (the Floquet multipliers) did not converge",
+        )
+    })?;
     let _ = ev.period;
     Ok(Point {
         lambda,
@@ -269,17 +293,17 @@ pub(crate) fn first_point(
     guess: &DVector<f64>,
     floor: f64,
 ) -> Result<(Point, Scales), ContinueError> {
-    let setting = family.at(opts.start).map_err(ContinueError)?;
+    let setting = family.at(opts.start)?;
     let p = setting.problem();
     let x = p
         .advance(guess, opts.settle_periods.max(1))
-        .map_err(|e| ContinueError(format!("settling at {}: {e}", opts.start)))?;
+        .map_err(dynamics_at(family, opts.start))?;
     let n2 = x.len();
     let mut tau = DVector::zeros(n2 + 1);
     tau[n2] = if opts.to >= opts.from { 1.0 } else { -1.0 };
     // Newton at fixed parameter first (plain shooting), then the point with its tangent.
     let orbit = super::shooting::shoot(&p, &x)
-        .map_err(|e| ContinueError(format!("the first orbit, at {}: {e}", opts.start)))?;
+        .map_err(|e| ContinueError::shooting(&family.describe(opts.start), e))?;
     // The unknowns are scaled by the size of the orbit's end state.
     let sc = Scales::of(&orbit.run.end, p.period(), opts.to - opts.from, floor);
     let z = sc.to_scaled(&orbit.start, opts.start);
@@ -315,7 +339,13 @@ pub(crate) fn next_point(
             }
             Ok(_) | Err(_) if *ds > DS_MIN => *ds *= 0.5,
             Ok(q) => return Ok(q),
-            Err(e) => return Err(e),
+            Err(e) => {
+                return Err(ContinueError::StepTooSmall {
+                    at: family.describe(p.lambda),
+                    min: DS_MIN,
+                    cause: Box::new(e),
+                })
+            }
         }
     }
 }

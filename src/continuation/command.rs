@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::error::{whole_period, ContinueError};
 use super::model::{continue_model, ContinueResult, ContinueSpec};
 use crate::analysis::{Integrator, SweepParam};
 use crate::pipeline::Compiled;
@@ -15,7 +16,8 @@ pub struct ContinueArgs {
     pub from: Option<String>,
     pub to: Option<String>,
     pub start: Option<String>,
-    pub period: Option<usize>,
+    /// Mesh periods per orbit, as given (a whole number).
+    pub period: Option<String>,
     pub max_points: Option<usize>,
     pub integrator: Option<Integrator>,
     pub points_per_cycle: Option<usize>,
@@ -25,52 +27,61 @@ pub struct ContinueArgs {
     pub json: bool,
 }
 
-/// Why `gear continue` failed: a usage error (exit 2) or a failure of the computation
-/// on this model (exit 1).
-#[derive(Debug, Clone, PartialEq)]
-pub enum ContinueFailure {
-    Usage(String),
-    Failed(String),
-}
-
-impl ContinueFailure {
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            ContinueFailure::Usage(_) => 2,
-            ContinueFailure::Failed(_) => 1,
-        }
-    }
-    pub fn message(&self) -> &str {
-        match self {
-            ContinueFailure::Usage(m) | ContinueFailure::Failed(m) => m,
-        }
-    }
-}
-
 fn value_of(
     text: &Option<String>,
     flag: &str,
     dim: crate::units::Dim,
-) -> Result<Option<f64>, ContinueFailure> {
+) -> Result<Option<f64>, ContinueError> {
     text.as_deref()
         .map(|t| {
-            crate::quantity_arg(t, dim).map_err(|e| ContinueFailure::Usage(format!("--{flag} {e}")))
+            crate::quantity_arg(t, dim).map_err(|e| ContinueError::Usage(format!("--{flag} {e}")))
         })
         .transpose()
 }
 
+/// The dimension of `param`'s values; a name that is no param of the model is E1093.
+fn param_dim(model: &Compiled, param: &SweepParam) -> Result<crate::units::Dim, ContinueError> {
+    if let SweepParam::Param(name) = param {
+        if !model.model.params.contains_key(name) {
+            let params: Vec<String> = model.model.params.keys().cloned().collect();
+            let builtin = ["speed", "frequency_ratio"];
+            let suggestion = crate::diagnostics::did_you_mean(
+                name,
+                params.iter().map(String::as_str).chain(builtin),
+            )
+            .map(str::to_string);
+            return Err(ContinueError::UnknownParam {
+                name: name.clone(),
+                params,
+                suggestion,
+            });
+        }
+    }
+    crate::lower::analysis::param_dim(&model.model, param).map_err(ContinueError::Usage)
+}
+
+/// `--period`'s text: a whole number of mesh periods (E1094 otherwise).
+fn period_of(text: &Option<String>) -> Result<Option<usize>, ContinueError> {
+    let Some(t) = text.as_deref() else {
+        return Ok(None);
+    };
+    let v: f64 = t.trim().parse().map_err(|_| {
+        ContinueError::Usage(format!(
+            "--period `{t}`: give a whole number of mesh periods (1, 2, ...)"
+        ))
+    })?;
+    whole_period(v).map(Some)
+}
+
 /// The spec of `args` for `model`.
-pub fn continue_spec(
-    model: &Compiled,
-    args: &ContinueArgs,
-) -> Result<ContinueSpec, ContinueFailure> {
-    let usage = ContinueFailure::Usage;
+pub fn continue_spec(model: &Compiled, args: &ContinueArgs) -> Result<ContinueSpec, ContinueError> {
+    let usage = ContinueError::Usage;
     let param = args
         .param
         .as_deref()
         .map(SweepParam::parse)
         .ok_or_else(|| usage("give --param (speed, frequency_ratio or a param's name)".into()))?;
-    let dim = crate::lower::analysis::param_dim(&model.model, &param).map_err(usage)?;
+    let dim = param_dim(model, &param)?;
     let from = value_of(&args.from, "from", dim)?.ok_or_else(|| usage("give --from".into()))?;
     let to = value_of(&args.to, "to", dim)?.ok_or_else(|| usage("give --to".into()))?;
     let start = value_of(&args.start, "start", dim)?;
@@ -90,16 +101,13 @@ pub fn continue_spec(
         from,
         to,
         start,
-        period: args.period.unwrap_or(d.period),
+        period: period_of(&args.period)?.unwrap_or(d.period),
         max_points: args.max_points.unwrap_or(d.max_points),
         integrator: args.integrator.unwrap_or(d.integrator),
         points_per_cycle: args.points_per_cycle.unwrap_or(d.points_per_cycle),
         dimensionless: args.dimensionless,
         ..d
     };
-    if spec.period == 0 || spec.period > 64 {
-        return Err(usage("--period must be 1 to 64 mesh periods".into()));
-    }
     if spec.points_per_cycle < 4 || spec.points_per_cycle > 100_000 {
         return Err(usage("--points-per-cycle must be 4 to 100000".into()));
     }
@@ -115,17 +123,16 @@ pub fn run_continue(
     model: &Compiled,
     args: &ContinueArgs,
     on_point: &dyn Fn(usize, usize),
-) -> Result<String, ContinueFailure> {
+) -> Result<String, ContinueError> {
     let spec = continue_spec(model, args)?;
     let overlay = match &args.overlay {
-        Some(dir) => Some(read_overlay(dir).map_err(ContinueFailure::Usage)?),
+        Some(dir) => Some(read_overlay(dir).map_err(ContinueError::Io)?),
         None => None,
     };
     let total = spec.max_points;
-    let r =
-        continue_model(model, &spec, &|k| on_point(k, total)).map_err(ContinueFailure::Failed)?;
+    let r = continue_model(model, &spec, &|k| on_point(k, total))?;
     if let Some(dir) = &args.out {
-        write_files(&r, dir, overlay.as_ref()).map_err(ContinueFailure::Usage)?;
+        write_files(&r, dir, overlay.as_ref()).map_err(ContinueError::Io)?;
     }
     Ok(if args.json { r.to_json() } else { r.render() })
 }

@@ -10,6 +10,7 @@
 pub(crate) mod arclength;
 pub(crate) mod bifurcation;
 pub(crate) mod command;
+pub(crate) mod error;
 pub(crate) mod floquet;
 pub(crate) mod model;
 pub(crate) mod shooting;
@@ -24,7 +25,7 @@ pub(crate) struct Branch {
     pub(crate) points: Vec<Point>,
     pub(crate) bifurcations: Vec<Bifurcation>,
     /// Why the branch stopped before leaving the parameter range (a corrector failure).
-    pub(crate) stopped: Option<String>,
+    pub(crate) stopped: Option<ContinueError>,
 }
 
 /// Follows the branch through the orbit near `guess` at `opts.start` until the parameter
@@ -50,7 +51,7 @@ pub(crate) fn continue_branch(
         let next = match next_point(family, &sc, last, &mut ds) {
             Ok(p) => p,
             Err(e) => {
-                stopped = Some(e.0);
+                stopped = Some(e);
                 break;
             }
         };

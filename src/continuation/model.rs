@@ -51,6 +51,7 @@ impl Default for ContinueSpec {
 
 /// The periodic problem of a compiled model along a sweep axis.
 pub(crate) struct ModelFamily<'a> {
+    param: SweepParam,
     axis: SweepAxis<'a>,
     scheme: Scheme,
     points_per_cycle: usize,
@@ -75,27 +76,33 @@ const MAX_COMMON: usize = 400;
 impl ModelFamily<'_> {
     /// The dynamic model at parameter value `lambda` (the model compiled again in memory
     /// for a param axis), its build errors in words.
-    fn dynamic_model_at(&self, lambda: f64) -> Result<crate::simulate::DynamicModel, String> {
+    fn dynamic_model_at(
+        &self,
+        lambda: f64,
+    ) -> Result<crate::simulate::DynamicModel, ContinueError> {
         let mut owned = None;
+        let at = || self.describe(lambda);
         let (sys, speed) = self
             .axis
             .source
             .at(lambda, &*self.axis.to_speed, &mut owned)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| ContinueError::Usage(format!("at {}: {e}", at())))?;
         crate::simulate::dynamic_model(sys, speed).map_err(|d| {
-            d.first()
-                .map(|d| d.message.clone())
-                .unwrap_or_else(|| "the dynamic system cannot be built".into())
+            ContinueError::Usage(format!(
+                "at {}: {}",
+                at(),
+                d.first()
+                    .map(|d| d.message.clone())
+                    .unwrap_or_else(|| "the dynamic system cannot be built".into())
+            ))
         })
     }
 
-    fn setting(&self, lambda: f64) -> Result<Setting, String> {
+    fn setting(&self, lambda: f64) -> Result<Setting, ContinueError> {
         let dm = self.dynamic_model_at(lambda)?;
-        let first = dm.meshes.first().map(|m| m.mesh_frequency).unwrap_or(0.0);
-        if !(first > 0.0 && first.is_finite()) {
-            return Err("the model has no mesh turning at a nonzero speed: the system is not periodic in time".into());
-        }
-        let mut w: Vec<f64> = dm.meshes.iter().map(|m| m.mesh_frequency).collect();
+        let first = reference_frequency(&dm)?;
+        let mut w: Vec<f64> = vec![first];
+        w.extend(dm.meshes.iter().map(|m| m.mesh_frequency));
         w.extend(
             dm.system
                 .load
@@ -104,14 +111,28 @@ impl ModelFamily<'_> {
                 .map(|t| t.frequency.abs())
                 .filter(|f| *f > 0.0),
         );
-        let common = common_periods(&w).ok_or_else(|| {
-            "the mesh frequencies and the harmonic loads have no common period (of at most 400 mesh periods): the response is not periodic".to_string()
+        let common = common_periods(&w).ok_or_else(|| ContinueError::PeriodNotWhole {
+            what: format!(
+                "at {}: the mesh frequencies and the harmonic loads have no common period of at most {MAX_COMMON} reference periods",
+                self.describe(lambda)
+            ),
+            help: "the response is quasi-periodic, not periodic: give the harmonic loads frequencies in whole-number ratios to the mesh frequency (or the shaft speed)".into(),
         })?;
         if dm.system.load.custom.is_some() {
-            return Err("a load given as a function of time has no known period".into());
+            return Err(ContinueError::NotPeriodic {
+                why: "a load given as a function of time has no known period".into(),
+                help: "give the load as harmonic terms (a `load` with `frequency`) instead".into(),
+            });
         }
         let period = TAU / first;
-        let reduction = super::shooting::Reduction::of(&dm.system)?;
+        let reduction = super::shooting::Reduction::of(&dm.system).map_err(|why| {
+            ContinueError::NotPeriodic {
+                why,
+                help:
+                    "ground the free motion (a bearing or coupling to ground) or remove its damping"
+                        .into(),
+            }
+        })?;
         Ok(Setting {
             reduction,
             system: dm.system,
@@ -124,9 +145,51 @@ impl ModelFamily<'_> {
 }
 
 impl Family for ModelFamily<'_> {
-    fn at(&self, lambda: f64) -> Result<Setting, String> {
+    fn at(&self, lambda: f64) -> Result<Setting, ContinueError> {
         self.setting(lambda)
     }
+    fn describe(&self, lambda: f64) -> String {
+        describe_value(&self.axis.unit, &self.param, lambda)
+    }
+}
+
+/// `lambda` as the user gave it: rpm for a speed, the param's SI unit otherwise.
+fn describe_value(unit: &str, param: &SweepParam, lambda: f64) -> String {
+    let v = match param {
+        SweepParam::Speed => lambda * 60.0 / TAU,
+        _ => lambda,
+    };
+    let name = param.name();
+    if unit.is_empty() {
+        format!("{name} = {v:.6}")
+    } else {
+        format!("{name} = {v:.6} {unit}")
+    }
+}
+
+/// The frequency (rad/s) whose period the orbit's period is a multiple of: the first
+/// mesh's mesh frequency or, without a turning mesh, one revolution of the reference
+/// shaft when a harmonic load (an unbalance, say) forces the model.
+fn reference_frequency(dm: &crate::simulate::DynamicModel) -> Result<f64, ContinueError> {
+    let usable = |w: f64| w > 0.0 && w.is_finite();
+    if let Some(w) = dm.meshes.first().map(|m| m.mesh_frequency) {
+        if usable(w) {
+            return Ok(w);
+        }
+    }
+    let forced = dm.system.load.terms.iter().any(|t| t.frequency != 0.0);
+    if forced && usable(dm.speed) {
+        return Ok(dm.speed);
+    }
+    let why = if dm.meshes.is_empty() {
+        "it has no mesh and no unbalance or harmonic load at a nonzero speed"
+    } else {
+        "no mesh turns at a nonzero speed and no unbalance or harmonic load forces it"
+    };
+    Err(ContinueError::NotPeriodic {
+        why: why.into(),
+        help: "give the reference shaft a nonzero speed (a turning mesh is periodic with its mesh period), or add an `unbalance` or a harmonic `load`".into(),
+    })
 }
 
 /// The result of `gear continue`.
@@ -144,28 +207,32 @@ pub struct ContinueResult {
 pub(crate) fn family_of<'a>(
     model: &'a Compiled,
     spec: &ContinueSpec,
-) -> Result<ModelFamily<'a>, String> {
+) -> Result<ModelFamily<'a>, ContinueError> {
     let sweep_spec = SweepSpec {
         param: spec.param.clone(),
         from: spec.from,
         to: spec.to,
         ..SweepSpec::default()
     };
-    let axis = SweepAxis::of(model, &sweep_spec).map_err(|e| e.to_string())?;
+    let axis =
+        SweepAxis::of(model, &sweep_spec).map_err(|e| ContinueError::Usage(e.to_string()))?;
     let scheme = match spec.integrator {
         Integrator::Rk4 => Scheme::Rk4,
         Integrator::Newmark => Scheme::Newmark,
         Integrator::Rk45 => {
-            return Err(
+            return Err(ContinueError::Usage(
                 "continuation needs a fixed-step integrator: give --integrator rk4 or newmark"
                     .into(),
-            )
+            ))
         }
     };
     if spec.period == 0 || spec.points_per_cycle < 4 {
-        return Err("--period must be at least 1 and --points-per-cycle at least 4".into());
+        return Err(ContinueError::Usage(
+            "--period must be at least 1 and --points-per-cycle at least 4".into(),
+        ));
     }
     let family = ModelFamily {
+        param: spec.param.clone(),
         axis,
         scheme,
         points_per_cycle: spec.points_per_cycle,
@@ -179,7 +246,7 @@ pub fn continue_model(
     model: &Compiled,
     spec: &ContinueSpec,
     on_point: &dyn Fn(usize),
-) -> Result<ContinueResult, String> {
+) -> Result<ContinueResult, ContinueError> {
     let family = family_of(model, spec)?;
     let unit = family.axis.unit.clone();
     let start = spec.start.unwrap_or(spec.from);
@@ -204,7 +271,7 @@ pub fn continue_model(
         .collect();
     let scale = if spec.dimensionless {
         let s = crate::dynamics::MeshScales::for_single_mesh(&dm.system)
-            .map_err(|e| format!("--dimensionless: {e}"))?;
+            .map_err(|e| ContinueError::Usage(format!("--dimensionless: {e}")))?;
         s.deflection(1.0)
     } else {
         1.0
@@ -220,8 +287,7 @@ pub fn continue_model(
     let branch = continue_branch(&family, &opts, &guess, floor, &|_p: &Point| {
         let k = count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         on_point(k + 1);
-    })
-    .map_err(|e: ContinueError| e.0)?;
+    })?;
     Ok(ContinueResult {
         spec: spec.clone(),
         unit,

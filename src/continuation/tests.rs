@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::arclength::{ArcOptions, Family, Setting};
+use super::arclength::{ArcOptions, ContinueError, Family, Setting};
 use super::bifurcation::Kind;
 use super::continue_branch;
 use super::floquet::{multipliers, spectral_radius};
@@ -137,7 +137,7 @@ struct Sdof {
 }
 
 impl Family for Sdof {
-    fn at(&self, lambda: f64) -> Result<Setting, String> {
+    fn at(&self, lambda: f64) -> Result<Setting, ContinueError> {
         let system = SdofBacklash {
             zeta: 0.05,
             load: 0.1,
@@ -151,7 +151,7 @@ impl Family for Sdof {
             inside_ratio: 0.0,
         }
         .system()
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| ContinueError::Usage(e.to_string()))?;
         Ok(Setting {
             system,
             scheme: self.scheme,
@@ -384,4 +384,185 @@ fn kahraman_hill_tongue_from_the_multipliers() {
         let mu = spectral_radius(&multipliers(&o.run.monodromy).unwrap());
         assert!((mu - want).abs() < tol, "{speed} rpm: {mu} vs {want}");
     }
+}
+
+/// The Jeffcott rotor of src/response.rs's tests: `M = 10 kg`, `k = 1e6 N/m`,
+/// `c = 400 N s/m`, unbalance `m e = 1e-4 kg m`, translations only, no mesh.
+const JEFFCOTT: &str = "
+node a { }
+disk d { at = a  mass = 10 kg  polar_inertia = 0.1 kg*m^2  diametral_inertia = 0.05 kg*m^2 }
+bearing b { at = a  kx = 1e6 N/m  ky = 1e6 N/m  cx = 400 N*s/m  cy = 400 N*s/m }
+unbalance u { at = d  amount = 1e-4 kg*m }
+model j { dofs = [x, y]  reference = d  speed = 3000 rpm }
+";
+
+fn from_text(text: &str) -> crate::pipeline::Compiled {
+    crate::pipeline::Compiled::from_source("test.gear", text, &crate::Options::default())
+        .unwrap_or_else(|f| panic!("{:?}", f.diagnostics))
+}
+
+fn rpm(v: f64) -> f64 {
+    v * std::f64::consts::TAU / 60.0
+}
+
+fn speed_spec(from_rpm: f64, to_rpm: f64, ppc: usize) -> super::model::ContinueSpec {
+    super::model::ContinueSpec {
+        param: crate::analysis::SweepParam::Speed,
+        from: rpm(from_rpm),
+        to: rpm(to_rpm),
+        points_per_cycle: ppc,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn jeffcott_unbalance_branch_is_the_closed_form() {
+    // Period: one revolution of the reference shaft (no mesh). The orbit is
+    // x = X cos(w t + phi), so X = sqrt(x0^2 + (v0 / w)^2) from its start state, against
+    // |X| = m e w^2 / sqrt((k - M w^2)^2 + (c w)^2) (Genta, Dynamics of Rotating Systems,
+    // 2005, ch. 4; the closed form src/response.rs tests), through the critical speed
+    // sqrt(k / M) = 3020 rpm.
+    let model = from_text(JEFFCOTT);
+    let r =
+        super::model::continue_model(&model, &speed_spec(1000.0, 6000.0, 400), &|_| {}).unwrap();
+    let b = &r.branch;
+    assert!(b.stopped.is_none(), "{:?}", b.stopped);
+    assert!(b.points.len() > 10, "{} points", b.points.len());
+    let last = b.points.last().unwrap();
+    assert!((last.lambda - rpm(6000.0)).abs() < 1e-9, "{}", last.lambda);
+    let (m, k, c, me) = (10.0, 1e6, 400.0, 1e-4);
+    for p in &b.points {
+        let w = p.speed;
+        let exact = me * w * w / ((k - m * w * w).powi(2) + (c * w).powi(2)).sqrt();
+        for dof in 0..2 {
+            let got = (p.x[dof].powi(2) + (p.x[2 + dof] / w).powi(2)).sqrt();
+            assert!(
+                (got - exact).abs() < 1e-6 * exact,
+                "{} rpm, dof {dof}: {got} vs {exact}",
+                w * 60.0 / std::f64::consts::TAU
+            );
+        }
+        assert!(p.stable);
+    }
+    assert!(b.bifurcations.is_empty());
+}
+
+#[test]
+fn a_model_nothing_forces_is_e1090() {
+    use crate::diagnostics::{codes, IntoDiagnostics};
+    let model = from_text(&JEFFCOTT.replace("unbalance u { at = d  amount = 1e-4 kg*m }", ""));
+    let Err(e) = super::model::continue_model(&model, &speed_spec(1000.0, 2000.0, 50), &|_| {})
+    else {
+        panic!("a model nothing forces continued")
+    };
+    assert!(matches!(e, ContinueError::NotPeriodic { .. }), "{e:?}");
+    assert_eq!(e.exit_code(), 1);
+    let d = e.into_diagnostics();
+    assert_eq!(d[0].code, codes::NOT_PERIODIC);
+    assert!(d[0].help.as_deref().unwrap_or("").contains("unbalance"));
+}
+
+fn args(param: &str, period: Option<&str>) -> super::command::ContinueArgs {
+    super::command::ContinueArgs {
+        param: Some(param.into()),
+        from: Some("0.5".into()),
+        to: Some("1.0".into()),
+        period: period.map(str::to_string),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn an_unknown_param_is_e1093_with_the_nearest_name() {
+    use crate::diagnostics::{codes, IntoDiagnostics};
+    let model = compiled("models/kahraman_spur.gear");
+    let Err(e) = super::command::continue_spec(&model, &args("backlash_totl", None)) else {
+        panic!("an unknown param was accepted")
+    };
+    assert_eq!(e.exit_code(), 2);
+    let d = e.into_diagnostics();
+    assert_eq!(d[0].code, codes::UNKNOWN_CONTINUATION_PARAM);
+    assert_eq!(d[0].help.as_deref(), Some("did you mean `backlash_total`?"));
+}
+
+#[test]
+fn a_period_that_is_not_whole_is_e1094() {
+    use crate::diagnostics::{codes, IntoDiagnostics};
+    let model = compiled("tests/sweep_models/sdof_backlash.gear");
+    let ok = super::command::continue_spec(&model, &args("frequency_ratio", Some("2")));
+    assert_eq!(ok.map(|s| s.period).ok(), Some(2));
+    let Err(e) = super::command::continue_spec(&model, &args("frequency_ratio", Some("1.5")))
+    else {
+        panic!("period 1.5 was accepted")
+    };
+    assert_eq!(e.into_diagnostics()[0].code, codes::PERIOD_NOT_WHOLE);
+    // Excitations without a common period: a harmonic load at sqrt(2) times the mesh
+    // frequency.
+    let dm_freqs = [1.0, std::f64::consts::SQRT_2];
+    assert_eq!(super::model::common_periods(&dm_freqs), None);
+}
+
+#[test]
+fn shooting_that_does_not_converge_is_e1091_with_its_residual() {
+    use crate::diagnostics::{codes, IntoDiagnostics};
+    let e = ContinueError::shooting(
+        "speed = 1000.000000 rpm",
+        super::shooting::ShootError::NotConverged {
+            iterations: 30,
+            residual: 3.5e-4,
+        },
+    );
+    let d = e.into_diagnostics();
+    assert_eq!(d[0].code, codes::SHOOTING_NO_CONVERGENCE);
+    assert!(
+        d[0].message.contains("at speed = 1000.000000 rpm"),
+        "{}",
+        d[0].message
+    );
+    assert!(d[0].notes[0].contains("3.500e-4"), "{:?}", d[0].notes);
+}
+
+/// The family of [`Sdof`] that cannot be built beyond `end` (a branch that ends there).
+struct Ending {
+    inner: Sdof,
+    end: f64,
+}
+
+impl Family for Ending {
+    fn at(&self, lambda: f64) -> Result<Setting, ContinueError> {
+        if lambda > self.end {
+            return Err(ContinueError::Usage(format!("nothing beyond {}", self.end)));
+        }
+        self.inner.at(lambda)
+    }
+}
+
+#[test]
+fn a_branch_that_ends_stops_with_the_step_below_its_minimum_e1092() {
+    use crate::diagnostics::{codes, IntoDiagnostics};
+    let opts = ArcOptions {
+        from: 0.5,
+        to: 1.3,
+        start: 0.5,
+        max_points: 400,
+        settle_periods: 100,
+    };
+    let family = Ending {
+        inner: Sdof {
+            scheme: Scheme::Rk4,
+        },
+        end: 0.6,
+    };
+    let guess = DVector::from_vec(vec![1.1, 0.0]);
+    let b = continue_branch(&family, &opts, &guess, 1.0, &|_| {}).unwrap();
+    let Some(e) = b.stopped else {
+        panic!("the branch went past its end")
+    };
+    assert!(matches!(e, ContinueError::StepTooSmall { .. }), "{e:?}");
+    let last = b.points.last().unwrap().lambda;
+    assert!(last <= 0.6 && last > 0.59, "last point at {last}");
+    assert_eq!(
+        e.into_diagnostics()[0].code,
+        codes::CONTINUATION_STEP_TOO_SMALL
+    );
 }
