@@ -35,7 +35,16 @@ const NOT_FROM_A_FILE: &[(Code, &str)] = &[
     (codes::PROBE_DOF_NOT_KEPT, PROBE),
     (codes::NO_EXCITATION, SOLVER),
     (codes::SINGULAR_RESPONSE, SOLVER),
+    (codes::NOT_PERIODIC, CONTINUE),
+    (codes::SHOOTING_NO_CONVERGENCE, CONTINUE),
+    (codes::CONTINUATION_STEP_TOO_SMALL, CONTINUE),
+    (codes::UNKNOWN_CONTINUATION_PARAM, CONTINUE),
+    (codes::PERIOD_NOT_WHOLE, CONTINUE),
+    (codes::CONTINUATION_SINGULAR, CONTINUE),
 ];
+
+/// Why the continuation's codes come from no corpus file.
+const CONTINUE: &str = "`gear continue` and its flags at run time, after the static solve the corpus runs; tested in src/continuation/tests.rs";
 
 /// Why the map's codes come from no corpus file.
 const MAP: &str =
