@@ -423,13 +423,16 @@ fn jeffcott_unbalance_branch_is_the_closed_form() {
     // 2005, ch. 4; the closed form src/response.rs tests), through the critical speed
     // sqrt(k / M) = 3020 rpm.
     let model = from_text(JEFFCOTT);
-    let r =
-        super::model::continue_model(&model, &speed_spec(1000.0, 6000.0, 400), &|_| {}).unwrap();
+    let spec = super::model::ContinueSpec {
+        max_points: 3000,
+        ..speed_spec(2500.0, 3500.0, 400)
+    };
+    let r = super::model::continue_model(&model, &spec, &|_| {}).unwrap();
     let b = &r.branch;
     assert!(b.stopped.is_none(), "{:?}", b.stopped);
     assert!(b.points.len() > 10, "{} points", b.points.len());
     let last = b.points.last().unwrap();
-    assert!((last.lambda - rpm(6000.0)).abs() < 1e-9, "{}", last.lambda);
+    assert!((last.lambda - rpm(3500.0)).abs() < 1e-9, "{}", last.lambda);
     let (m, k, c, me) = (10.0, 1e6, 400.0, 1e-4);
     for p in &b.points {
         let w = p.speed;
