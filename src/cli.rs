@@ -327,9 +327,36 @@ struct SimulateArgs {
     /// Print one JSON document instead of text.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    reduction: ReductionFlag,
     /// Override a parameter: `--set backlash=0.08mm` (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
+}
+
+// `--reduction` (simulate, sweep, map, continue): the time response's reduction, over
+// the model's `reduction` setting.
+#[derive(clap::Args, Debug, Clone, Default)]
+struct ReductionFlag {
+    /// Reduction of the linear part in the time response: `none`, `modal:N` (the N
+    /// lowest modes) or `craig_bampton:N` (every DOF a mesh, clearance or load touches
+    /// kept, N fixed-interface modes of the rest; also written `craig_bampton(N)`); over
+    /// the model's `reduction` (default none).
+    #[arg(long, value_name = "none|modal:N|craig_bampton:N", value_parser = reduction_arg)]
+    reduction: Option<crate::reduction::Reduction>,
+}
+
+impl ReductionFlag {
+    /// The model compiled with the flag laid over its `reduction` setting.
+    fn apply(&self, c: &mut crate::pipeline::Compiled) {
+        if let Some(r) = self.reduction {
+            c.set_reduction(r);
+        }
+    }
+}
+
+fn reduction_arg(s: &str) -> Result<crate::reduction::Reduction, String> {
+    crate::reduction::Reduction::parse(s)
 }
 
 // The flags of a continuation sweep, the same for `gear sweep` and every row of `gear
@@ -388,6 +415,8 @@ struct SweepFlags {
     /// phase portrait, Poincare map and spectrum are plotted: `--detail 3000,3500`.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     detail: Vec<f64>,
+    #[command(flatten)]
+    reduction: ReductionFlag,
 }
 
 impl SweepFlags {
@@ -591,6 +620,8 @@ struct ContinueArgs {
     /// Print one JSON document instead of text.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    reduction: ReductionFlag,
     /// Override a parameter: `--set backlash=0.08mm` (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,

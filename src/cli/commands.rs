@@ -415,10 +415,11 @@ pub(super) fn cmd_simulate(a: SimulateArgs) -> ExitCode {
             .map(|p| crate::analysis::ProbeName::flag(p))
             .collect(),
     };
-    let compiled = match compile(&a.file, &a.set, Warnings::Print) {
+    let mut compiled = match compile(&a.file, &a.set, Warnings::Print) {
         Ok(c) => c,
         Err(c) => return c,
     };
+    a.reduction.apply(&mut compiled);
     let block = match first_of(&compiled.model, "simulate") {
         Some(Analysis::Simulate(s)) => s,
         _ => Default::default(),
@@ -429,6 +430,9 @@ pub(super) fn cmd_simulate(a: SimulateArgs) -> ExitCode {
         Err(e) => return analysis_error(&a.file, e),
     };
     print_diagnostics(&a.file, &warnings);
+    if let Some(e) = &r.reduction {
+        eprintln!("{}", e.render());
+    }
     if let Some(dir) = &a.out {
         if let Err(e) = crate::results::write_simulation(Path::new(dir), &r) {
             eprintln!("error: cannot write results to `{dir}`: {e}");
@@ -486,10 +490,11 @@ pub(super) fn cmd_response(a: ResponseArgs) -> ExitCode {
 /// `gear sweep`: the flags over the file's `sweep` block, `--from` and `--to` read in
 /// the unit of what is swept; the steps written into `--out` as they finish.
 pub(super) fn cmd_sweep(a: SweepArgs) -> ExitCode {
-    let compiled = match compile(&a.file, &a.set, Warnings::Quiet) {
+    let mut compiled = match compile(&a.file, &a.set, Warnings::Quiet) {
         Ok(c) => c,
         Err(c) => return c,
     };
+    a.sweep.reduction.apply(&mut compiled);
     let block = match first_of(&compiled.model, "sweep") {
         Some(Analysis::Sweep(s)) => Some(s),
         _ => None,
@@ -525,6 +530,9 @@ pub(super) fn cmd_sweep(a: SweepArgs) -> ExitCode {
     if a.resume && out.is_none() {
         eprintln!("error: --resume continues the sweep in --out DIR; give --out");
         return ExitCode::from(2);
+    }
+    if let Some(e) = crate::sweep::reduction_estimate(&compiled.system) {
+        eprintln!("{}", e.render());
     }
     let bar = Bar::new();
     let code = match crate::results::sweep_to(&compiled, &spec, out.map(Path::new), a.resume, &bar)
@@ -578,10 +586,11 @@ pub(super) fn cmd_snapshot(a: SnapshotArgs) -> ExitCode {
 /// `gear map`: the flags over the file's `map` block; the rows run (a shard of them),
 /// or the Slurm script written.
 pub(super) fn cmd_map(a: MapArgs) -> ExitCode {
-    let compiled = match compile(&a.file, &a.set, Warnings::Quiet) {
+    let mut compiled = match compile(&a.file, &a.set, Warnings::Quiet) {
         Ok(c) => c,
         Err(c) => return c,
     };
+    a.sweep.reduction.apply(&mut compiled);
     let flags = crate::analysis::MapSettings {
         sweep: a.sweep.settings(a.param.as_deref()),
         over: a.over.clone(),
@@ -711,10 +720,11 @@ pub(super) fn cmd_run(a: RunArgs) -> ExitCode {
 
 /// `gear continue`: the branch, with a progress bar of the points.
 pub(super) fn cmd_continue(a: ContinueArgs) -> ExitCode {
-    let compiled = match compile(&a.file, &a.set, Warnings::Quiet) {
+    let mut compiled = match compile(&a.file, &a.set, Warnings::Quiet) {
         Ok(c) => c,
         Err(c) => return c,
     };
+    a.reduction.apply(&mut compiled);
     let args = crate::continuation::command::ContinueArgs {
         param: a.param,
         from: a.from,
