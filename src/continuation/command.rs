@@ -178,16 +178,19 @@ fn write_files(
     dir: &Path,
     overlay: Option<&OverlayData>,
 ) -> Result<(), String> {
-    let rms = plot(r, overlay, false)?;
-    let max = plot(r, overlay, true)?;
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
-    for (name, text) in [
+    let mut files = vec![
         ("continue.json", r.to_json()),
         ("points.csv", r.points_csv()),
         ("bifurcations.csv", r.bifurcations_csv()),
-        ("rms_dte.svg", rms),
-        ("max_dte.svg", max),
-    ] {
+    ];
+    // A branch of a model without meshes or clearances (a rotor with an unbalance) has
+    // no DTE to draw; its points are in continue.json and points.csv.
+    if !r.mesh_names.is_empty() {
+        files.push(("rms_dte.svg", plot(r, overlay, false)?));
+        files.push(("max_dte.svg", plot(r, overlay, true)?));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
+    for (name, text) in files {
         let p = dir.join(name);
         crate::post::write_atomic(&p, text.as_bytes())
             .map_err(|e| format!("cannot write `{}`: {e}", p.display()))?;
