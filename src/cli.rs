@@ -387,6 +387,28 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Model updating: vary the `fit` block's free params within their bounds to fit its
+    /// targets (natural frequencies, mean mesh forces, load shares) by Levenberg-Marquardt
+    /// in log(param); prints the fitted values, every target before and after, the
+    /// sensitivities, the Jacobian's singular values and the params' correlations.
+    #[command(after_help = examples::FIT)]
+    Fit {
+        /// The model file (with a `fit` block).
+        file: String,
+        /// The fit block to run (default the first in the file).
+        #[arg(long)]
+        block: Option<String>,
+        /// Write the model with the fitted values here (canonically formatted, each
+        /// changed param commented with its value before the fit).
+        #[arg(long, value_name = "OUT.gear")]
+        write: Option<String>,
+        /// Print one JSON document instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Override a parameter: `--set backlash=0.08mm` (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+    },
     /// Periodic orbits followed by pseudo-arclength continuation (shooting on the
     /// model's integrator): Floquet multipliers, stability, folds, period doublings,
     /// Neimark-Sacker and grazing points.
@@ -695,6 +717,20 @@ pub fn main() -> ExitCode {
                 Ok(f) => print_out(&f.text),
                 Err(e) => map_error(&out, e),
             }
+        }
+        Command::Fit {
+            file,
+            block,
+            write,
+            json,
+            set,
+        } => {
+            let args = crate::fit::FitArgs {
+                block,
+                json,
+                write: write.map(Into::into),
+            };
+            fit_cmd(&file, &args, &set)
         }
         Command::Continue {
             file,
@@ -1823,6 +1859,36 @@ fn run_all(path: &str, out: Option<&str>, json: bool, set: &[String]) -> ExitCod
 }
 
 /// `gear continue`: the branch, with a progress bar of the points.
+fn fit_cmd(path: &str, args: &crate::fit::FitArgs, set: &[String]) -> ExitCode {
+    let compiled = match compiled_once(path, set, true) {
+        Ok(c) => c,
+        Err(c) => return c,
+    };
+    let bar = Bar::new();
+    let started = std::sync::atomic::AtomicBool::new(false);
+    let progress = |done: usize, total: usize| {
+        use crate::results::Progress;
+        if !started.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            bar.start(total as u64, 0);
+        }
+        bar.bar().set_position(done as u64);
+    };
+    let r = crate::fit::run_fit(&compiled, args, &progress);
+    bar.bar().finish_and_clear();
+    match r {
+        Ok(text) if args.json => print_json(&text),
+        Ok(text) => print_out(&text),
+        Err(crate::fit::FitError::Model(d)) => {
+            emit(path, &compiled.text, &d, DiagFormat::Text);
+            ExitCode::from(1)
+        }
+        Err(crate::fit::FitError::Io(e)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
 fn continue_cmd(
     path: &str,
     args: &crate::continuation::command::ContinueArgs,

@@ -191,6 +191,22 @@ pub mod codes {
     /// `gear response`: the dynamic stiffness is singular at an excitation frequency, or a
     /// static (zero-frequency) harmonic pushes a free rigid-body motion.
     pub const SINGULAR_RESPONSE: Code = Code("E1073");
+    /// A `fit` bound in another dimension than its param.
+    pub const FIT_BOUND_DIMENSION: Code = Code("E1110");
+    /// `fit` bounds that are not positive and ordered (`0 < from < to`).
+    pub const FIT_BOUNDS_ORDER: Code = Code("E1111");
+    /// A param freed twice in one `fit` block.
+    pub const FIT_FREED_TWICE: Code = Code("E1112");
+    /// `gear fit`: a target that pairs with no mode of the model (its order beyond the
+    /// model's flexible modes, or no mode has the words of its `describe`).
+    pub const FIT_UNPAIRED: Code = Code("E1113");
+    /// `gear fit`: the model does not compile or solve at a trial value of the free params.
+    pub const FIT_TRIAL_FAILED: Code = Code("E1114");
+    /// `gear fit` of a model without a `fit` block.
+    pub const FIT_NO_BLOCK: Code = Code("E1115");
+    /// A free param whose value in the model lies outside its `fit` bounds (the fit starts
+    /// from the nearest bound).
+    pub const FIT_START_OUTSIDE: Code = Code("W1110");
 
     /// Every code with a one-line title, for `docs/errors/` and `gear explain CODE`.
     pub const ALL: &[(Code, &str)] = &[
@@ -327,6 +343,13 @@ pub mod codes {
             SINGULAR_RESPONSE,
             "frequency response at a frequency where the system cannot respond",
         ),
+        (FIT_BOUND_DIMENSION, "fit bound of another dimension than its param"),
+        (FIT_BOUNDS_ORDER, "fit bounds not positive and ordered"),
+        (FIT_FREED_TWICE, "param freed twice in a fit block"),
+        (FIT_UNPAIRED, "fit target that pairs with no mode"),
+        (FIT_TRIAL_FAILED, "model fails at a trial value of the fit"),
+        (FIT_NO_BLOCK, "gear fit of a model without a fit block"),
+        (FIT_START_OUTSIDE, "free param starting outside its fit bounds"),
         (
             IMPLAUSIBLE_MAGNITUDE,
             "magnitude far outside any machine (density, stiffness, mass, inertia)",

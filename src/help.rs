@@ -123,3 +123,9 @@ Examples:
   gear response models/helical_pair.gear --from 1000rpm --to 5000rpm --steps 20 --probe n1
   gear response models/helical_pair.gear --speed 3000rpm --probe n1.x --json
   gear response models/helical_pair.gear --from 1000rpm --to 5000rpm --steps 20 --out response";
+
+pub(crate) const FIT: &str = "\
+Examples:
+  gear fit examples/two_mass_fit.gear
+  gear fit examples/two_mass_fit.gear --json
+  gear fit examples/two_mass_fit.gear --write two_mass_fitted.gear";

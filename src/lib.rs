@@ -97,6 +97,7 @@ pub mod diff;
 pub mod dynamics;
 pub(crate) mod elements;
 pub(crate) mod expand;
+pub(crate) mod fit;
 pub mod fmt;
 pub(crate) mod gear_kind;
 pub(crate) mod help;

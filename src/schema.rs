@@ -1092,6 +1092,114 @@ pub fn renamed(kind: &str, prop: &str) -> Option<&'static str> {
 
 /// What a sweep can vary besides a `param`: the reference speed and the frequency ratio
 /// `omega_m / omega_n` of the first mesh.
+/// A free parameter of a `fit` block: its name and the bounds it stays within.
+const FIT_FREE: &[Ctor] = &[Ctor {
+    name: "bounds",
+    args: &[
+        req("param", Ty::Ref(&["param"]), Range::Any, "The `param` the fit varies."),
+        req(
+            "from",
+            Ty::Either(OVER_VALUE),
+            Range::Any,
+            "Lower bound, in the param's dimension; > 0 (the fit works on the logarithm).",
+        ),
+        req(
+            "to",
+            Ty::Either(OVER_VALUE),
+            Range::Any,
+            "Upper bound, greater than `from`.",
+        ),
+    ],
+    doc: "A param the fit may vary between two positive bounds (it searches in log(param)).",
+}];
+
+const FIT_WEIGHT: Prop = def(
+    "weight",
+    NUMBER,
+    Range::Positive,
+    "1",
+    "Weight of the target's relative residual in the sum of squares.",
+);
+
+/// What a `fit` block matches.
+const FIT_TARGETS: &[Ctor] = &[
+    Ctor {
+        name: "frequency",
+        args: &[
+            req(
+                "mode",
+                Ty::Int,
+                Range::AtLeast(1.0),
+                "The order of the target among the measured modes (1 = lowest); the model's mode it pairs with is the same order among the flexible undamped modes unless `describe` says otherwise.",
+            ),
+            req(
+                "value",
+                Ty::Qty(Dim::FREQUENCY),
+                Range::Positive,
+                "The measured natural frequency.",
+            ),
+            FIT_WEIGHT,
+            opt(
+                "describe",
+                Ty::Str,
+                Range::Any,
+                "Words the paired mode's description must contain (`\"tail_shaft torsion\"`): the target pairs with the lowest flexible mode, not paired to another target, whose kinetic-energy description has every word; re-paired at every iteration.",
+            ),
+        ],
+        doc: "A natural frequency of the undamped, non-rotating model (`K x = w^2 M x`, mean mesh stiffness).",
+    },
+    Ctor {
+        name: "mesh_force",
+        args: &[
+            req("mesh", Ty::Ref(&["mesh"]), Range::Any, "The mesh."),
+            req(
+                "value",
+                Ty::Qty(Dim::FORCE),
+                Range::Any,
+                "Its mean normal force under the mean loads (`gear static`; negative on the back flank).",
+            ),
+            FIT_WEIGHT,
+        ],
+        doc: "The static mean force of a mesh.",
+    },
+    Ctor {
+        name: "load_share",
+        args: &[
+            req("mesh", Ty::Ref(&["mesh"]), Range::Any, "The mesh."),
+            req(
+                "value",
+                NUMBER,
+                Range::Positive,
+                "Its share of its parallel-branch group's load (`gear static`).",
+            ),
+            FIT_WEIGHT,
+        ],
+        doc: "The static load share of a mesh.",
+    },
+];
+
+const FIT: &[Prop] = &[
+    req(
+        "free",
+        Ty::List(&Ty::Ctor(FIT_FREE)),
+        Range::Any,
+        "The params the fit varies, each with its bounds: `[bounds(param = k_mesh, from = 1e8 N/m, to = 1e9 N/m)]`.",
+    ),
+    req(
+        "targets",
+        Ty::List(&Ty::Ctor(FIT_TARGETS)),
+        Range::Any,
+        "What the fitted model must reproduce, each with a weight.",
+    ),
+    def(
+        "iterations",
+        Ty::Int,
+        Range::AtLeast(1.0),
+        "50",
+        "Most Levenberg-Marquardt iterations.",
+    ),
+];
+
 pub const SWEEP_VARIABLES: &[&str] = &["speed", "frequency_ratio"];
 
 /// Which analysis properties each analysis type accepts.
@@ -1229,6 +1337,11 @@ pub const KINDS: &[Kind] = &[
         name: "analysis",
         props: ANALYSIS,
         doc: "An analysis for `gear run`.",
+    },
+    Kind {
+        name: "fit",
+        props: FIT,
+        doc: "Model updating for `gear fit`: params to vary within bounds and the measured values (natural frequencies, mean mesh forces, load shares) to fit them to.",
     },
 ];
 

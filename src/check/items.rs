@@ -37,6 +37,7 @@ impl Checker {
                 "coupling" | "spline" => self.coupling_rules(&it),
                 "torque" => self.exclusive(&it, "frequency", "order"),
                 "analysis" => self.analysis_rules(&it),
+                "fit" => self.fit_rules(&it),
                 "model" => self.model_rules(&it),
                 _ => {}
             }

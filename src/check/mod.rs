@@ -10,6 +10,7 @@
 //! `(Option<Model>, Vec<Diagnostic>)` and the model is present only without errors.
 
 mod eval;
+mod fit;
 mod geometry;
 mod items;
 mod tables;
