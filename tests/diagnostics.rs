@@ -35,7 +35,13 @@ const NOT_FROM_A_FILE: &[(Code, &str)] = &[
     (codes::PROBE_DOF_NOT_KEPT, PROBE),
     (codes::NO_EXCITATION, SOLVER),
     (codes::SINGULAR_RESPONSE, SOLVER),
+    (codes::FIT_UNPAIRED, FIT),
+    (codes::FIT_TRIAL_FAILED, FIT),
+    (codes::FIT_NO_BLOCK, FIT),
 ];
+
+/// Why the fit's run-time codes come from no corpus file.
+const FIT: &str = "comes from `gear fit` while it fits (pairing modes, compiling trial models), after the check the corpus runs; tested in tests/cli.rs";
 
 /// Why the map's codes come from no corpus file.
 const MAP: &str =

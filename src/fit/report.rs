@@ -347,3 +347,8 @@ fn fitted_model_text(compiled: &Compiled, spec: &FitSpec, f: &Fitted) -> String 
     }
     crate::fmt::format_source(&out).unwrap_or(out)
 }
+
+#[cfg(test)]
+pub(super) fn render_for_tests(spec: &FitSpec, f: &Fitted) -> String {
+    render(spec, f)
+}
