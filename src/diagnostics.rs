@@ -343,13 +343,19 @@ pub mod codes {
             SINGULAR_RESPONSE,
             "frequency response at a frequency where the system cannot respond",
         ),
-        (FIT_BOUND_DIMENSION, "fit bound of another dimension than its param"),
+        (
+            FIT_BOUND_DIMENSION,
+            "fit bound of another dimension than its param",
+        ),
         (FIT_BOUNDS_ORDER, "fit bounds not positive and ordered"),
         (FIT_FREED_TWICE, "param freed twice in a fit block"),
         (FIT_UNPAIRED, "fit target that pairs with no mode"),
         (FIT_TRIAL_FAILED, "model fails at a trial value of the fit"),
         (FIT_NO_BLOCK, "gear fit of a model without a fit block"),
-        (FIT_START_OUTSIDE, "free param starting outside its fit bounds"),
+        (
+            FIT_START_OUTSIDE,
+            "free param starting outside its fit bounds",
+        ),
         (
             IMPLAUSIBLE_MAGNITUDE,
             "magnitude far outside any machine (density, stiffness, mass, inertia)",

@@ -1096,7 +1096,12 @@ pub fn renamed(kind: &str, prop: &str) -> Option<&'static str> {
 const FIT_FREE: &[Ctor] = &[Ctor {
     name: "bounds",
     args: &[
-        req("param", Ty::Ref(&["param"]), Range::Any, "The `param` the fit varies."),
+        req(
+            "param",
+            Ty::Ref(&["param"]),
+            Range::Any,
+            "The `param` the fit varies.",
+        ),
         req(
             "from",
             Ty::Either(OVER_VALUE),

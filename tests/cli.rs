@@ -1087,3 +1087,87 @@ fn explain_json_is_one_json_document_with_si_keys() {
         .expect("the face gear's hand follows from its pinion's");
     assert_eq!(hand["value"], "left");
 }
+
+/// `gear fit`'s refusals: no fit block (E1115), a target beyond the model's modes (E1113),
+/// a trial value at which the model does not compile (E1114), an unwritable `--write`
+/// (exit 2); and `--write` leaves a model that checks and formats to itself.
+#[test]
+fn fit_refusals_and_write() {
+    let o = gear(&["fit", "examples/spur_pair.gear"], None);
+    assert_eq!(code(&o), 1);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("error[E1115]"), "{err}");
+    let dir = std::env::temp_dir().join(format!("gear-cli-fit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let two = std::fs::read_to_string("examples/two_mass_fit.gear").unwrap();
+    let head = two.split("fit stiffnesses").next().unwrap();
+    let beyond = dir.join("beyond.gear");
+    std::fs::write(
+        &beyond,
+        format!("{head}fit f {{\n  free = [bounds(param = k1, from = 1e4 N*m/rad, to = 1e7 N*m/rad)]\n  targets = [frequency(mode = 3, value = 400 Hz)]\n}}\n"),
+    )
+    .unwrap();
+    let o = gear(&["fit", beyond.to_str().unwrap()], None);
+    assert_eq!(code(&o), 1);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("error[E1113]") && err.contains("2 flexible modes"),
+        "{err}"
+    );
+    // A tooth count freed: the first perturbed trial is not a whole number.
+    let teeth = dir.join("teeth.gear");
+    std::fs::write(
+        &teeth,
+        "param z = 20\nnode n1 {}\nnode n2 {}\n\
+         gear p { at = n1  teeth = z  module = 3 mm  face_width = 20 mm  polar_inertia = 0.002 kg*m^2 }\n\
+         gear w { at = n2  teeth = 50  module = 3 mm  face_width = 20 mm  polar_inertia = 0.05 kg*m^2 }\n\
+         mesh m { pinion = p  gear = w  stiffness = 4e8 N/m }\n\
+         model pair { dofs = torsional  reference = p  speed = 1000 rpm }\n\
+         fit f { free = [bounds(param = z, from = 10, to = 40)]  targets = [frequency(mode = 1, value = 3000 Hz)] }\n",
+    )
+    .unwrap();
+    let o = gear(&["fit", teeth.to_str().unwrap()], None);
+    assert_eq!(code(&o), 1);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("error[E1114]"), "{err}");
+    let o = gear(
+        &[
+            "fit",
+            "examples/two_mass_fit.gear",
+            "--write",
+            "/nonexistent/dir/x.gear",
+        ],
+        None,
+    );
+    assert_eq!(code(&o), 2);
+    let out = dir.join("fitted.gear");
+    let o = gear(
+        &[
+            "fit",
+            "examples/two_mass_fit.gear",
+            "--write",
+            out.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let fitted = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        fitted.contains("// fitted by `gear fit` (stiffnesses), was 150000 N*m/rad"),
+        "{fitted}"
+    );
+    assert_eq!(
+        code(&gear(&["fmt", "--check", out.to_str().unwrap()], None)),
+        0
+    );
+    // Fitting the fitted model again starts at the answer.
+    let o = gear(&["fit", out.to_str().unwrap(), "--json"], None);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let p = &v["params"][0];
+    let (start, fitted) = (p["start"].as_f64().unwrap(), p["fitted"].as_f64().unwrap());
+    assert!(
+        (start / 3e5 - 1.0).abs() < 1e-6 && (fitted / 3e5 - 1.0).abs() < 1e-6,
+        "{v}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

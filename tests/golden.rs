@@ -164,6 +164,10 @@ const RUNS: &[Run] = &[
         ],
     },
     Run {
+        name: "fit",
+        args: &["fit", "{model}", "--json"],
+    },
+    Run {
         name: "modes_shapes",
         args: &[
             "modes", "{model}", "--count", "3", "--shapes", "--json", "--out", "{out}",
@@ -258,34 +262,68 @@ fn every_command_on_every_shipped_model_gives_its_golden_bytes() {
             .unwrap_or("model")
             .to_string();
         for run in RUNS {
-            let dir = root().join("tests/golden").join(&stem).join(run.name);
-            let got = outputs(&model, run);
-            if bless {
-                let _ = std::fs::remove_dir_all(&dir);
-                for (name, bytes) in &got {
-                    let p = dir.join(name);
-                    std::fs::create_dir_all(p.parent().unwrap_or(&dir)).expect("golden folder");
-                    std::fs::write(&p, bytes).expect("write golden file");
-                }
-                continue;
-            }
-            let want_files = files_under(&dir);
-            let mut got_files: Vec<PathBuf> = got.iter().map(|(n, _)| n.clone()).collect();
-            got_files.sort();
-            if want_files != got_files {
-                differ.push(format!(
-                    "{stem} {}: files {got_files:?}, golden {want_files:?}",
-                    run.name
-                ));
-                continue;
-            }
-            for (name, bytes) in &got {
-                let want = std::fs::read(dir.join(name)).unwrap_or_default();
-                if &want != bytes {
-                    differ.push(format!("{stem} {}: {} differs", run.name, name.display()));
-                }
-            }
+            compare(&model, &stem, run, bless, &mut differ);
         }
+    }
+    assert!(
+        differ.is_empty(),
+        "outputs differ from tests/golden/ (GEAR_BLESS=1 rewrites them; review the diff):\n{}",
+        differ.join("\n")
+    );
+}
+
+/// Run `run` on `model` and compare its outputs with `tests/golden/STEM/RUN` (or rewrite
+/// them when blessing); differences are pushed to `differ`.
+fn compare(model: &Path, stem: &str, run: &Run, bless: bool, differ: &mut Vec<String>) {
+    let dir = root().join("tests/golden").join(stem).join(run.name);
+    let got = outputs(model, run);
+    if bless {
+        let _ = std::fs::remove_dir_all(&dir);
+        for (name, bytes) in &got {
+            let p = dir.join(name);
+            std::fs::create_dir_all(p.parent().unwrap_or(&dir)).expect("golden folder");
+            std::fs::write(&p, bytes).expect("write golden file");
+        }
+        return;
+    }
+    let want_files = files_under(&dir);
+    let mut got_files: Vec<PathBuf> = got.iter().map(|(n, _)| n.clone()).collect();
+    got_files.sort();
+    if want_files != got_files {
+        differ.push(format!(
+            "{stem} {}: files {got_files:?}, golden {want_files:?}",
+            run.name
+        ));
+        return;
+    }
+    for (name, bytes) in &got {
+        let want = std::fs::read(dir.join(name)).unwrap_or_default();
+        if &want != bytes {
+            differ.push(format!("{stem} {}: {} differs", run.name, name.display()));
+        }
+    }
+}
+
+/// `gear fit` on the example that carries a `fit` block (the shipped models have none, so
+/// their `fit` run above is the E1115 refusal): text, JSON and the `--write` model.
+const FIT_RUNS: &[Run] = &[
+    Run {
+        name: "fit_text",
+        args: &["fit", "{model}"],
+    },
+    Run {
+        name: "fit_json_write",
+        args: &["fit", "{model}", "--json", "--write", "{out}/fitted.gear"],
+    },
+];
+
+#[test]
+fn gear_fit_on_the_fit_example_gives_its_golden_bytes() {
+    let bless = std::env::var_os("GEAR_BLESS").is_some();
+    let mut differ = Vec::new();
+    let model = root().join("examples/two_mass_fit.gear");
+    for run in FIT_RUNS {
+        compare(&model, "two_mass_fit", run, bless, &mut differ);
     }
     assert!(
         differ.is_empty(),

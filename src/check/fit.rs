@@ -104,7 +104,9 @@ impl Checker {
                     format!("the bounds of `{}` are not 0 < from < to: {why}", b.param),
                 )
                 .primary(b.span, why)
-                .help("the fit searches in log(param): give two positive bounds, the smaller first"),
+                .help(
+                    "the fit searches in log(param): give two positive bounds, the smaller first",
+                ),
             );
             return;
         }

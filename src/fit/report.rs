@@ -31,12 +31,15 @@ pub(crate) fn run_fit(
     args: &FitArgs,
     progress: &dyn Fn(usize, usize),
 ) -> Result<String, FitError> {
-    let spec = fit_spec(&compiled.model, args.block.as_deref()).map_err(|d| FitError::Model(vec![d]))?;
+    let spec =
+        fit_spec(&compiled.model, args.block.as_deref()).map_err(|d| FitError::Model(vec![d]))?;
     let problem = Problem {
         compiled,
         spec: &spec,
     };
-    let fitted = problem.fit(progress).map_err(|d| FitError::Model(vec![d]))?;
+    let fitted = problem
+        .fit(progress)
+        .map_err(|d| FitError::Model(vec![d]))?;
     if let Some(path) = &args.write {
         let text = fitted_model_text(compiled, &spec, &fitted);
         crate::post::io::write_atomic(path, text.as_bytes())
@@ -70,7 +73,13 @@ fn elasticity(f: &Fitted, i: usize, j: usize) -> f64 {
 fn table(rows: &[Vec<String>]) -> String {
     let cols = rows.iter().map(Vec::len).max().unwrap_or(0);
     let width: Vec<usize> = (0..cols)
-        .map(|c| rows.iter().filter_map(|r| r.get(c)).map(|s| s.chars().count()).max().unwrap_or(0))
+        .map(|c| {
+            rows.iter()
+                .filter_map(|r| r.get(c))
+                .map(|s| s.chars().count())
+                .max()
+                .unwrap_or(0)
+        })
         .collect();
     let mut out = String::new();
     for r in rows {
@@ -87,7 +96,13 @@ fn table(rows: &[Vec<String>]) -> String {
 }
 
 fn params_table(spec: &FitSpec, f: &Fitted) -> String {
-    let mut rows = vec![vec!["param".into(), "start".into(), "fitted".into(), "change".into(), "bounds".into()]];
+    let mut rows = vec![vec![
+        "param".into(),
+        "start".into(),
+        "fitted".into(),
+        "change".into(),
+        "bounds".into(),
+    ]];
     for (j, p) in spec.free.iter().enumerate() {
         let v = f.params[j];
         let at_bound = (v - p.lo).abs() <= 1e-9 * p.lo || (v - p.hi).abs() <= 1e-9 * p.hi;
@@ -120,9 +135,17 @@ fn targets_table(spec: &FitSpec, f: &Fitted) -> String {
     ]];
     for (i, t) in spec.targets.iter().enumerate() {
         let u = t.unit();
-        let show = |v: f64| if u.is_empty() { number(v) } else { format!("{} {u}", number(v)) };
+        let show = |v: f64| {
+            if u.is_empty() {
+                number(v)
+            } else {
+                format!("{} {u}", number(v))
+            }
+        };
         let paired = match (&t.quantity, f.after.pairs[i]) {
-            (Quantity::Frequency { .. }, Some(k)) => format!("mode {}: {}", k + 1, f.after.descriptions[i]),
+            (Quantity::Frequency { .. }, Some(k)) => {
+                format!("mode {}: {}", k + 1, f.after.descriptions[i])
+            }
             _ => String::new(),
         };
         rows.push(vec![
@@ -140,13 +163,19 @@ fn targets_table(spec: &FitSpec, f: &Fitted) -> String {
 }
 
 fn matrix_table(names: &[String], cols: &[String], cell: impl Fn(usize, usize) -> f64) -> String {
-    let mut rows = vec![std::iter::once(String::new()).chain(cols.iter().cloned()).collect::<Vec<_>>()];
+    let mut rows = vec![std::iter::once(String::new())
+        .chain(cols.iter().cloned())
+        .collect::<Vec<_>>()];
     for (i, n) in names.iter().enumerate() {
         rows.push(
             std::iter::once(n.clone())
                 .chain((0..cols.len()).map(|j| {
                     let v = cell(i, j);
-                    if v.is_finite() { format!("{v:+.3}") } else { "-".into() }
+                    if v.is_finite() {
+                        format!("{v:+.3}")
+                    } else {
+                        "-".into()
+                    }
                 }))
                 .collect(),
         );
@@ -200,7 +229,10 @@ fn render(spec: &FitSpec, f: &Fitted) -> String {
         out.push_str("  every free param is identified by the targets\n");
     }
     for (s, terms) in &missing {
-        let combo: Vec<String> = terms.iter().map(|(n, c)| format!("{c:+.3} log {n}")).collect();
+        let combo: Vec<String> = terms
+            .iter()
+            .map(|(n, c)| format!("{c:+.3} log {n}"))
+            .collect();
         out.push_str(&format!(
             "  NOT IDENTIFIED: the targets do not determine {} (singular value {}); the fit chose one of many equally good values\n",
             combo.join(" "),
@@ -213,7 +245,9 @@ fn render(spec: &FitSpec, f: &Fitted) -> String {
         if f.correlation[(a, b)].abs() > 0.99 {
             out.push_str(&format!(
                 "  `{}` and `{}` correlate at {:+.3}: the targets see them only together\n",
-                names[a], names[b], f.correlation[(a, b)]
+                names[a],
+                names[b],
+                f.correlation[(a, b)]
             ));
         }
     }
@@ -337,7 +371,10 @@ fn fitted_model_text(compiled: &Compiled, spec: &FitSpec, f: &Fitted) -> String 
         } else {
             format!("{} {unit}", significant(v, 10))
         };
-        let old = line.split_once(" //").map(|(_, c)| format!("; {}", c.trim())).unwrap_or_default();
+        let old = line
+            .split_once(" //")
+            .map(|(_, c)| format!("; {}", c.trim()))
+            .unwrap_or_default();
         out.push_str(&format!(
             "param {} = {value} // fitted by `gear fit` ({}), was {}{old}\n",
             p.name,

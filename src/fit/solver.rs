@@ -71,11 +71,15 @@ impl Problem<'_> {
             .collect();
         let span = self.spec.name_span;
         let (sys, _) = self.compiled.with_overrides(&overrides).map_err(|d| {
-            let first = d.iter().find(|d| d.is_error()).map_or(String::new(), |d| {
-                format!(": {}", d.message)
-            });
+            let first = d
+                .iter()
+                .find(|d| d.is_error())
+                .map_or(String::new(), |d| format!(": {}", d.message));
             trial_failed(
-                format!("the model does not compile at {}{first}", self.params_text(p)),
+                format!(
+                    "the model does not compile at {}{first}",
+                    self.params_text(p)
+                ),
                 span,
             )
         })?;
@@ -100,7 +104,11 @@ impl Problem<'_> {
         } else {
             None
         };
-        Ok(Trial { sys, modes, statics })
+        Ok(Trial {
+            sys,
+            modes,
+            statics,
+        })
     }
 
     /// Pair every frequency target with a flexible mode: by its words when it has a
@@ -231,7 +239,13 @@ fn target_value(target: &Target, t: &Trial, pair: Option<usize>) -> f64 {
 
 /// `d f / d log p` of mode `k` (Hz): `d lambda = phi^T (dK - lambda dM) phi` with
 /// `dK = (K+ - K-) / 2h`, `dM` likewise, and `f = sqrt(lambda) / 2 pi`.
-fn frequency_derivative(modes: &Undamped, k: usize, base: &System, plus: &System, minus: &System) -> f64 {
+fn frequency_derivative(
+    modes: &Undamped,
+    k: usize,
+    base: &System,
+    plus: &System,
+    minus: &System,
+) -> f64 {
     let lambda = modes.omega2[k];
     let n = base.n();
     if plus.n() != n || minus.n() != n || lambda <= 0.0 {
@@ -280,7 +294,8 @@ pub(crate) struct Fitted {
     pub singular: Vec<f64>,
     /// Right singular vectors (columns, in log params), in the order of `singular`.
     pub directions: Mat<f64>,
-    /// Correlation of the log params, from the pseudo-inverse of `J^T J`.
+    /// Correlation of the log params, from `(J^T J)^-1` regularised at the
+    /// identifiability limit.
     pub correlation: Mat<f64>,
     pub iterations: usize,
     pub converged: bool,
@@ -338,14 +353,24 @@ impl Problem<'_> {
             let mut accepted = false;
             for _ in 0..30 {
                 let a = Mat::from_fn(jtj.nrows(), jtj.ncols(), |i, j| {
-                    jtj[(i, j)] + if i == j { damping * jtj[(i, i)].max(1e-12 * diag_max).max(1e-300) } else { 0.0 }
+                    jtj[(i, j)]
+                        + if i == j {
+                            damping * jtj[(i, i)].max(1e-12 * diag_max).max(1e-300)
+                        } else {
+                            0.0
+                        }
                 });
-                let Some(step) = solve_dense(&a, &jtr.iter().map(|g| -g).collect::<Vec<_>>()) else {
+                let Some(step) = solve_dense(&a, &jtr.iter().map(|g| -g).collect::<Vec<_>>())
+                else {
                     damping *= 4.0;
                     continue;
                 };
-                let trial: Vec<f64> = (0..u.len()).map(|j| (u[j] + step[j]).clamp(lo[j], hi[j])).collect();
-                let moved = (0..u.len()).map(|j| (trial[j] - u[j]).abs()).fold(0.0, f64::max);
+                let trial: Vec<f64> = (0..u.len())
+                    .map(|j| (u[j] + step[j]).clamp(lo[j], hi[j]))
+                    .collect();
+                let moved = (0..u.len())
+                    .map(|j| (trial[j] - u[j]).abs())
+                    .fold(0.0, f64::max);
                 let e = match self.evaluate(&exp(&trial)) {
                     Ok(e) => e,
                     Err(_) => {
@@ -407,7 +432,9 @@ impl Problem<'_> {
 fn normal_equations(j: &Mat<f64>, r: &[f64]) -> (Mat<f64>, Vec<f64>) {
     let (m, n) = (j.nrows(), j.ncols());
     let jtj = Mat::from_fn(n, n, |a, b| (0..m).map(|i| j[(i, a)] * j[(i, b)]).sum());
-    let jtr = (0..n).map(|a| (0..m).map(|i| j[(i, a)] * r[i]).sum()).collect();
+    let jtr = (0..n)
+        .map(|a| (0..m).map(|i| j[(i, a)] * r[i]).sum())
+        .collect();
     (jtj, jtr)
 }
 
@@ -440,22 +467,27 @@ fn solve_dense(a: &Mat<f64>, b: &[f64]) -> Option<Vec<f64>> {
 }
 
 /// Singular values of `j` (one per column, zeros where it has fewer rows), its right
-/// singular vectors, and the correlation matrix of the pseudo-inverse of `j^T j` (the
-/// directions below [`UNIDENTIFIED`] of the largest singular value left out, so that
-/// two params the targets only see together correlate at +-1).
+/// singular vectors, and the correlation matrix of the covariance `(j^T j)^-1`,
+/// regularised at [`UNIDENTIFIED`] of the largest singular value, so that two params the
+/// targets only see together correlate at +-1 (the sign of their unseen direction).
 fn identifiability(j: &Mat<f64>) -> (Vec<f64>, Mat<f64>, Mat<f64>) {
     let n = j.ncols();
     let Ok(svd) = j.svd() else {
         return (vec![f64::NAN; n], Mat::zeros(n, n), Mat::zeros(n, n));
     };
     let s = svd.S().column_vector();
-    let singular: Vec<f64> = (0..n).map(|i| if i < s.nrows() { s[i] } else { 0.0 }).collect();
+    let singular: Vec<f64> = (0..n)
+        .map(|i| if i < s.nrows() { s[i] } else { 0.0 })
+        .collect();
     let v = svd.V().to_owned();
     let smax = singular.iter().copied().fold(0.0, f64::max);
+    // `(J^T J + eps^2)^-1` with eps at the identifiability limit: a direction the targets
+    // do not see dominates the covariance (the params move along it together), as it
+    // would without bound; identified directions are unchanged.
+    let eps2 = (UNIDENTIFIED * smax).powi(2);
     let cov = Mat::from_fn(n, n, |a, b| {
         (0..n)
-            .filter(|&k| singular[k] > UNIDENTIFIED * smax)
-            .map(|k| v[(a, k)] * v[(b, k)] / (singular[k] * singular[k]))
+            .map(|k| v[(a, k)] * v[(b, k)] / (singular[k] * singular[k] + eps2))
             .sum::<f64>()
     });
     let correlation = Mat::from_fn(n, n, |a, b| {

@@ -115,11 +115,7 @@ fn free_param(model: &Model, args: &Args) -> Option<FreeParam> {
     })
 }
 
-fn target(
-    name: &str,
-    args: &Args,
-    span: crate::syntax::ast::Span,
-) -> Option<Target> {
+fn target(name: &str, args: &Args, span: crate::syntax::ast::Span) -> Option<Target> {
     let value = args.get("value")?.si()?;
     let weight = args.get("weight").and_then(Checked::si).unwrap_or(1.0);
     let mesh = || match arg(args, "mesh") {
@@ -160,7 +156,9 @@ pub(crate) fn fit_spec(model: &Model, name: Option<&str>) -> Result<FitSpec, Dia
         .filter_map(|n| model.items.get(n))
         .find(|it| it.kind == "fit" && name.is_none_or(|w| it.name == w));
     let Some(item) = item else {
-        let what = name.map_or("a `fit` block".to_string(), |n| format!("the fit block `{n}`"));
+        let what = name.map_or("a `fit` block".to_string(), |n| {
+            format!("the fit block `{n}`")
+        });
         return Err(Diagnostic::error(
             codes::FIT_NO_BLOCK,
             format!("the model has no {}", what.trim_start_matches("a ")),

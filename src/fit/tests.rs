@@ -17,7 +17,10 @@ const SPLIT_TORQUE: &str = include_str!("../../models/split_torque_face_gear.gea
 fn two_mass_hz(k1: f64, k2: f64, j1: f64, j2: f64) -> [f64; 2] {
     let s = (k1 + k2) / j1 + k2 / j2;
     let d = (s * s - 4.0 * k1 * k2 / (j1 * j2)).sqrt();
-    [((s - d) / 2.0).sqrt() / (2.0 * PI), ((s + d) / 2.0).sqrt() / (2.0 * PI)]
+    [
+        ((s - d) / 2.0).sqrt() / (2.0 * PI),
+        ((s + d) / 2.0).sqrt() / (2.0 * PI),
+    ]
 }
 
 /// The two-mass model with its fit block replaced by `fit`.
@@ -40,15 +43,30 @@ fn two_mass_closed_form_frequencies_are_fitted_exactly() {
     );
     let c = two_mass_with(&fit);
     let spec = fit_spec(&c.model, None).unwrap();
-    let problem = Problem { compiled: &c, spec: &spec };
+    let problem = Problem {
+        compiled: &c,
+        spec: &spec,
+    };
     let r = problem.fit(&|_, _| {}).unwrap();
     // The start (k halved) against the closed form too.
     let [s1, s2] = two_mass_hz(1.5e5, 7.5e4, j1, j2);
-    assert!((r.before.values[0] / s1 - 1.0).abs() < 1e-10, "{} {s1}", r.before.values[0]);
+    assert!(
+        (r.before.values[0] / s1 - 1.0).abs() < 1e-10,
+        "{} {s1}",
+        r.before.values[0]
+    );
     assert!((r.before.values[1] / s2 - 1.0).abs() < 1e-10);
     assert!(r.converged);
-    assert!((r.params[0] / k1 - 1.0).abs() < 1e-6, "k1 = {}", r.params[0]);
-    assert!((r.params[1] / k2 - 1.0).abs() < 1e-6, "k2 = {}", r.params[1]);
+    assert!(
+        (r.params[0] / k1 - 1.0).abs() < 1e-6,
+        "k1 = {}",
+        r.params[0]
+    );
+    assert!(
+        (r.params[1] / k2 - 1.0).abs() < 1e-6,
+        "k2 = {}",
+        r.params[1]
+    );
 }
 
 #[test]
@@ -69,7 +87,10 @@ fn frequency_sensitivities_match_central_differences() {
         .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
     for c in [&two, &split] {
         let spec = fit_spec(&c.model, None).unwrap();
-        let problem = Problem { compiled: c, spec: &spec };
+        let problem = Problem {
+            compiled: c,
+            spec: &spec,
+        };
         let p: Vec<f64> = spec.free.iter().map(|f| f.start).collect();
         let at = problem.evaluate(&p).unwrap();
         let jac = problem.jacobian(&p, &at).unwrap();
@@ -109,7 +130,12 @@ fn synthetic_recovery_on_the_split_torque_model() {
     // The true values of the targets: the model's own modes and mesh forces.
     let modes = crate::solve::undamped(&truth.system).unwrap();
     let statics = crate::solve::static_::static_solve(&truth.system).unwrap();
-    let meshes = ["left_input_upper", "left_idler_lower", "tail_upper", "right_input_lower"];
+    let meshes = [
+        "left_input_upper",
+        "left_idler_lower",
+        "tail_upper",
+        "right_input_lower",
+    ];
     let mut targets = String::new();
     for m in [2, 6, 10, 13, 18, 26] {
         let f = modes.omega2[m - 1].sqrt() / (2.0 * PI);
@@ -117,7 +143,12 @@ fn synthetic_recovery_on_the_split_torque_model() {
         targets += &format!("frequency(mode = {}, value = {f:.17e} Hz), ", m - 1);
     }
     for name in meshes {
-        let f = statics.meshes.iter().find(|x| x.name == name).unwrap().normal_force_n;
+        let f = statics
+            .meshes
+            .iter()
+            .find(|x| x.name == name)
+            .unwrap()
+            .normal_force_n;
         targets += &format!("mesh_force(mesh = {name}, value = {f:.17e} N), ");
     }
     let text = format!(
@@ -130,16 +161,32 @@ fn synthetic_recovery_on_the_split_torque_model() {
             ("input_torque".into(), "760 N*m".into()),
         ],
     };
-    let c = Compiled::from_source("split.gear", &text, &opts).unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
+    let c = Compiled::from_source("split.gear", &text, &opts)
+        .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
     let spec = fit_spec(&c.model, None).unwrap();
     assert_eq!(spec.free[0].start, 1.02e9);
-    let problem = Problem { compiled: &c, spec: &spec };
+    let problem = Problem {
+        compiled: &c,
+        spec: &spec,
+    };
     let r = problem.fit(&|_, _| {}).unwrap();
     assert!(r.converged);
-    assert!((r.params[0] / k_true - 1.0).abs() < 1e-6, "k_mesh = {}", r.params[0]);
-    assert!((r.params[1] / t_true - 1.0).abs() < 1e-6, "input_torque = {}", r.params[1]);
+    assert!(
+        (r.params[0] / k_true - 1.0).abs() < 1e-6,
+        "k_mesh = {}",
+        r.params[0]
+    );
+    assert!(
+        (r.params[1] / t_true - 1.0).abs() < 1e-6,
+        "input_torque = {}",
+        r.params[1]
+    );
     let smax = r.singular[0];
-    assert!(r.singular.iter().all(|s| *s > UNIDENTIFIED * smax), "{:?}", r.singular);
+    assert!(
+        r.singular.iter().all(|s| *s > UNIDENTIFIED * smax),
+        "{:?}",
+        r.singular
+    );
 }
 
 /// One frequency cannot tell the two springs apart: the Jacobian has rank 1, its second
@@ -152,11 +199,18 @@ fn one_frequency_does_not_identify_two_springs() {
          targets = [frequency(mode = 1, value = {f1:.17e} Hz)] }}"
     ));
     let spec = fit_spec(&c.model, None).unwrap();
-    let problem = Problem { compiled: &c, spec: &spec };
+    let problem = Problem {
+        compiled: &c,
+        spec: &spec,
+    };
     let r = problem.fit(&|_, _| {}).unwrap();
     assert!((r.after.values[0] / f1 - 1.0).abs() < 1e-8);
     assert!(r.singular[1] < 1e-12 * r.singular[0], "{:?}", r.singular);
-    assert!((r.correlation[(0, 1)].abs() - 1.0).abs() < 1e-9, "{}", r.correlation[(0, 1)]);
+    assert!(
+        (r.correlation[(0, 1)].abs() - 1.0).abs() < 1e-9,
+        "{}",
+        r.correlation[(0, 1)]
+    );
     let text = render_for_tests(&spec, &r);
     assert!(text.contains("NOT IDENTIFIED"), "{text}");
     assert!(text.contains("correlate at"), "{text}");
