@@ -144,6 +144,10 @@ fn scratch(name: &str) -> PathBuf {
     let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
     #[cfg(unix)]
     std::os::unix::fs::symlink(&models, d.join("models")).expect("link models");
+    // `gear fit`'s examples run on examples/two_mass_fit.gear (no shipped model has a fit block).
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&examples, d.join("examples")).expect("link examples");
     d
 }
 

@@ -92,7 +92,7 @@ impl Checker {
         if !ok {
             return;
         }
-        if !(lo > 0.0 && hi > lo) {
+        if lo <= 0.0 || hi <= lo {
             let why = if lo <= 0.0 {
                 "the lower bound is not positive"
             } else {

@@ -187,7 +187,7 @@ fn matrix_table(names: &[String], cols: &[String], cell: impl Fn(usize, usize) -
 fn unidentified(spec: &FitSpec, f: &Fitted) -> Vec<(f64, Vec<(String, f64)>)> {
     let smax = f.singular.iter().copied().fold(0.0, f64::max);
     (0..f.singular.len())
-        .filter(|&k| !(f.singular[k] > UNIDENTIFIED * smax))
+        .filter(|&k| f.singular[k].is_nan() || f.singular[k] <= UNIDENTIFIED * smax)
         .map(|k| {
             let terms = spec
                 .free
