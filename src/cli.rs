@@ -118,6 +118,12 @@ enum Command {
     /// Merge the shards of one map into OUT, byte for byte the unsharded run's files.
     #[command(after_help = examples::MERGE)]
     Merge(MergeArgs),
+    /// Model updating: vary the `fit` block's free params within their bounds to fit its
+    /// targets (natural frequencies, mean mesh forces, load shares) by Levenberg-Marquardt
+    /// in log(param); prints the fitted values, every target before and after, the
+    /// sensitivities, the Jacobian's singular values and the params' correlations.
+    #[command(after_help = examples::FIT)]
+    Fit(FitArgs),
     /// Periodic orbits followed by pseudo-arclength continuation (shooting on the
     /// model's integrator): Floquet multipliers, stability, folds, period doublings,
     /// Neimark-Sacker and grazing points.
@@ -627,6 +633,26 @@ struct ContinueArgs {
     set: Vec<String>,
 }
 
+// `gear fit`'s flags.
+#[derive(clap::Args)]
+struct FitArgs {
+    /// The model file (with a `fit` block).
+    file: String,
+    /// The fit block to run (default the first in the file).
+    #[arg(long)]
+    block: Option<String>,
+    /// Write the model with the fitted values here (canonically formatted, each changed
+    /// param commented with its value before the fit).
+    #[arg(long, value_name = "OUT.gear")]
+    write: Option<String>,
+    /// Print one JSON document instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Override a parameter: `--set backlash=0.08mm` (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+}
+
 // `gear run`'s flags.
 #[derive(clap::Args)]
 struct RunArgs {
@@ -699,6 +725,7 @@ pub fn main() -> ExitCode {
         Command::Map(a) => commands::cmd_map(*a),
         Command::Merge(a) => commands::cmd_merge(a),
         Command::Continue(a) => commands::cmd_continue(*a),
+        Command::Fit(a) => commands::cmd_fit(a),
         Command::Run(a) => commands::cmd_run(a),
         Command::Diff(a) => commands::cmd_diff(a),
         Command::Snapshot(a) => commands::cmd_snapshot(a),

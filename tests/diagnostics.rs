@@ -41,10 +41,16 @@ const NOT_FROM_A_FILE: &[(Code, &str)] = &[
     (codes::UNKNOWN_CONTINUATION_PARAM, CONTINUE),
     (codes::PERIOD_NOT_WHOLE, CONTINUE),
     (codes::CONTINUATION_SINGULAR, CONTINUE),
+    (codes::FIT_UNPAIRED, FIT),
+    (codes::FIT_TRIAL_FAILED, FIT),
+    (codes::FIT_NO_BLOCK, FIT),
 ];
 
 /// Why the continuation's codes come from no corpus file.
 const CONTINUE: &str = "`gear continue` and its flags at run time, after the static solve the corpus runs; tested in src/continuation/tests.rs";
+
+/// Why the fit's run-time codes come from no corpus file.
+const FIT: &str = "comes from `gear fit` while it fits (pairing modes, compiling trial models), after the check the corpus runs; tested in tests/cli.rs";
 
 /// Why the map's codes come from no corpus file.
 const MAP: &str =

@@ -11,6 +11,7 @@
 
 mod bearing_tables;
 mod eval;
+mod fit;
 mod geometry;
 mod items;
 mod tables;

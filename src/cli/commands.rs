@@ -7,8 +7,8 @@ use super::output::{
 };
 use super::{
     BuildArgs, CampbellArgs, CheckArgs, ContinueArgs, DiagFormat, DiffArgs, Emit, FigureFormat,
-    MapArgs, MergeArgs, ModesArgs, ResponseArgs, RunArgs, SimulateArgs, SnapshotArgs, StaticArgs,
-    SweepArgs,
+    FitArgs, MapArgs, MergeArgs, ModesArgs, ResponseArgs, RunArgs, SimulateArgs, SnapshotArgs,
+    StaticArgs, SweepArgs,
 };
 use crate::analysis::Analysis;
 use crate::diagnostics::{IntoDiagnostics, Severity};
@@ -757,6 +757,43 @@ pub(super) fn cmd_continue(a: ContinueArgs) -> ExitCode {
             let code = e.exit_code();
             print_diagnostics(&a.file, &e.into_diagnostics());
             ExitCode::from(code)
+        }
+    }
+}
+
+/// `gear fit`: the model's `fit` block fitted (`fit::run_fit`); its refusals are model
+/// diagnostics (exit 1), an unwritable `--write` an I/O error (exit 2).
+pub(super) fn cmd_fit(a: FitArgs) -> ExitCode {
+    let compiled = match compile(&a.file, &a.set, Warnings::Print) {
+        Ok(c) => c,
+        Err(c) => return c,
+    };
+    let args = crate::fit::FitArgs {
+        block: a.block,
+        json: a.json,
+        write: a.write.map(Into::into),
+    };
+    let bar = Bar::new();
+    let started = std::sync::atomic::AtomicBool::new(false);
+    let progress = |done: usize, total: usize| {
+        use crate::results::Progress;
+        if !started.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            bar.start(total as u64, 0);
+        }
+        bar.bar().set_position(done as u64);
+    };
+    let r = crate::fit::run_fit(&compiled, &args, &progress);
+    bar.bar().finish_and_clear();
+    match r {
+        Ok(text) if args.json => print_json(&text),
+        Ok(text) => print_out(&text),
+        Err(crate::fit::FitError::Model(d)) => {
+            emit(&a.file, &compiled.text, &d, DiagFormat::Text);
+            ExitCode::from(1)
+        }
+        Err(crate::fit::FitError::Io(e)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
         }
     }
 }
