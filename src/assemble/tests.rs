@@ -211,10 +211,12 @@ fn sparse_assembly_equals_dense_assembly_exactly() {
     // the sparse matrices, the sparse pattern must hold exactly the nonzero entries, and the
     // symmetry must be exact in the sparse form too.
     for (name, s) in shipped_and_test_systems() {
-        if s.is_cross_coupled() {
+        if s.is_cross_coupled() || s.carrier_frame.is_some() {
             // The dense reference symmetrises K and C; a model with cross-coupled bearings
             // keeps their skew part (`with_skew_part`), tested against the bearing's
-            // coefficients in `lower::bearing_law`'s tests.
+            // coefficients in `lower::bearing_law`'s tests. It has no carrier-frame terms
+            // either (Coriolis in G, centripetal in K), tested entry by entry in
+            // `assemble::carrier_frame`'s tests.
             continue;
         }
         let reference = dense_reference(&s.graph);
