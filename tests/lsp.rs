@@ -411,6 +411,12 @@ fn hover_text(c: &mut Client, uri: &str, pos: Value) -> String {
 
 /// The mean stiffness `gear build --emit summary` prints for a mesh (N/m), as text.
 fn build_summary_k(model: &Path, mesh: &str) -> String {
+    // Columns: ... mesh Hz, k N/m, phase.
+    build_summary_column(model, mesh, 2)
+}
+
+/// Column `from_end` (1 = the last) of mesh `mesh`'s row in `gear build --emit summary`.
+fn build_summary_column(model: &Path, mesh: &str, from_end: usize) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_gear"))
         .args(["build", "--emit", "summary"])
         .arg(model)
@@ -422,9 +428,8 @@ fn build_summary_k(model: &Path, mesh: &str) -> String {
         .find(|l| l.split_whitespace().next() == Some(mesh) && l.contains(" -> "))
         .expect("the mesh's row")
         .to_string();
-    // Columns: ... mesh Hz, k N/m, phase.
     let cols: Vec<&str> = row.split_whitespace().collect();
-    cols[cols.len() - 2].to_string()
+    cols[cols.len() - from_end].to_string()
 }
 
 #[test]
@@ -444,6 +449,11 @@ fn hover_definition_references_on_a_shipped_model() {
     let h = hover_text(&mut c, &uri, find(&text, "mesh m {", 0, 5));
     assert!(h.contains(&format!("mean stiffness: {k} N/m")), "{h}");
     assert!(h.contains("eps_alpha"), "{h}");
+    // A helical pair's overlap ratio (the same `MeshElement.overlap_ratio` as --explain).
+    assert!(h.contains("overlap ratio eps_beta: 1.4"), "{h}");
+    // Its mesh frequency is the one `gear build` reports (`Model::mesh_frequency_hz`).
+    let hz = build_summary_column(&path, "m", 3);
+    assert!(h.contains(&format!("mesh frequency: {hz} Hz")), "{h}");
     // A gear: mass and inertias derived from its blank, pitch radius, speed.
     let h = hover_text(&mut c, &uri, find(&text, "gear pinion {", 0, 6));
     assert!(

@@ -244,9 +244,8 @@ fn mesh_lines(s: &mut String, model: &Model, graph: Option<&ElementGraph>, name:
         m.gear,
         number(m.ratio)
     );
-    let speed = model.body_speed(&m.pinion);
-    if let (Some(w), Some(g)) = (speed, model.gears.get(&m.pinion)) {
-        let f = w.abs() / (2.0 * std::f64::consts::PI) * g.teeth as f64;
+    // The one home of a mesh's tooth-passing rate (relative to a rotating carrier).
+    if let Some(f) = model.mesh_frequency_hz(m) {
         let _ = writeln!(s, "- mesh frequency: {} Hz", number(f));
     }
     let Some(e) = graph.and_then(|g| g.meshes.iter().find(|e| e.name == name)) else {
@@ -260,6 +259,9 @@ fn mesh_lines(s: &mut String, model: &Model, graph: Option<&ElementGraph>, name:
     );
     if let Some(eps) = e.contact_ratio {
         let _ = writeln!(s, "- transverse contact ratio eps_alpha: {}", number(eps));
+    }
+    if let Some(eps) = e.overlap_ratio.filter(|&b| b > 0.0) {
+        let _ = writeln!(s, "- overlap ratio eps_beta: {}", number(eps));
     }
     let _ = writeln!(
         s,
