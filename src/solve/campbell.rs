@@ -497,7 +497,11 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
             let mut crossed = false;
             for s in 1..steps {
                 let (d0, d1) = (fa[s - 1] - fb[s - 1], fa[s] - fb[s]);
-                if d0 != 0.0 && d0.signum() != d1.signum() {
+                // Two curves that coincide to round-off at a speed (a degenerate pair of an
+                // axisymmetric rotor or an equally spaced planetary at rest) only split
+                // there: their difference's sign is noise, not a crossing.
+                let coincide = d0.abs() <= 1e-9 * fa[s - 1].abs().max(fb[s - 1].abs());
+                if !coincide && d0.signum() != d1.signum() {
                     crossed = true;
                     let t = d0 / (d0 - d1);
                     events.push(CurveEvent {
@@ -513,7 +517,10 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
                     .map(|s| (fa[s] - fb[s]).abs() / (0.5 * (fa[s] + fb[s])).max(1e-12))
                     .collect();
                 for s in 1..steps - 1 {
+                    // Curves that coincide to round-off (a degenerate pair) neither
+                    // cross nor veer: their gap's local minima are noise.
                     if gap[s] < 0.02
+                        && gap[s] > 1e-9
                         && gap[s] < gap[s - 1]
                         && gap[s] <= gap[s + 1]
                         && gap[0] > 2.0 * gap[s]

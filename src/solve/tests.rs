@@ -262,6 +262,12 @@ fn ross_campbell_tracks_whirl_and_finds_critical_speeds() {
         "{:?}",
         sync[0]
     );
+    // At rest the isotropic rotor's whirl pairs coincide (degenerate); the split that speed
+    // brings is not a crossing (one used to be reported at 8.8e-9 rpm from round-off).
+    assert!(!r.events.is_empty());
+    for e in &r.events {
+        assert!(e.speed_rpm > 1.0, "{e:?}");
+    }
     let svg = r.to_svg().unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("Campbell"));
     // Deterministic whatever the thread count.
