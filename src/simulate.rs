@@ -1184,14 +1184,8 @@ fn mesh_summaries(dm: &DynamicModel, rec: &Recorder) -> Vec<MeshSummary> {
         .map(|(i, info)| {
             let x = &rec.dte[i];
             let f = &rec.force[i];
-            let cnt = x.len().max(1) as f64;
-            let mean = x.iter().sum::<f64>() / cnt;
-            let rms = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / cnt).sqrt();
-            let (lo, hi) = x
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                    (a.min(v), b.max(v))
-                });
+            let [mean, rms, p2p, _] = signal_stats(x);
+            let cnt = f.len().max(1) as f64;
             let fmax = f.iter().fold(0.0f64, |a, &v| a.max(v.abs()));
             let s = rec.states[i];
             let total = (s[0] + s[1] + s[2]).max(1) as f64;
@@ -1199,7 +1193,7 @@ fn mesh_summaries(dm: &DynamicModel, rec: &Recorder) -> Vec<MeshSummary> {
                 name: info.name.clone(),
                 mesh_frequency_hz: info.mesh_frequency / (2.0 * PI),
                 rms_dte_m: rms,
-                p2p_dte_m: if hi >= lo { hi - lo } else { 0.0 },
+                p2p_dte_m: p2p,
                 mean_dte_m: mean,
                 mean_force_n: f.iter().sum::<f64>() / cnt,
                 max_force_n: fmax,

@@ -4,7 +4,10 @@
 use gear::solve::campbell::{campbell, CampbellOptions};
 use gear::solve::modes::{modes, ModesOptions};
 use std::f64::consts::PI;
+#[path = "common/svg.rs"]
+mod svg;
 use std::path::Path;
+use svg::{attr, elements, num, points};
 
 fn split_torque() -> gear::assemble::System {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/split_torque_face_gear.gear");
@@ -129,40 +132,6 @@ fn split_torque_critically_damped_pairs_are_not_vibration_modes() {
     assert!(r.overdamped_modes.iter().all(|m| m.frequency_hz == 0.0));
 }
 
-/// Attribute `name` of an SVG element's text `el`.
-fn attr<'a>(el: &'a str, name: &str) -> Option<&'a str> {
-    let key = format!(" {name}=\"");
-    let at = el.find(&key)? + key.len();
-    el[at..].split('"').next()
-}
-
-fn num(el: &str, name: &str) -> f64 {
-    attr(el, name)
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(f64::NAN)
-}
-
-/// The elements `<tag .../>` or `<tag ...>text</tag>` of an SVG document, with their text.
-fn elements<'a>(svg: &'a str, tag: &str) -> Vec<(&'a str, &'a str)> {
-    let open = format!("<{tag} ");
-    let mut out = Vec::new();
-    let mut rest = svg;
-    while let Some(at) = rest.find(&open) {
-        rest = &rest[at..];
-        let end = rest.find('>').unwrap();
-        let el = &rest[..end];
-        let text = if el.ends_with('/') {
-            ""
-        } else {
-            let close = format!("</{tag}>");
-            rest[end + 1..].split(close.as_str()).next().unwrap_or("")
-        };
-        out.push((el, text));
-        rest = &rest[end..];
-    }
-    out
-}
-
 /// The Campbell SVG of the split-torque model (0..15000 rpm, 16 speeds): every order line is
 /// clipped to the plot rectangle (it used to run from the origin to the top-right corner for
 /// every order steeper than the plot's diagonal), orders with different frequencies per rpm are
@@ -213,14 +182,7 @@ fn split_torque_campbell_svg_order_lines_are_clipped_and_labelled() {
             .iter()
             .filter(|(el, _)| attr(el, "stroke") == Some(colour))
             .map(|(el, _)| {
-                let p: Vec<(f64, f64)> = attr(el, "points")
-                    .unwrap()
-                    .split_whitespace()
-                    .map(|xy| {
-                        let (x, y) = xy.split_once(',').unwrap();
-                        (x.parse().unwrap(), y.parse().unwrap())
-                    })
-                    .collect();
+                let p = points(el);
                 assert_eq!(p.len(), 2, "order {} drawn as {el}", o.order);
                 [p[0], p[1]]
             })

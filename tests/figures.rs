@@ -4,8 +4,11 @@
 //! labels on each axis differ, the model's title is under every figure, and `--format png`
 //! writes PNG files of twice the figure's size.
 
+#[path = "common/svg.rs"]
+mod svg;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use svg::{attr, elements, num, points};
 
 fn gear(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_gear"))
@@ -21,50 +24,6 @@ fn scratch(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("scratch dir");
     d
-}
-
-fn attr<'a>(el: &'a str, name: &str) -> Option<&'a str> {
-    let key = format!(" {name}=\"");
-    let at = el.find(&key)? + key.len();
-    el[at..].split('"').next()
-}
-
-fn num(el: &str, name: &str) -> f64 {
-    attr(el, name)
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(f64::NAN)
-}
-
-/// The elements `<tag .../>` or `<tag ...>text</tag>` of an SVG document, with their text.
-fn elements<'a>(svg: &'a str, tag: &str) -> Vec<(&'a str, &'a str)> {
-    let open = format!("<{tag} ");
-    let mut out = Vec::new();
-    let mut rest = svg;
-    while let Some(at) = rest.find(&open) {
-        rest = &rest[at..];
-        let end = rest.find('>').unwrap_or(rest.len());
-        let el = &rest[..end];
-        let text = if el.ends_with('/') {
-            ""
-        } else {
-            let close = format!("</{tag}>");
-            rest[end + 1..].split(close.as_str()).next().unwrap_or("")
-        };
-        out.push((el, text.trim()));
-        rest = &rest[end..];
-    }
-    out
-}
-
-fn points(el: &str) -> Vec<(f64, f64)> {
-    attr(el, "points")
-        .unwrap_or("")
-        .split_whitespace()
-        .filter_map(|xy| {
-            let (x, y) = xy.split_once(',')?;
-            Some((x.parse().ok()?, y.parse().ok()?))
-        })
-        .collect()
 }
 
 /// The Campbell diagram of `model` over `from..to` as SVG text.

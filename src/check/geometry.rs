@@ -1065,16 +1065,9 @@ impl Checker {
     fn mesh_edges(&mut self, meshes: &[MeshIn], uf: &mut UnionFind) -> MeshEdges {
         let mut adj: MeshEdges = BTreeMap::new();
         for (i, m) in meshes.iter().enumerate() {
-            let Some(geom) = self.model.meshes.get(&m.name) else {
+            let Some((ratio, a, b)) = self.mesh_groups(m, uf) else {
                 continue;
             };
-            let (Some(pg), Some(gg)) = (
-                self.model.gears.get(&m.pinion),
-                self.model.gears.get(&m.gear),
-            ) else {
-                continue;
-            };
-            let (a, b) = (uf.find(&pg.node), uf.find(&gg.node));
             if a == b {
                 self.push(
                     Diagnostic::error(
@@ -1090,10 +1083,19 @@ impl Checker {
             }
             adj.entry(a.clone())
                 .or_default()
-                .push((b.clone(), geom.ratio, i));
-            adj.entry(b).or_default().push((a, 1.0 / geom.ratio, i));
+                .push((b.clone(), ratio, i));
+            adj.entry(b).or_default().push((a, 1.0 / ratio, i));
         }
         adj
+    }
+
+    /// A mesh's ratio and the speed groups of its pinion and gear; `None` when the checker
+    /// has no geometry for the mesh or one of its gears (already reported).
+    fn mesh_groups(&self, m: &MeshIn, uf: &mut UnionFind) -> Option<(f64, String, String)> {
+        let geom = self.model.meshes.get(&m.name)?;
+        let pinion = self.model.gears.get(&m.pinion)?;
+        let gear = self.model.gears.get(&m.gear)?;
+        Some((geom.ratio, uf.find(&pinion.node), uf.find(&gear.node)))
     }
 
     /// The ratio of every group to the root of its component (the reference group first),

@@ -740,14 +740,7 @@ pub(super) fn cmd_continue(a: ContinueArgs) -> ExitCode {
         json: a.json,
     };
     let bar = Bar::new();
-    let started = std::sync::atomic::AtomicBool::new(false);
-    let progress = |done: usize, total: usize| {
-        use crate::results::Progress;
-        if !started.swap(true, std::sync::atomic::Ordering::Relaxed) {
-            bar.start(total as u64, 0);
-        }
-        bar.bar().set_position(done as u64);
-    };
+    let progress = bar.counter();
     let r = crate::continuation::command::run_continue(&compiled, &args, &progress);
     bar.bar().finish_and_clear();
     match r {
@@ -774,14 +767,7 @@ pub(super) fn cmd_fit(a: FitArgs) -> ExitCode {
         write: a.write.map(Into::into),
     };
     let bar = Bar::new();
-    let started = std::sync::atomic::AtomicBool::new(false);
-    let progress = |done: usize, total: usize| {
-        use crate::results::Progress;
-        if !started.swap(true, std::sync::atomic::Ordering::Relaxed) {
-            bar.start(total as u64, 0);
-        }
-        bar.bar().set_position(done as u64);
-    };
+    let progress = bar.counter();
     let r = crate::fit::run_fit(&compiled, &args, &progress);
     bar.bar().finish_and_clear();
     match r {

@@ -241,6 +241,18 @@ impl Bar {
     pub(super) fn bar(&self) -> std::sync::MutexGuard<'_, indicatif::ProgressBar> {
         self.0.lock().unwrap_or_else(|p| p.into_inner())
     }
+    /// A `(done, total)` progress callback for solvers that learn their total only as they
+    /// go (continuation, fit): the bar starts at the first report.
+    pub(super) fn counter(&self) -> impl Fn(usize, usize) + Sync + '_ {
+        let started = std::sync::atomic::AtomicBool::new(false);
+        move |done: usize, total: usize| {
+            use crate::results::Progress;
+            if !started.swap(true, std::sync::atomic::Ordering::Relaxed) {
+                self.start(total as u64, 0);
+            }
+            self.bar().set_position(done as u64);
+        }
+    }
 }
 
 impl crate::results::Progress for Bar {

@@ -59,68 +59,60 @@ pub fn bode_plot(fig: &Figure, curves: &[BodeCurve], log: bool) -> Result<String
                 .y_label_area_size(px(90));
             b
         };
-        let style = |k: usize| ShapeStyle::from(&color(k)).stroke_width(2 * S);
         if log {
             let mut chart = builder(&root)
                 .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
                 .map_err(plot_err)?;
-            chart
-                .configure_mesh()
-                .x_desc(fig.x_label.as_str())
-                .y_desc(fig.y_label.as_str())
-                .axis_desc_style((FONT, LABEL_SIZE))
-                .label_style((FONT, TICK_SIZE))
-                .x_label_formatter(&|v| tick(*v))
-                .y_label_formatter(&|v| format!("{v:.0e}"))
-                .bold_line_style(ShapeStyle::from(RGBColor(225, 225, 225)).stroke_width(S))
-                .light_line_style(TRANSPARENT)
-                .axis_style(ShapeStyle::from(BLACK).stroke_width(S))
-                .draw()
-                .map_err(plot_err)?;
-            for (k, c) in curves.iter().enumerate() {
-                let p: Vec<(f64, f64)> = c.points.iter().copied().filter(|p| keep(p.1)).collect();
-                chart
-                    .draw_series(LineSeries::new(p, style(k)))
-                    .map_err(plot_err)?
-                    .label(c.label.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + px(24), y)], style(k))
-                    });
-            }
-            legend(&mut chart)?;
+            draw_curves(&mut chart, fig, curves, &keep, &|v| format!("{v:.0e}"), 10)?;
         } else {
             let mut chart = builder(&root)
                 .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(plot_err)?;
-            chart
-                .configure_mesh()
-                .x_desc(fig.x_label.as_str())
-                .y_desc(fig.y_label.as_str())
-                .axis_desc_style((FONT, LABEL_SIZE))
-                .label_style((FONT, TICK_SIZE))
-                .x_label_formatter(&|v| tick(*v))
-                .y_label_formatter(&|v| tick(*v))
-                .y_labels(9)
-                .bold_line_style(ShapeStyle::from(RGBColor(225, 225, 225)).stroke_width(S))
-                .light_line_style(TRANSPARENT)
-                .axis_style(ShapeStyle::from(BLACK).stroke_width(S))
-                .draw()
-                .map_err(plot_err)?;
-            for (k, c) in curves.iter().enumerate() {
-                let p: Vec<(f64, f64)> = c.points.iter().copied().filter(|p| keep(p.1)).collect();
-                chart
-                    .draw_series(LineSeries::new(p, style(k)))
-                    .map_err(plot_err)?
-                    .label(c.label.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + px(24), y)], style(k))
-                    });
-            }
-            legend(&mut chart)?;
+            draw_curves(&mut chart, fig, curves, &keep, &|v| tick(*v), 9)?;
         }
         root.present().map_err(plot_err)?;
     }
     Ok(finish(svg, fig))
+}
+
+/// The mesh, the curves and the legend of a Bode chart whose vertical axis is `Y` (linear
+/// or logarithmic): one body for both, so the two plots cannot drift apart.
+fn draw_curves<'a, DB, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+    fig: &Figure,
+    curves: &[BodeCurve],
+    keep: &dyn Fn(f64) -> bool,
+    y_tick: &dyn Fn(&f64) -> String,
+    y_labels: usize,
+) -> Result<(), PostError>
+where
+    DB: DrawingBackend + 'a,
+    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    let style = |k: usize| ShapeStyle::from(&color(k)).stroke_width(2 * S);
+    chart
+        .configure_mesh()
+        .x_desc(fig.x_label.as_str())
+        .y_desc(fig.y_label.as_str())
+        .axis_desc_style((FONT, LABEL_SIZE))
+        .label_style((FONT, TICK_SIZE))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(y_tick)
+        .y_labels(y_labels)
+        .bold_line_style(ShapeStyle::from(RGBColor(225, 225, 225)).stroke_width(S))
+        .light_line_style(TRANSPARENT)
+        .axis_style(ShapeStyle::from(BLACK).stroke_width(S))
+        .draw()
+        .map_err(plot_err)?;
+    for (k, c) in curves.iter().enumerate() {
+        let p: Vec<(f64, f64)> = c.points.iter().copied().filter(|p| keep(p.1)).collect();
+        chart
+            .draw_series(LineSeries::new(p, style(k)))
+            .map_err(plot_err)?
+            .label(c.label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + px(24), y)], style(k)));
+    }
+    legend(chart)
 }
 
 fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(

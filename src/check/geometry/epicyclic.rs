@@ -66,17 +66,9 @@ impl Checker {
             rows.push((vec![(col[uf.find(&node).as_str()], 1.0)], 0.0));
         }
         for m in meshes {
-            let Some(geom) = self.model.meshes.get(&m.name) else {
+            let Some((r, a, b)) = self.mesh_groups(m, uf) else {
                 continue;
             };
-            let (Some(pg), Some(gg)) = (
-                self.model.gears.get(&m.pinion),
-                self.model.gears.get(&m.gear),
-            ) else {
-                continue;
-            };
-            let (a, b) = (uf.find(&pg.node), uf.find(&gg.node));
-            let r = geom.ratio;
             let mut row = vec![(col[b.as_str()], 1.0), (col[a.as_str()], -r)];
             if carrier.planet_groups.contains(&a) || carrier.planet_groups.contains(&b) {
                 row.push((col[carrier.group.as_str()], r - 1.0));
