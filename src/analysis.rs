@@ -419,17 +419,26 @@ impl SweepSpec {
     }
 
     /// A warning for every `--detail` value outside the swept range (its nearest
-    /// step, an end of the range, is plotted instead).
-    pub fn detail_warnings(&self) -> Vec<String> {
+    /// step, an end of the range, is plotted instead), written in the unit the sweep
+    /// shows: `shown` is `(per_value, symbol)`, how many of the shown unit one output
+    /// value is and the unit's symbol (`(1000, "mm")` for a backlash in m shown in mm),
+    /// or `None` for the output unit itself (rpm for speed, SI for a param: `si_unit`).
+    pub fn detail_warnings(&self, shown: Option<(f64, &str)>, si_unit: &str) -> Vec<String> {
         let (a, b) = (self.output_value(self.from), self.output_value(self.to));
         let (lo, hi) = (a.min(b), a.max(b));
         // Half a step of slack: a value written with fewer digits than an end is in.
         let slack = (hi - lo) / (2.0 * self.steps.max(2) as f64 - 2.0);
-        let unit = match self.param {
-            SweepParam::Speed => " rpm",
-            _ => "",
+        let (scale, symbol) = match (shown, &self.param) {
+            (Some((per_value, symbol)), _) => (per_value, symbol),
+            (None, SweepParam::Speed) => (1.0, "rpm"),
+            (None, _) => (1.0, si_unit),
         };
-        let number = crate::render::number;
+        let unit = if symbol.is_empty() {
+            String::new()
+        } else {
+            format!(" {symbol}")
+        };
+        let number = |x: f64| crate::render::number(x * scale);
         self.detail
             .iter()
             .filter(|&&x| !(x >= lo - slack && x <= hi + slack))

@@ -324,6 +324,39 @@ fn sweep_rms_legend_is_clear_of_the_curves_and_the_axis_is_in_the_unit_written()
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // A value outside the range is warned about in the same unit, not in m.
+    let far = gear(&[
+        "sweep",
+        "tests/sweep_models/sdof_backlash_map.gear",
+        "--param",
+        "backlash",
+        "--from",
+        "1000mm",
+        "--to",
+        "3000mm",
+        "--steps",
+        "3",
+        "--cycles",
+        "4",
+        "--discard",
+        "2",
+        "--points-per-cycle",
+        "16",
+        "--integrator",
+        "rk4",
+        "--detail",
+        "5000",
+        "--out",
+        dir.join("far").to_str().unwrap_or(""),
+    ]);
+    assert!(far.status.success(), "{far:?}");
+    let err = String::from_utf8_lossy(&far.stderr);
+    assert!(
+        err.contains(
+            "warning: --detail 5000 mm is outside the swept range 1000 to 3000 mm; the step at 3000 mm is plotted"
+        ),
+        "{err}"
+    );
     let svg = std::fs::read_to_string(out.join("rms.svg")).expect("rms.svg");
     let boxes: Vec<(f64, f64, f64, f64)> = elements(&svg, "rect")
         .into_iter()

@@ -536,7 +536,8 @@ pub(super) fn cmd_sweep(a: SweepArgs) -> ExitCode {
             *x /= u.per_value;
         }
     }
-    for w in spec.detail_warnings() {
+    let shown_scale = shown.as_ref().map(|u| (u.per_value, u.symbol.as_str()));
+    for w in spec.detail_warnings(shown_scale, &unit) {
         eprintln!("warning: {w}");
     }
     let out = a.out.as_deref();
