@@ -5,7 +5,7 @@ use super::Checker;
 use crate::diagnostics::{codes, did_you_mean, Diagnostic};
 use crate::model::{Checked, Num, Shown, Value};
 use crate::schema::{describe, Range, Ty};
-use crate::syntax::ast::{BinOp, Expr, ExprKind, Span};
+use crate::syntax::ast::{Arg, BinOp, Expr, ExprKind, Ident, Name, Span, UnitExpr};
 use crate::units::{self, Dim, UnitError};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -50,107 +50,8 @@ impl Checker {
 
     fn eval_num_node(&mut self, e: &Expr) -> Option<Num> {
         match &e.kind {
-            ExprKind::Number { value, unit, text } => {
-                if !value.is_finite() {
-                    self.push(
-                        Diagnostic::error(
-                            codes::BAD_EXPRESSION,
-                            format!("`{text}` is not a finite number"),
-                        )
-                        .primary(e.span, "too large"),
-                    );
-                    return None;
-                }
-                match unit {
-                    None => Some(Num {
-                        si: *value,
-                        dim: Dim::NONE,
-                        deps: BTreeSet::new(),
-                        shown: Some(Shown {
-                            value: *value,
-                            unit: String::new(),
-                        }),
-                    }),
-                    Some(u) => match units::parse_unit(&u.text) {
-                        Ok(unit) => Some(Num {
-                            si: value * unit.factor,
-                            dim: unit.dim,
-                            deps: BTreeSet::new(),
-                            shown: Some(Shown {
-                                value: *value,
-                                unit: u.text.clone(),
-                            }),
-                        }),
-                        Err(UnitError::Unknown { symbol, suggestion }) => {
-                            let mut d = Diagnostic::error(
-                                codes::UNKNOWN_UNIT,
-                                format!("unknown unit `{symbol}`"),
-                            )
-                            .primary(u.span, "not a unit gear knows");
-                            d = match suggestion {
-                                Some(s) => d.help(format!("did you mean `{s}`?")),
-                                None if self.is_param(&u.text) => {
-                                    d.help(format!("to multiply by the parameter, write `{text} * {}`", u.text))
-                                }
-                                None => d.help("units are SI symbols with prefixes (mm, um, kN, GPa, N*s/m, kg/m^3) and deg, rad, rpm, rev, Hz, min"),
-                            };
-                            self.push(d);
-                            None
-                        }
-                        Err(UnitError::Malformed(t)) => {
-                            self.push(
-                                Diagnostic::error(
-                                    codes::UNKNOWN_UNIT,
-                                    format!("malformed unit `{t}`"),
-                                )
-                                .primary(u.span, "cannot read this unit")
-                                .help("write units as `N*s/m`, `kg/m^3`, `N*m/rad`"),
-                            );
-                            None
-                        }
-                    },
-                }
-            }
-            ExprKind::Ref(name) => {
-                let text = name.source_text();
-                if let Some(v) = self.param_value(&text, e.span) {
-                    // Only the parameter itself: what it depends on in turn is in its own
-                    // value's deps (`Model::param_closure`). Copying those in here made a
-                    // chain of n parameters hold n^2 names.
-                    let mut v = v;
-                    v.deps = BTreeSet::from([text]);
-                    return Some(v);
-                }
-                if self.params.contains_key(&text) {
-                    return None; // the parameter's own error was reported
-                }
-                if text == "pi" {
-                    return Some(Num::plain(std::f64::consts::PI, Dim::NONE));
-                }
-                if let Some(sym) = self.symbols.get(&text) {
-                    let d = Diagnostic::error(
-                        codes::WRONG_TYPE,
-                        format!("expected a quantity, found {} `{text}`", article(&sym.kind)),
-                    )
-                    .primary(e.span, "not a number")
-                    .secondary(sym.span, "declared here")
-                    .help(
-                        "write a number with its unit, such as `58 mm`, or the name of a `param`",
-                    );
-                    self.push(d);
-                    return None;
-                }
-                let mut d =
-                    Diagnostic::error(codes::UNKNOWN_NAME, format!("unknown parameter `{text}`"))
-                        .primary(e.span, "not declared");
-                let names: Vec<String> = self.params.keys().cloned().collect();
-                d = match did_you_mean(&text, names.iter().map(String::as_str)) {
-                    Some(s) => d.help(format!("did you mean `{s}`?")),
-                    None => d.help(format!("declare it with `param {text} = ...`")),
-                };
-                self.push(d);
-                None
-            }
+            ExprKind::Number { value, unit, text } => self.eval_number(e, text, value, unit),
+            ExprKind::Ref(name) => self.eval_ref(e, name),
             ExprKind::Paren(x) => self.eval_num(x),
             ExprKind::Neg(x) => {
                 let mut v = self.eval_num(x)?;
@@ -160,165 +61,8 @@ impl Checker {
                 }
                 Some(v)
             }
-            ExprKind::Binary { op, lhs, rhs } => {
-                let a = self.eval_num(lhs);
-                let b = self.eval_num(rhs);
-                let (a, b) = (a?, b?);
-                let mut deps = a.deps.clone();
-                deps.extend(b.deps.iter().cloned());
-                match op {
-                    BinOp::Add | BinOp::Sub => {
-                        if a.dim != b.dim {
-                            self.push(
-                                Diagnostic::error(
-                                    codes::WRONG_DIMENSION,
-                                    format!(
-                                        "cannot {} {} and {}",
-                                        if *op == BinOp::Add { "add" } else { "subtract" },
-                                        a.dim,
-                                        b.dim
-                                    ),
-                                )
-                                .primary(rhs.span, format!("this is {}", b.dim.with_article()))
-                                .secondary(lhs.span, format!("this is {}", a.dim.with_article()))
-                                .help("both sides of `+` and `-` must have the same dimension"),
-                            );
-                            return None;
-                        }
-                        let si = if *op == BinOp::Add {
-                            a.si + b.si
-                        } else {
-                            a.si - b.si
-                        };
-                        let shown = match (&a.shown, &b.shown) {
-                            (Some(x), Some(y)) if x.unit == y.unit => Some(Shown {
-                                value: if *op == BinOp::Add {
-                                    x.value + y.value
-                                } else {
-                                    x.value - y.value
-                                },
-                                unit: x.unit.clone(),
-                            }),
-                            _ => None,
-                        };
-                        Some(Num {
-                            si,
-                            dim: a.dim,
-                            deps,
-                            shown,
-                        })
-                    }
-                    BinOp::Mul => Some(Num {
-                        si: a.si * b.si,
-                        dim: a.dim * b.dim,
-                        deps,
-                        shown: scale_shown(&a, &b, false),
-                    }),
-                    BinOp::Div => {
-                        if b.si == 0.0 {
-                            self.push(
-                                Diagnostic::error(codes::BAD_EXPRESSION, "division by zero")
-                                    .primary(rhs.span, "this is zero")
-                                    .help("check the divisor and the parameters it uses"),
-                            );
-                            return None;
-                        }
-                        Some(Num {
-                            si: a.si / b.si,
-                            dim: a.dim / b.dim,
-                            deps,
-                            shown: scale_shown(&a, &b, true),
-                        })
-                    }
-                }
-            }
-            ExprKind::Call { func, args } => {
-                if !FUNCTIONS.contains(&func.text.as_str()) {
-                    let mut d = Diagnostic::error(
-                        codes::WRONG_TYPE,
-                        format!("expected a quantity, found a call to `{}(...)`", func.text),
-                    )
-                    .primary(e.span, "not a number");
-                    if let Some(s) = did_you_mean(&func.text, FUNCTIONS.iter().copied()) {
-                        d = d.help(format!("did you mean `{s}`?"));
-                    } else {
-                        d = d
-                            .help("the functions usable in values are sqrt, sin, cos, tan and abs");
-                    }
-                    self.push(d);
-                    return None;
-                }
-                if args.len() != 1 || args[0].name.is_some() {
-                    self.push(
-                        Diagnostic::error(
-                            codes::BAD_EXPRESSION,
-                            format!("`{}` takes one unnamed argument", func.text),
-                        )
-                        .primary(e.span, "wrong arguments")
-                        .help(format!("write `{}(x)`", func.text)),
-                    );
-                    return None;
-                }
-                let x = self.eval_num(&args[0].value)?;
-                let deps = x.deps.clone();
-                let (si, dim) = match func.text.as_str() {
-                    "sqrt" => {
-                        let Some(d) = x.dim.sqrt() else {
-                            self.push(
-                                Diagnostic::error(
-                                    codes::WRONG_DIMENSION,
-                                    format!(
-                                        "cannot take the square root of {}",
-                                        x.dim.with_article()
-                                    ),
-                                )
-                                .primary(args[0].span, "odd powers of a unit"),
-                            );
-                            return None;
-                        };
-                        if x.si < 0.0 {
-                            self.push(
-                                Diagnostic::error(
-                                    codes::BAD_EXPRESSION,
-                                    "square root of a negative value",
-                                )
-                                .primary(args[0].span, "negative"),
-                            );
-                            return None;
-                        }
-                        (x.si.sqrt(), d)
-                    }
-                    "abs" => (x.si.abs(), x.dim),
-                    trig => {
-                        if x.dim != Dim::ANGLE && x.dim != Dim::NONE {
-                            self.push(
-                                Diagnostic::error(
-                                    codes::WRONG_DIMENSION,
-                                    format!(
-                                        "`{trig}` takes an angle, found {}",
-                                        x.dim.with_article()
-                                    ),
-                                )
-                                .primary(args[0].span, "not an angle")
-                                .help("write the angle with its unit, such as `sin(25 deg)`"),
-                            );
-                            return None;
-                        }
-                        let v = match trig {
-                            "sin" => x.si.sin(),
-                            "cos" => x.si.cos(),
-                            _ => x.si.tan(),
-                        };
-                        (v, Dim::NONE)
-                    }
-                };
-                Some(Num {
-                    si,
-                    dim,
-                    deps,
-                    shown: None,
-                })
-            }
+            ExprKind::Binary { op, lhs, rhs } => self.eval_binary(op, lhs, rhs),
+            ExprKind::Call { func, args } => self.eval_call(e, func, args),
             ExprKind::List(_) => {
                 self.push(
                     Diagnostic::error(codes::WRONG_TYPE, "expected a quantity, found a list")
@@ -334,6 +78,262 @@ impl Checker {
                 None
             }
         }
+    }
+
+    /// A number with its optional unit, shown as written.
+    fn eval_number(
+        &mut self,
+        e: &Expr,
+        text: &str,
+        value: &f64,
+        unit: &Option<UnitExpr>,
+    ) -> Option<Num> {
+        if !value.is_finite() {
+            self.push(
+                Diagnostic::error(
+                    codes::BAD_EXPRESSION,
+                    format!("`{text}` is not a finite number"),
+                )
+                .primary(e.span, "too large"),
+            );
+            return None;
+        }
+        match unit {
+            None => Some(Num {
+                si: *value,
+                dim: Dim::NONE,
+                deps: BTreeSet::new(),
+                shown: Some(Shown {
+                    value: *value,
+                    unit: String::new(),
+                }),
+            }),
+            Some(u) => match units::parse_unit(&u.text) {
+                Ok(unit) => Some(Num {
+                    si: value * unit.factor,
+                    dim: unit.dim,
+                    deps: BTreeSet::new(),
+                    shown: Some(Shown {
+                        value: *value,
+                        unit: u.text.clone(),
+                    }),
+                }),
+                Err(UnitError::Unknown { symbol, suggestion }) => {
+                    let mut d =
+                        Diagnostic::error(codes::UNKNOWN_UNIT, format!("unknown unit `{symbol}`"))
+                            .primary(u.span, "not a unit gear knows");
+                    d = match suggestion {
+                        Some(s) => d.help(format!("did you mean `{s}`?")),
+                        None if self.is_param(&u.text) => {
+                            d.help(format!("to multiply by the parameter, write `{text} * {}`", u.text))
+                        }
+                        None => d.help("units are SI symbols with prefixes (mm, um, kN, GPa, N*s/m, kg/m^3) and deg, rad, rpm, rev, Hz, min"),
+                    };
+                    self.push(d);
+                    None
+                }
+                Err(UnitError::Malformed(t)) => {
+                    self.push(
+                        Diagnostic::error(codes::UNKNOWN_UNIT, format!("malformed unit `{t}`"))
+                            .primary(u.span, "cannot read this unit")
+                            .help("write units as `N*s/m`, `kg/m^3`, `N*m/rad`"),
+                    );
+                    None
+                }
+            },
+        }
+    }
+
+    /// A parameter's value, `pi`, or a diagnostic for another kind of name.
+    fn eval_ref(&mut self, e: &Expr, name: &Name) -> Option<Num> {
+        let text = name.source_text();
+        if let Some(v) = self.param_value(&text, e.span) {
+            // Only the parameter itself: what it depends on in turn is in its own
+            // value's deps (`Model::param_closure`). Copying those in here made a
+            // chain of n parameters hold n^2 names.
+            let mut v = v;
+            v.deps = BTreeSet::from([text]);
+            return Some(v);
+        }
+        if self.params.contains_key(&text) {
+            return None; // the parameter's own error was reported
+        }
+        if text == "pi" {
+            return Some(Num::plain(std::f64::consts::PI, Dim::NONE));
+        }
+        if let Some(sym) = self.symbols.get(&text) {
+            let d = Diagnostic::error(
+                codes::WRONG_TYPE,
+                format!("expected a quantity, found {} `{text}`", article(&sym.kind)),
+            )
+            .primary(e.span, "not a number")
+            .secondary(sym.span, "declared here")
+            .help("write a number with its unit, such as `58 mm`, or the name of a `param`");
+            self.push(d);
+            return None;
+        }
+        let mut d = Diagnostic::error(codes::UNKNOWN_NAME, format!("unknown parameter `{text}`"))
+            .primary(e.span, "not declared");
+        let names: Vec<String> = self.params.keys().cloned().collect();
+        d = match did_you_mean(&text, names.iter().map(String::as_str)) {
+            Some(s) => d.help(format!("did you mean `{s}`?")),
+            None => d.help(format!("declare it with `param {text} = ...`")),
+        };
+        self.push(d);
+        None
+    }
+
+    /// `lhs op rhs` with dimensions checked and the written unit kept where it can be.
+    fn eval_binary(&mut self, op: &BinOp, lhs: &Expr, rhs: &Expr) -> Option<Num> {
+        let a = self.eval_num(lhs);
+        let b = self.eval_num(rhs);
+        let (a, b) = (a?, b?);
+        let mut deps = a.deps.clone();
+        deps.extend(b.deps.iter().cloned());
+        match op {
+            BinOp::Add | BinOp::Sub => {
+                if a.dim != b.dim {
+                    self.push(
+                        Diagnostic::error(
+                            codes::WRONG_DIMENSION,
+                            format!(
+                                "cannot {} {} and {}",
+                                if *op == BinOp::Add { "add" } else { "subtract" },
+                                a.dim,
+                                b.dim
+                            ),
+                        )
+                        .primary(rhs.span, format!("this is {}", b.dim.with_article()))
+                        .secondary(lhs.span, format!("this is {}", a.dim.with_article()))
+                        .help("both sides of `+` and `-` must have the same dimension"),
+                    );
+                    return None;
+                }
+                let si = if *op == BinOp::Add {
+                    a.si + b.si
+                } else {
+                    a.si - b.si
+                };
+                let shown = match (&a.shown, &b.shown) {
+                    (Some(x), Some(y)) if x.unit == y.unit => Some(Shown {
+                        value: if *op == BinOp::Add {
+                            x.value + y.value
+                        } else {
+                            x.value - y.value
+                        },
+                        unit: x.unit.clone(),
+                    }),
+                    _ => None,
+                };
+                Some(Num {
+                    si,
+                    dim: a.dim,
+                    deps,
+                    shown,
+                })
+            }
+            BinOp::Mul => Some(Num {
+                si: a.si * b.si,
+                dim: a.dim * b.dim,
+                deps,
+                shown: scale_shown(&a, &b, false),
+            }),
+            BinOp::Div => {
+                if b.si == 0.0 {
+                    self.push(
+                        Diagnostic::error(codes::BAD_EXPRESSION, "division by zero")
+                            .primary(rhs.span, "this is zero")
+                            .help("check the divisor and the parameters it uses"),
+                    );
+                    return None;
+                }
+                Some(Num {
+                    si: a.si / b.si,
+                    dim: a.dim / b.dim,
+                    deps,
+                    shown: scale_shown(&a, &b, true),
+                })
+            }
+        }
+    }
+
+    /// One of [`FUNCTIONS`] applied to its one argument.
+    fn eval_call(&mut self, e: &Expr, func: &Ident, args: &[Arg]) -> Option<Num> {
+        if !FUNCTIONS.contains(&func.text.as_str()) {
+            let mut d = Diagnostic::error(
+                codes::WRONG_TYPE,
+                format!("expected a quantity, found a call to `{}(...)`", func.text),
+            )
+            .primary(e.span, "not a number");
+            if let Some(s) = did_you_mean(&func.text, FUNCTIONS.iter().copied()) {
+                d = d.help(format!("did you mean `{s}`?"));
+            } else {
+                d = d.help("the functions usable in values are sqrt, sin, cos, tan and abs");
+            }
+            self.push(d);
+            return None;
+        }
+        if args.len() != 1 || args[0].name.is_some() {
+            self.push(
+                Diagnostic::error(
+                    codes::BAD_EXPRESSION,
+                    format!("`{}` takes one unnamed argument", func.text),
+                )
+                .primary(e.span, "wrong arguments")
+                .help(format!("write `{}(x)`", func.text)),
+            );
+            return None;
+        }
+        let x = self.eval_num(&args[0].value)?;
+        let deps = x.deps.clone();
+        let (si, dim) = match func.text.as_str() {
+            "sqrt" => {
+                let Some(d) = x.dim.sqrt() else {
+                    self.push(
+                        Diagnostic::error(
+                            codes::WRONG_DIMENSION,
+                            format!("cannot take the square root of {}", x.dim.with_article()),
+                        )
+                        .primary(args[0].span, "odd powers of a unit"),
+                    );
+                    return None;
+                };
+                if x.si < 0.0 {
+                    self.push(
+                        Diagnostic::error(codes::BAD_EXPRESSION, "square root of a negative value")
+                            .primary(args[0].span, "negative"),
+                    );
+                    return None;
+                }
+                (x.si.sqrt(), d)
+            }
+            "abs" => (x.si.abs(), x.dim),
+            trig => {
+                if x.dim != Dim::ANGLE && x.dim != Dim::NONE {
+                    self.push(
+                        Diagnostic::error(
+                            codes::WRONG_DIMENSION,
+                            format!("`{trig}` takes an angle, found {}", x.dim.with_article()),
+                        )
+                        .primary(args[0].span, "not an angle")
+                        .help("write the angle with its unit, such as `sin(25 deg)`"),
+                    );
+                    return None;
+                }
+                let v = match trig {
+                    "sin" => x.si.sin(),
+                    "cos" => x.si.cos(),
+                    _ => x.si.tan(),
+                };
+                (v, Dim::NONE)
+            }
+        };
+        Some(Num {
+            si,
+            dim,
+            deps,
+            shown: None,
+        })
     }
 
     /// Check a value against a type; reports and returns None on error.
