@@ -435,12 +435,49 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
     // M^-1 K, M^-1 C, M^-1 G_unit once for all speeds.
     let pre = MassSolved::new(sys)?;
     let pre = &pre;
-    let threads = if opts.threads == 0 {
+    let solver = SpeedSolver {
+        sys,
+        pre,
+        rigid_omega,
+        w0,
+        keep,
+    };
+    let points = solve_speeds(&solver, &speeds, opts.threads)?;
+    let ncurves = opts
+        .count
+        .min(points.iter().map(|p| p.len()).min().unwrap_or(0));
+    let curves = track_curves(&points, ncurves);
+    let orders = excitation_orders(sys, opts.harmonics);
+    let critical = critical_speeds(&orders, &curves, &speeds);
+    let events = curve_events(&curves, &speeds);
+    let instability_onset = instability_onset(&solver, &speeds, &points)?;
+    Ok(CampbellResult {
+        speeds_rpm: speeds,
+        curves,
+        orders,
+        critical_speeds: critical,
+        events,
+        instability_onset,
+        reference: sys.graph.reference.clone(),
+        title: sys.graph.title.clone(),
+        speed_unit: SpeedUnit::Rpm,
+    })
+}
+
+/// The eigenvalues and modes at every speed, `threads` workers (0: up to two) over
+/// contiguous chunks of `speeds`, in speed order.
+fn solve_speeds(
+    solver: &SpeedSolver,
+    speeds: &[f64],
+    threads: usize,
+) -> Result<Vec<Vec<Point>>, SolveError> {
+    let steps = speeds.len();
+    let threads = if threads == 0 {
         std::thread::available_parallelism()
             .map(|n| n.get().min(2))
             .unwrap_or(1)
     } else {
-        opts.threads
+        threads
     };
     let mut results: Vec<Option<Result<Vec<Point>, SolveError>>> =
         (0..steps).map(|_| None).collect();
@@ -448,13 +485,7 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
         let chunk = steps.div_ceil(threads);
         let handles: Vec<_> = speeds
             .chunks(chunk)
-            .map(|sp| {
-                scope.spawn(move || {
-                    sp.iter()
-                        .map(|&r| solve_speed(sys, pre, r, rigid_omega, w0, keep))
-                        .collect::<Vec<_>>()
-                })
-            })
+            .map(|sp| scope.spawn(move || sp.iter().map(|&r| solver.points(r)).collect::<Vec<_>>()))
             .collect();
         let mut i = 0;
         for h in handles {
@@ -473,9 +504,14 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
             ))
         })??);
     }
-    let ncurves = opts
-        .count
-        .min(points.iter().map(|p| p.len()).min().unwrap_or(0));
+    Ok(points)
+}
+
+/// The `ncurves` curves through the points of every speed: each curve follows, from one
+/// speed to the next, the mode of the largest MAC (then nearest frequency), each mode
+/// taken once; a curve's whirl is the one it has at most speeds.
+fn track_curves(points: &[Vec<Point>], ncurves: usize) -> Vec<Curve> {
+    let steps = points.len();
     // Tracking.
     let mut idx: Vec<Vec<usize>> = vec![(0..ncurves).collect()];
     for s in 1..steps {
@@ -505,7 +541,7 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
         }
         idx.push(assigned);
     }
-    let curves: Vec<Curve> = (0..ncurves)
+    (0..ncurves)
         .map(|c| {
             let pts: Vec<&Point> = (0..steps).map(|s| &points[s][idx[s][c]]).collect();
             let whirl_at: Vec<Whirl> = pts.iter().map(|p| p.whirl).collect();
@@ -531,11 +567,20 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
                 whirl_at,
             }
         })
-        .collect();
-    let orders = excitation_orders(sys, opts.harmonics);
+        .collect()
+}
+
+/// Where each curve meets each excitation order (by linear interpolation between
+/// speeds), in speed order.
+fn critical_speeds(
+    orders: &[ExcitationOrder],
+    curves: &[Curve],
+    speeds: &[f64],
+) -> Vec<CriticalSpeed> {
+    let steps = speeds.len();
     let mut critical = Vec::new();
-    for o in &orders {
-        for c in &curves {
+    for o in orders {
+        for c in curves {
             for s in 1..steps {
                 let g0 = c.frequency_hz[s - 1] - o.hz_per_rpm * speeds[s - 1].abs();
                 let g1 = c.frequency_hz[s] - o.hz_per_rpm * speeds[s].abs();
@@ -560,7 +605,14 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
             .then(a.order.cmp(&b.order))
             .then(a.curve.cmp(&b.curve))
     });
-    // Crossings and veerings between curves.
+    critical
+}
+
+/// Crossings and veerings between curves: a sign change of two curves' difference, or
+/// (for a pair that never crosses) a local minimum of their relative gap below 2 %.
+fn curve_events(curves: &[Curve], speeds: &[f64]) -> Vec<CurveEvent> {
+    let steps = speeds.len();
+    let ncurves = curves.len();
     let mut events = Vec::new();
     for a in 0..ncurves {
         for b in a + 1..ncurves {
@@ -613,25 +665,7 @@ pub fn campbell(sys: &System, opts: &CampbellOptions) -> Result<CampbellResult, 
             .total_cmp(&y.speed_rpm)
             .then(x.curves.cmp(&y.curves))
     });
-    let solver = SpeedSolver {
-        sys,
-        pre,
-        rigid_omega,
-        w0,
-        keep,
-    };
-    let instability_onset = instability_onset(&solver, &speeds, &points)?;
-    Ok(CampbellResult {
-        speeds_rpm: speeds,
-        curves,
-        orders,
-        critical_speeds: critical,
-        events,
-        instability_onset,
-        reference: sys.graph.reference.clone(),
-        title: sys.graph.title.clone(),
-        speed_unit: SpeedUnit::Rpm,
-    })
+    events
 }
 
 impl InstabilityOnset {
