@@ -96,6 +96,8 @@ fn step_loops_do_not_allocate() {
     let sys = face_gear_8dof(true);
     let mut rk = Rk4::new(&sys, 1e-5, Rk4Options::default()).unwrap();
     assert!(rk.is_fused(), "8 DOF take the fused step");
+    // The six clearances take the laws resolved at set-up, the mesh (friction) its own.
+    assert_eq!(rk.resolved_laws(), 6, "resolved clearance laws");
     let mut s = State::rest(8);
     let mut samples: Vec<f64> = Vec::with_capacity(20_000);
     let sampling = Sampling::Uniform {
@@ -166,6 +168,7 @@ fn sdof_fused_run_does_not_allocate() {
     let h = std::f64::consts::TAU / 0.9 / 200.0;
     let mut rk = Rk4::new(&sys, h, Rk4Options::default()).unwrap();
     assert!(rk.is_fused(), "1 DOF takes the fused step");
+    assert_eq!(rk.resolved_laws(), 1, "the mesh law resolved at set-up");
     let (q, v) = sdof.static_state();
     let mut s = State::new(0.0, q, v);
     let mut samples: Vec<f64> = Vec::with_capacity(10_001);

@@ -1018,21 +1018,8 @@ impl MeshLaw {
         let (error, error_rate) = self
             .error
             .eval_cached(theta, self.mesh_frequency, &mut base);
-        let (kx_drive, kg_drive, kx_back, kg_back) = match &self.tilt {
-            None => (0.0, 0.0, 0.0, 0.0),
-            Some(t) => {
-                let (kx, kg) = (
-                    t.cross.value_cached(theta, &mut base),
-                    t.tilt.value_cached(theta, &mut base),
-                );
-                let (kxb, kgb) = if theta_back == theta {
-                    (kx, kg)
-                } else {
-                    (t.cross.value(theta_back), t.tilt.value(theta_back))
-                };
-                (kx, kg, t.back_scale * kxb, t.back_scale * kgb)
-            }
-        };
+        let (kx_drive, kg_drive, kx_back, kg_back) =
+            self.tilt_excitation(theta, theta_back, |s| s.value_cached(theta, &mut base));
         Excitation {
             theta,
             k_drive,
@@ -1044,6 +1031,30 @@ impl MeshLaw {
             kx_back,
             kg_back,
         }
+    }
+
+    /// The tilt part's `(k_x, k_g)` on the drive side at `theta`, by `drive` (which
+    /// evaluates a stiffness there: directly or from a phasor), and on the back side at
+    /// `theta_back`, times `back_scale` (the drive side's values when the two angles are
+    /// one); zeros without a tilt part. [`MeshLaw::excitation`] and
+    /// [`MeshLaw::excitation_phasor`] differ only in `drive`.
+    #[inline]
+    fn tilt_excitation(
+        &self,
+        theta: f64,
+        theta_back: f64,
+        mut drive: impl FnMut(&Stiffness) -> f64,
+    ) -> (f64, f64, f64, f64) {
+        let Some(t) = &self.tilt else {
+            return (0.0, 0.0, 0.0, 0.0);
+        };
+        let (kx, kg) = (drive(&t.cross), drive(&t.tilt));
+        let (kxb, kgb) = if theta_back == theta {
+            (kx, kg)
+        } else {
+            (t.cross.value(theta_back), t.tilt.value(theta_back))
+        };
+        (kx, kg, t.back_scale * kxb, t.back_scale * kgb)
     }
 
     /// Whether [`MeshLaw::excitation`] calls a trigonometric function of the mesh angle
@@ -1088,21 +1099,8 @@ impl MeshLaw {
             ),
         };
         let (error, error_rate) = self.error.eval_phasor(theta, self.mesh_frequency, base);
-        let (kx_drive, kg_drive, kx_back, kg_back) = match &self.tilt {
-            None => (0.0, 0.0, 0.0, 0.0),
-            Some(t) => {
-                let (kx, kg) = (
-                    t.cross.value_phasor(theta, base),
-                    t.tilt.value_phasor(theta, base),
-                );
-                let (kxb, kgb) = if theta_back == theta {
-                    (kx, kg)
-                } else {
-                    (t.cross.value(theta_back), t.tilt.value(theta_back))
-                };
-                (kx, kg, t.back_scale * kxb, t.back_scale * kgb)
-            }
-        };
+        let (kx_drive, kg_drive, kx_back, kg_back) =
+            self.tilt_excitation(theta, theta_back, |s| s.value_phasor(theta, base));
         Excitation {
             theta,
             k_drive,

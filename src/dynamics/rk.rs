@@ -19,6 +19,7 @@ use super::system::{
 use super::{invalid, DynamicsError, Result};
 
 mod fast;
+mod resolved;
 
 /// The first-order right-hand side with its precomputed parts.
 struct Rhs<'a> {
@@ -176,6 +177,35 @@ impl<'a> Rhs<'a> {
                 }
             }
         }
+        self.add_forces(slot, q, v, a);
+        if let Some(custom) = self.custom {
+            self.fbuf.fill(0.0);
+            custom(t, self.fbuf.as_mut_slice());
+            self.chol.solve_mut(&mut self.fbuf);
+            for (ai, fi) in a.iter_mut().zip(self.fbuf.iter()) {
+                *ai += fi;
+            }
+        }
+    }
+}
+
+impl Rhs<'_> {
+    /// Adds to the acceleration `a` the load terms of `slot` and every element's force at
+    /// `(q, v)` with the excitations of `slot`: `M^-1 (sum_j s_j b_j - sum_i w_i F_i)`
+    /// (mesh and clearance forces, their tilt moments and friction). The general step
+    /// ([`Rhs::eval`]) and the fused one (`rk/fast.rs`) both call it, so their arithmetic
+    /// is one.
+    #[inline(always)]
+    fn add_forces(&self, slot: &TimeSlot, q: &[f64], v: &[f64], a: &mut [f64]) {
+        self.add_loads(slot, a);
+        for i in 0..self.elems.len() {
+            self.add_element_force(i, slot, q, v, a);
+        }
+    }
+
+    /// Adds `M^-1 sum_j s_j b_j`, the load terms at the time of `slot`, to `a`.
+    #[inline(always)]
+    fn add_loads(&self, slot: &TimeSlot, a: &mut [f64]) {
         for (&s, b) in slot.loads.iter().zip(&self.minv_b) {
             if s != 0.0 {
                 for (ai, bi) in a.iter_mut().zip(b) {
@@ -183,46 +213,43 @@ impl<'a> Rhs<'a> {
                 }
             }
         }
-        for (i, e) in self.elems.iter().enumerate() {
-            let ev = match (e.tilt, &self.minv_g[i]) {
-                (Some(g), Some(d)) => {
-                    let (ev, tl) = e
-                        .law
-                        .force_tilt(&slot.exc[i], e.h.dot(q), g.dot(q), e.h.dot(v));
-                    for (ai, di) in a.iter_mut().zip(d) {
-                        *ai -= tl.moment * di;
-                    }
-                    ev
+    }
+
+    /// Adds `-M^-1 w_i F_i` of element `i` (its force along `H`, the tilt moment along
+    /// `G`, the friction along its directions) at `(q, v)` with the excitation of `slot`.
+    #[inline(always)]
+    fn add_element_force(&self, i: usize, slot: &TimeSlot, q: &[f64], v: &[f64], a: &mut [f64]) {
+        let e = &self.elems[i];
+        let ev = match (e.tilt, &self.minv_g[i]) {
+            (Some(g), Some(d)) => {
+                let (ev, tl) = e
+                    .law
+                    .force_tilt(&slot.exc[i], e.h.dot(q), g.dot(q), e.h.dot(v));
+                for (ai, di) in a.iter_mut().zip(d) {
+                    *ai -= tl.moment * di;
                 }
-                _ => e.law.force(&slot.exc[i], e.h.dot(q), e.h.dot(v)),
-            };
-            let f = ev.force;
-            if f == 0.0 {
-                continue;
+                ev
             }
-            for (ai, hi) in a.iter_mut().zip(&self.minv_h[i]) {
-                *ai -= f * hi;
-            }
-            if e.friction.is_some() {
-                let (em, arm) = slot.fr[i];
-                if let Some(d) = &self.minv_f[i] {
-                    for (ai, di) in a.iter_mut().zip(d) {
-                        *ai -= em * f * di;
-                    }
-                }
-                if let Some(d) = &self.minv_fa[i] {
-                    for (ai, di) in a.iter_mut().zip(d) {
-                        *ai -= em * arm * f * di;
-                    }
-                }
-            }
+            _ => e.law.force(&slot.exc[i], e.h.dot(q), e.h.dot(v)),
+        };
+        let f = ev.force;
+        if f == 0.0 {
+            return;
         }
-        if let Some(custom) = self.custom {
-            self.fbuf.fill(0.0);
-            custom(t, self.fbuf.as_mut_slice());
-            self.chol.solve_mut(&mut self.fbuf);
-            for (ai, fi) in a.iter_mut().zip(self.fbuf.iter()) {
-                *ai += fi;
+        for (ai, hi) in a.iter_mut().zip(&self.minv_h[i]) {
+            *ai -= f * hi;
+        }
+        if e.friction.is_some() {
+            let (em, arm) = slot.fr[i];
+            if let Some(d) = &self.minv_f[i] {
+                for (ai, di) in a.iter_mut().zip(d) {
+                    *ai -= em * f * di;
+                }
+            }
+            if let Some(d) = &self.minv_fa[i] {
+                for (ai, di) in a.iter_mut().zip(d) {
+                    *ai -= em * arm * f * di;
+                }
             }
         }
     }
@@ -418,7 +445,12 @@ pub(crate) enum Rk4Kernel {
     /// the general step.
     #[cfg_attr(not(test), allow(dead_code))]
     FusedDirect,
-    /// The fused step with the mesh and load phases advanced by rotation.
+    /// The fused step with the mesh and load phases advanced by rotation and the general
+    /// mesh laws (tests compare it with `Fused` bit for bit).
+    #[cfg_attr(not(test), allow(dead_code))]
+    FusedGeneralLaws,
+    /// The fused step with the phases advanced by rotation and the mesh laws resolved at
+    /// set-up (`rk/resolved.rs`) where their form allows.
     Fused,
 }
 
@@ -461,8 +493,12 @@ impl<'a> Rk4<'a> {
             && n <= fast::MAX_DOF
             && sys.load.custom.is_none())
         .then(|| {
-            let laws: Vec<_> = rhs.elems.iter().map(|e| e.law).collect();
-            fast::Fast::new(&laws, &sys.load.terms, kernel == Rk4Kernel::Fused)
+            fast::Fast::new(
+                &rhs,
+                &sys.load.terms,
+                kernel != Rk4Kernel::FusedDirect,
+                kernel == Rk4Kernel::Fused,
+            )
         });
         Ok(Self {
             rhs,

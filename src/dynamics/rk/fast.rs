@@ -19,8 +19,8 @@
 //! some `1e-14`; the direct `theta.cos()` carries the rounding of `theta = w t + phase`
 //! itself (about `1e-13` rad at `theta ~ 600`), so the two are equally accurate.
 
-use super::super::mesh_law::MeshLaw;
 use super::super::system::{flush_tiny, LoadTerm};
+use super::resolved::Scalar;
 use super::{Rhs, Rk4};
 
 /// Steps between direct evaluations of a rotor's `sin_cos`.
@@ -94,18 +94,35 @@ impl Rotor {
 
 /// The rotors of a fused RK4: one per element whose law calls a trigonometric function
 /// and one per harmonic load term (`None`: evaluated directly, no trigonometry or
-/// rotation switched off).
+/// rotation switched off); and the laws resolved at set-up (`rk/resolved.rs`; `None`: the
+/// element's general law).
 pub(super) struct Fast {
     elems: Vec<Option<Rotor>>,
     loads: Vec<Option<Rotor>>,
+    laws: Vec<Option<Scalar>>,
 }
 
 impl Fast {
-    pub(super) fn new(laws: &[&MeshLaw], terms: &[LoadTerm], rotate: bool) -> Self {
+    /// The fused step's data for `rhs`: rotors when `rotate`, the laws resolved when
+    /// `resolve` (which needs `rotate`: a resolved series takes its phasor from a rotor).
+    pub(super) fn new(rhs: &Rhs<'_>, terms: &[LoadTerm], rotate: bool, resolve: bool) -> Self {
+        let laws = rhs
+            .elems
+            .iter()
+            .zip(&rhs.minv_h)
+            .map(|(e, mh)| {
+                (rotate && resolve)
+                    .then(|| Scalar::of(e, rhs.n, mh))
+                    .flatten()
+            })
+            .collect();
         Self {
-            elems: laws
+            laws,
+            elems: rhs
+                .elems
                 .iter()
-                .map(|l| {
+                .map(|e| {
+                    let l = e.law;
                     (rotate && l.is_trigonometric()).then(|| Rotor::new(l.mesh_frequency, l.phase))
                 })
                 .collect(),
@@ -142,7 +159,18 @@ impl Rhs<'_> {
         self.next_slot ^= 1;
         let s = &mut self.slots[i];
         s.t = t;
-        for (k, (e, r)) in self.elems.iter().zip(&fast.elems).enumerate() {
+        for (k, ((e, r), l)) in self
+            .elems
+            .iter()
+            .zip(&fast.elems)
+            .zip(&fast.laws)
+            .enumerate()
+        {
+            if let Some(l) = l {
+                // No friction on a resolved law: its factors stay (0, 0).
+                s.exc[k] = l.excitation(e.law, t, r.map_or((0.0, 1.0), |r| r.base()));
+                continue;
+            }
             let x = match r {
                 Some(r) => e.law.excitation_phasor(t, r.base()),
                 None => e.law.excitation(t),
@@ -159,10 +187,16 @@ impl Rhs<'_> {
         i
     }
 
-    /// The acceleration at `(q, v)` with the time slot `si`: [`Rhs::eval`]'s arithmetic
-    /// in arrays of `N` (no custom load).
+    /// The acceleration at `(q, v)` with the time slot `si` and the resolved `laws`:
+    /// [`Rhs::eval`]'s arithmetic in arrays of `N` (no custom load).
     #[inline(always)]
-    fn accel<const N: usize>(&self, si: usize, q: &[f64; N], v: &[f64; N]) -> [f64; N] {
+    fn accel<const N: usize>(
+        &self,
+        laws: &[Option<Scalar>],
+        si: usize,
+        q: &[f64; N],
+        v: &[f64; N],
+    ) -> [f64; N] {
         let slot = &self.slots[si];
         let mut a = [0.0f64; N];
         let (kq, kv) = self.ab.split_at(N * N);
@@ -180,45 +214,11 @@ impl Rhs<'_> {
                 }
             }
         }
-        for (&s, b) in slot.loads.iter().zip(&self.minv_b) {
-            if s != 0.0 {
-                for (ai, bi) in a.iter_mut().zip(b) {
-                    *ai += s * bi;
-                }
-            }
-        }
-        for (i, e) in self.elems.iter().enumerate() {
-            let ev = match (e.tilt, &self.minv_g[i]) {
-                (Some(g), Some(d)) => {
-                    let (ev, tl) = e
-                        .law
-                        .force_tilt(&slot.exc[i], e.h.dot(q), g.dot(q), e.h.dot(v));
-                    for (ai, di) in a.iter_mut().zip(d) {
-                        *ai -= tl.moment * di;
-                    }
-                    ev
-                }
-                _ => e.law.force(&slot.exc[i], e.h.dot(q), e.h.dot(v)),
-            };
-            let f = ev.force;
-            if f == 0.0 {
-                continue;
-            }
-            for (ai, hi) in a.iter_mut().zip(&self.minv_h[i]) {
-                *ai -= f * hi;
-            }
-            if e.friction.is_some() {
-                let (em, arm) = slot.fr[i];
-                if let Some(d) = &self.minv_f[i] {
-                    for (ai, di) in a.iter_mut().zip(d) {
-                        *ai -= em * f * di;
-                    }
-                }
-                if let Some(d) = &self.minv_fa[i] {
-                    for (ai, di) in a.iter_mut().zip(d) {
-                        *ai -= em * arm * f * di;
-                    }
-                }
+        self.add_loads(slot, &mut a);
+        for (i, l) in laws.iter().enumerate() {
+            match l {
+                Some(l) => l.add_force::<N>(&slot.exc[i], q, v, &mut a),
+                None => self.add_element_force(i, slot, q, v, &mut a),
             }
         }
         a
@@ -226,6 +226,14 @@ impl Rhs<'_> {
 }
 
 impl Rk4<'_> {
+    /// How many mesh and clearance laws the fused step resolved at set-up
+    /// (`rk/resolved.rs`; 0 for the general step): the others take the general law.
+    pub fn resolved_laws(&self) -> usize {
+        self.fast
+            .as_ref()
+            .map_or(0, |f| f.laws.iter().flatten().count())
+    }
+
     /// The fused step from `t` to `t1` for `N = n` degrees of freedom; false when the
     /// system has no fused step (then the general one runs).
     #[inline]
@@ -262,7 +270,7 @@ impl Rk4<'_> {
             Some(i) => i,
             None => rhs.fill(t, fast),
         };
-        let a1 = rhs.accel::<N>(s1, &q, &v);
+        let a1 = rhs.accel::<N>(&fast.laws, s1, &q, &v);
         let (mut q2, mut v2) = ([0.0f64; N], [0.0f64; N]);
         for i in 0..N {
             q2[i] = q[i] + half * v[i];
@@ -270,13 +278,13 @@ impl Rk4<'_> {
         }
         fast.each(|r| r.half_step(th));
         let s2 = rhs.fill(th, fast);
-        let a2 = rhs.accel::<N>(s2, &q2, &v2);
+        let a2 = rhs.accel::<N>(&fast.laws, s2, &q2, &v2);
         let (mut q3, mut v3) = ([0.0f64; N], [0.0f64; N]);
         for i in 0..N {
             q3[i] = q[i] + half * v2[i];
             v3[i] = v[i] + half * a2[i];
         }
-        let a3 = rhs.accel::<N>(s2, &q3, &v3);
+        let a3 = rhs.accel::<N>(&fast.laws, s2, &q3, &v3);
         let (mut q4, mut v4) = ([0.0f64; N], [0.0f64; N]);
         for i in 0..N {
             q4[i] = q[i] + h * v3[i];
@@ -287,7 +295,7 @@ impl Rk4<'_> {
             r.left -= 1;
         });
         let s4 = rhs.fill(t1, fast);
-        let a4 = rhs.accel::<N>(s4, &q4, &v4);
+        let a4 = rhs.accel::<N>(&fast.laws, s4, &q4, &v4);
         rhs.evaluations += 4;
         let h6 = h / 6.0;
         for i in 0..N {
@@ -415,6 +423,26 @@ mod tests {
                 TransmissionError::None,
             ),
             ("sdof fourier + fourier error", fourier, hte),
+            (
+                "sdof iso + harmonic error",
+                Stiffness::Iso6336 {
+                    mean: 1.0,
+                    fluctuation: 0.15,
+                },
+                TransmissionError::Harmonic {
+                    amplitudes: vec![0.1, 0.03],
+                    phases: vec![],
+                },
+            ),
+            (
+                "sdof harmonic with phases + parabolic error",
+                Stiffness::Harmonic {
+                    mean: 1.0,
+                    amplitudes: vec![0.2, 0.05],
+                    phases: vec![0.0, 0.7],
+                },
+                TransmissionError::Parabolic { amplitude: 0.2 },
+            ),
         ] {
             let o = sdof(omega, k, e);
             let (q, v) = o.static_state();
@@ -446,6 +474,26 @@ mod tests {
             assert_eq!(bits(a.q.as_slice()), bits(b.q.as_slice()), "{name}: q");
             assert_eq!(bits(a.v.as_slice()), bits(b.v.as_slice()), "{name}: v");
             assert_eq!(a.t.to_bits(), b.t.to_bits(), "{name}: t");
+        }
+    }
+
+    /// The laws the fused step resolves at set-up (`rk/resolved.rs`) are the general laws
+    /// bit for bit: the same samples and end state with and without them, on every
+    /// system above. The count checks that they were resolved where their form allows
+    /// (the face-gear mesh has friction, the tilt law a tilt part, the harmonic law with
+    /// phases is left to the general law; the six clearances resolve).
+    #[test]
+    fn resolved_laws_are_the_general_laws_bit_for_bit() {
+        let expected = [1, 1, 1, 0, 0, 6, 0];
+        for ((name, sys, start, h), count) in systems().into_iter().zip(expected) {
+            let rk = Rk4::new(&sys, h, Rk4Options::default()).unwrap();
+            assert_eq!(rk.resolved_laws(), count, "{name}");
+            let (a, sa) = run(&sys, &start, h, 20_000, Rk4Kernel::FusedGeneralLaws);
+            let (b, sb) = run(&sys, &start, h, 20_000, Rk4Kernel::Fused);
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&sa), bits(&sb), "{name}: samples");
+            assert_eq!(bits(a.q.as_slice()), bits(b.q.as_slice()), "{name}: q");
+            assert_eq!(bits(a.v.as_slice()), bits(b.v.as_slice()), "{name}: v");
         }
     }
 
