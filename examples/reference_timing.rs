@@ -15,7 +15,8 @@
 //!    harmonic torque), from rest: RK4 with h = 1e-5 s (100 points per 1 ms mesh period)
 //!    for 1000 mesh periods, and RK45 at rtol 1e-6, atol 1e-9 over 100 mesh periods.
 //!
-//! Each run prints its wall time (best of several repetitions), the number of steps or
+//! Each run prints its wall time and its CPU time (each the best of several repetitions;
+//! the CPU time from `/proc/thread-self/schedstat`, Linux), the number of steps or
 //! right-hand-side evaluations, and the RMS of the mesh deflection over its last tenth
 //! sampled at 100 points per mesh period.
 
@@ -55,16 +56,33 @@ impl Recorder<'_> {
     }
 }
 
-fn best_of<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, T) {
-    let mut best = f64::INFINITY;
+/// CPU time of this thread (s): the first field of `/proc/thread-self/schedstat`, the
+/// time on a CPU in ns (Linux; `None` elsewhere). On a loaded machine the wall time counts
+/// the other processes' turns too; the CPU time does not (`time.process_time` in the
+/// Python twin).
+fn thread_cpu() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// The best wall time and the best CPU time (NaN where not available) of `reps` runs of
+/// `f`, and the last run's result.
+fn best_of<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, f64, T) {
+    let (mut best, mut best_cpu) = (f64::INFINITY, f64::INFINITY);
     let mut out = None;
     for _ in 0..reps {
+        let c = thread_cpu();
         let t = Instant::now();
         let r = f();
         best = best.min(t.elapsed().as_secs_f64());
+        best_cpu = best_cpu.min(match (c, thread_cpu()) {
+            (Some(a), Some(b)) => b - a,
+            _ => f64::NAN,
+        });
         out = Some(r);
     }
-    (best, out.expect("at least one repetition"))
+    (best, best_cpu, out.expect("at least one repetition"))
 }
 
 fn run_rk4(
@@ -156,19 +174,22 @@ fn main() {
     let (q0, v0) = sdof.static_state();
     let start = State::new(0.0, q0, v0);
     let period = TAU / omega;
-    let (t, (rms, _)) = best_of(20, || run_rk4(&sys, &start, period / 200.0, 20_000, period));
+    let (t, c, (rms, _)) = best_of(20, || run_rk4(&sys, &start, period / 200.0, 20_000, period));
     println!(
-        "sdof rk4    : 20000 steps in {:.3} ms ({:.1} ns/step), rms lambda {:.9}",
+        "sdof rk4    : 20000 steps in {:.3} ms ({:.1} ns/step), CPU {:.3} ms ({:.1} ns/step), rms lambda {:.9}",
         t * 1e3,
         t / 20_000.0 * 1e9,
+        c * 1e3,
+        c / 20_000.0 * 1e9,
         rms
     );
-    let (t, (rms, evals)) = best_of(20, || {
+    let (t, c, (rms, evals)) = best_of(20, || {
         run_rk45(&sys, &start, 100.0 * period, period, 1e-8, 1e-10)
     });
     println!(
-        "sdof rk45   : {evals} evaluations in {:.3} ms, rms lambda {:.9}",
+        "sdof rk45   : {evals} evaluations in {:.3} ms, CPU {:.3} ms, rms lambda {:.9}",
         t * 1e3,
+        c * 1e3,
         rms
     );
 
@@ -176,20 +197,23 @@ fn main() {
     let sys = face_gear_8dof(false);
     let period = 1e-3;
     let start = State::new(0.0, DVector::zeros(8), DVector::zeros(8));
-    let (t, (rms, q)) = best_of(5, || run_rk4(&sys, &start, 1e-5, 100_000, period));
+    let (t, c, (rms, q)) = best_of(5, || run_rk4(&sys, &start, 1e-5, 100_000, period));
     println!(
-        "8dof rk4    : 100000 steps in {:.3} ms ({:.1} ns/step), rms dte {:.9e} m, x_p {:.9e} m",
+        "8dof rk4    : 100000 steps in {:.3} ms ({:.1} ns/step), CPU {:.3} ms ({:.1} ns/step), rms dte {:.9e} m, x_p {:.9e} m",
         t * 1e3,
         t / 100_000.0 * 1e9,
+        c * 1e3,
+        c / 100_000.0 * 1e9,
         rms,
         q
     );
-    let (t, (rms, evals)) = best_of(5, || {
+    let (t, c, (rms, evals)) = best_of(5, || {
         run_rk45(&sys, &start, 100.0 * period, period, 1e-6, 1e-9)
     });
     println!(
-        "8dof rk45   : {evals} evaluations in {:.3} ms, rms dte {:.9e} m",
+        "8dof rk45   : {evals} evaluations in {:.3} ms, CPU {:.3} ms, rms dte {:.9e} m",
         t * 1e3,
+        c * 1e3,
         rms
     );
 }

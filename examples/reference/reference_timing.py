@@ -22,12 +22,15 @@ TAU = 2.0 * math.pi
 
 
 def best_of(reps, f):
-    best, out = math.inf, None
+    """Best wall time, best CPU time (time.process_time) and the last result of reps runs."""
+    best, best_cpu, out = math.inf, math.inf, None
     for _ in range(reps):
+        c = time.process_time()
         t = time.perf_counter()
         out = f()
         best = min(best, time.perf_counter() - t)
-    return best, out
+        best_cpu = min(best_cpu, time.process_time() - c)
+    return best, best_cpu, out
 
 
 # ---- 1. Single-DOF backlash oscillator (paper 004 eq. 4d), Omega = 0.9.
@@ -175,11 +178,11 @@ def face_gear_rk45(span, period, rtol, atol):
 
 if __name__ == "__main__":
     period = TAU / OMEGA
-    t, rms = best_of(3, lambda: sdof_rk4(period / 200.0, 20_000, period))
-    print(f"sdof rk4    : 20000 steps in {t * 1e3:.3f} ms ({t / 20000 * 1e9:.1f} ns/step), rms lambda {rms:.9f}")
-    t, (rms, nfev) = best_of(3, lambda: sdof_rk45(100.0 * period, period, 1e-8, 1e-10))
-    print(f"sdof rk45   : {nfev} evaluations in {t * 1e3:.3f} ms, rms lambda {rms:.9f}")
-    t, (rms, xp) = best_of(1, lambda: face_gear_rk4(1e-5, 100_000, 1e-3))
-    print(f"8dof rk4    : 100000 steps in {t * 1e3:.3f} ms ({t / 100000 * 1e9:.1f} ns/step), rms dte {rms:.9e} m, x_p {xp:.9e} m")
-    t, (rms, nfev) = best_of(1, lambda: face_gear_rk45(0.1, 1e-3, 1e-6, 1e-9))
-    print(f"8dof rk45   : {nfev} evaluations in {t * 1e3:.3f} ms, rms dte {rms:.9e} m")
+    t, c, rms = best_of(3, lambda: sdof_rk4(period / 200.0, 20_000, period))
+    print(f"sdof rk4    : 20000 steps in {t * 1e3:.3f} ms ({t / 20000 * 1e9:.1f} ns/step), CPU {c * 1e3:.3f} ms ({c / 20000 * 1e9:.1f} ns/step), rms lambda {rms:.9f}")
+    t, c, (rms, nfev) = best_of(3, lambda: sdof_rk45(100.0 * period, period, 1e-8, 1e-10))
+    print(f"sdof rk45   : {nfev} evaluations in {t * 1e3:.3f} ms, CPU {c * 1e3:.3f} ms, rms lambda {rms:.9f}")
+    t, c, (rms, xp) = best_of(1, lambda: face_gear_rk4(1e-5, 100_000, 1e-3))
+    print(f"8dof rk4    : 100000 steps in {t * 1e3:.3f} ms ({t / 100000 * 1e9:.1f} ns/step), CPU {c * 1e3:.3f} ms ({c / 100000 * 1e9:.1f} ns/step), rms dte {rms:.9e} m, x_p {xp:.9e} m")
+    t, c, (rms, nfev) = best_of(1, lambda: face_gear_rk45(0.1, 1e-3, 1e-6, 1e-9))
+    print(f"8dof rk45   : {nfev} evaluations in {t * 1e3:.3f} ms, CPU {c * 1e3:.3f} ms, rms dte {rms:.9e} m")

@@ -100,7 +100,9 @@ impl ErrorSeries {
     fn of(e: &TransmissionError) -> Self {
         match e {
             TransmissionError::None => ErrorSeries::None,
-            TransmissionError::Harmonic { amplitudes, phases } if phases.iter().all(|&p| p == 0.0) => {
+            TransmissionError::Harmonic { amplitudes, phases }
+                if phases.iter().all(|&p| p == 0.0) =>
+            {
                 ErrorSeries::Harmonic(amplitudes.clone())
             }
             TransmissionError::Fourier { e0, a, b } => {
@@ -196,7 +198,9 @@ impl Scalar {
             return None;
         }
         let stiffness = Series::of(&law.stiffness)?;
-        let (half, alpha) = law.backlash.map_or((0.0, 0.0), |b| (b.half, b.inside_ratio));
+        let (half, alpha) = law
+            .backlash
+            .map_or((0.0, 0.0), |b| (b.half, b.inside_ratio));
         let mut h = [0.0; MAX_DOF];
         for (i, v) in e.h.entries() {
             *h.get_mut(i)? = v;
