@@ -15,8 +15,8 @@
 //!    harmonic torque), from rest: RK4 with h = 1e-5 s (100 points per 1 ms mesh period)
 //!    for 1000 mesh periods, and RK45 at rtol 1e-6, atol 1e-9 over 100 mesh periods.
 //!
-//! Each run prints its wall time and its CPU time (each the best of several repetitions;
-//! the CPU time from `/proc/thread-self/schedstat`, Linux), the number of steps or
+//! Each run prints its wall time (the best of several repetitions) and its CPU time (the
+//! mean over them, from `/proc/thread-self/schedstat`, Linux), the number of steps or
 //! right-hand-side evaluations, and the RMS of the mesh deflection over its last tenth
 //! sampled at 100 points per mesh period.
 
@@ -66,23 +66,25 @@ fn thread_cpu() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
-/// The best wall time and the best CPU time (NaN where not available) of `reps` runs of
-/// `f`, and the last run's result.
+/// The best wall time of `reps` runs of `f`, the mean CPU time per run (NaN where not
+/// available) and the last run's result. The CPU time is taken over all the runs: the
+/// kernel updates `schedstat` at scheduler events, so one run shorter than a time slice
+/// can read zero. A run that fits in a slice is timed well by the best wall time.
 fn best_of<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, f64, T) {
-    let (mut best, mut best_cpu) = (f64::INFINITY, f64::INFINITY);
+    let mut best = f64::INFINITY;
     let mut out = None;
+    let c0 = thread_cpu();
     for _ in 0..reps {
-        let c = thread_cpu();
         let t = Instant::now();
         let r = f();
         best = best.min(t.elapsed().as_secs_f64());
-        best_cpu = best_cpu.min(match (c, thread_cpu()) {
-            (Some(a), Some(b)) => b - a,
-            _ => f64::NAN,
-        });
         out = Some(r);
     }
-    (best, best_cpu, out.expect("at least one repetition"))
+    let cpu = match (c0, thread_cpu()) {
+        (Some(a), Some(b)) => (b - a) / reps as f64,
+        _ => f64::NAN,
+    };
+    (best, cpu, out.expect("at least one repetition"))
 }
 
 fn run_rk4(
@@ -176,7 +178,7 @@ fn main() {
     let period = TAU / omega;
     let (t, c, (rms, _)) = best_of(20, || run_rk4(&sys, &start, period / 200.0, 20_000, period));
     println!(
-        "sdof rk4    : 20000 steps in {:.3} ms ({:.1} ns/step), CPU {:.3} ms ({:.1} ns/step), rms lambda {:.9}",
+        "sdof rk4    : 20000 steps in {:.3} ms ({:.1} ns/step), CPU mean {:.3} ms ({:.1} ns/step), rms lambda {:.9}",
         t * 1e3,
         t / 20_000.0 * 1e9,
         c * 1e3,
@@ -187,7 +189,7 @@ fn main() {
         run_rk45(&sys, &start, 100.0 * period, period, 1e-8, 1e-10)
     });
     println!(
-        "sdof rk45   : {evals} evaluations in {:.3} ms, CPU {:.3} ms, rms lambda {:.9}",
+        "sdof rk45   : {evals} evaluations in {:.3} ms, CPU mean {:.3} ms, rms lambda {:.9}",
         t * 1e3,
         c * 1e3,
         rms
@@ -199,7 +201,7 @@ fn main() {
     let start = State::new(0.0, DVector::zeros(8), DVector::zeros(8));
     let (t, c, (rms, q)) = best_of(5, || run_rk4(&sys, &start, 1e-5, 100_000, period));
     println!(
-        "8dof rk4    : 100000 steps in {:.3} ms ({:.1} ns/step), CPU {:.3} ms ({:.1} ns/step), rms dte {:.9e} m, x_p {:.9e} m",
+        "8dof rk4    : 100000 steps in {:.3} ms ({:.1} ns/step), CPU mean {:.3} ms ({:.1} ns/step), rms dte {:.9e} m, x_p {:.9e} m",
         t * 1e3,
         t / 100_000.0 * 1e9,
         c * 1e3,
@@ -211,7 +213,7 @@ fn main() {
         run_rk45(&sys, &start, 100.0 * period, period, 1e-6, 1e-9)
     });
     println!(
-        "8dof rk45   : {evals} evaluations in {:.3} ms, CPU {:.3} ms, rms dte {:.9e} m",
+        "8dof rk45   : {evals} evaluations in {:.3} ms, CPU mean {:.3} ms, rms dte {:.9e} m",
         t * 1e3,
         c * 1e3,
         rms

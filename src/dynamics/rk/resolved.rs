@@ -249,11 +249,11 @@ impl Scalar {
         a: &mut [f64; N],
     ) {
         let (mut u, mut u_dot) = (0.0, 0.0);
-        for i in 0..N {
-            u += self.h[i] * q[i];
+        for (hi, qi) in self.h.iter().zip(q) {
+            u += hi * qi;
         }
-        for i in 0..N {
-            u_dot += self.h[i] * v[i];
+        for (hi, vi) in self.h.iter().zip(v) {
+            u_dot += hi * vi;
         }
         let delta = u - x.error;
         let rate = u_dot - x.error_rate;
@@ -278,8 +278,8 @@ impl Scalar {
         if f == 0.0 {
             return;
         }
-        for i in 0..N {
-            a[i] -= f * self.minv_h[i];
+        for (ai, mi) in a.iter_mut().zip(&self.minv_h) {
+            *ai -= f * mi;
         }
     }
 }
