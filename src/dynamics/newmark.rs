@@ -190,7 +190,7 @@ struct ResidualOutputs<'s> {
 /// The Newmark integrator for one system and one step; see the module documentation.
 pub struct Newmark<'a> {
     sys: &'a SecondOrderSystem,
-    elems: Vec<Elem<'a>>,
+    pub(super) elems: Vec<Elem<'a>>,
     h: f64,
     c: [f64; 8],
     params: NewmarkParams,
@@ -200,20 +200,20 @@ pub struct Newmark<'a> {
     // Rows of the projected system: the elements (meshes, clearances), then the tilt
     // coordinates of the meshes with a tilt part. `tilt_row[i]`: the row of element `i`'s
     // tilt coordinate; `row_owner[r - m]`: the element of tilt row `r`.
-    rows: usize,
-    tilt_row: Vec<Option<usize>>,
-    row_owner: Vec<usize>,
+    pub(super) rows: usize,
+    pub(super) tilt_row: Vec<Option<usize>>,
+    pub(super) row_owner: Vec<usize>,
     // Per element, K^-1 of H, of the friction direction and of the friction arm direction;
     // per tilt row, K^-1 G.
-    y_h: Vec<DVector<f64>>,
-    y_g: Vec<DVector<f64>>,
-    y_f: Vec<Option<DVector<f64>>>,
-    y_fa: Vec<Option<DVector<f64>>>,
+    pub(super) y_h: Vec<DVector<f64>>,
+    pub(super) y_g: Vec<DVector<f64>>,
+    pub(super) y_f: Vec<Option<DVector<f64>>>,
+    pub(super) y_fa: Vec<Option<DVector<f64>>>,
     // Projections P (row j, column i) = H_j . y_i (G_j for tilt rows), row-major rows x rows;
     // the friction ones have zero tilt columns.
-    p_h: Vec<f64>,
-    p_f: Vec<f64>,
-    p_fa: Vec<f64>,
+    pub(super) p_h: Vec<f64>,
+    pub(super) p_f: Vec<f64>,
+    pub(super) p_fa: Vec<f64>,
     // Work.
     a: DVector<f64>,
     /// `[tmp1; tmp2]` of the step (one vector: the products read both halves).
@@ -493,6 +493,24 @@ impl<'a> Newmark<'a> {
     /// The step size.
     pub fn step_size(&self) -> f64 {
         self.h
+    }
+
+    /// `out <- K^-1 (M t1 + C t2)` with the factorised effective stiffness, `t12` holding
+    /// `t1` then `t2` (the linear part of a step without loads; the tangent steps of
+    /// [`super::tangent`] push their columns through it). Allocation-free.
+    pub(super) fn solve_mc(&self, t12: &[f64], out: &mut [f64]) {
+        match &self.linear {
+            Linear::Band { rows, .. } => {
+                out.fill(0.0);
+                rows.solve_with(t12, out);
+            }
+            Linear::Dense { kinv_mc, .. } => {
+                let n = out.len();
+                let t = nalgebra::DVectorView::from_slice(t12, 2 * n);
+                let mut o = nalgebra::DVectorViewMut::from_slice(out, n);
+                o.gemv(1.0, kinv_mc, &t, 0.0);
+            }
+        }
     }
 
     /// Whether the effective stiffness uses the band solver.

@@ -16,7 +16,9 @@
 //! advanced by the integrator's own `step`, so the orbit is bit for bit that of a
 //! `simulate` or `sweep` run; the tangent re-evaluates the stages beside it.
 
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn, LU};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+
+use super::linalg::SmallLu;
 
 use super::mesh_law::ContactState;
 use super::newmark::{Newmark, NewmarkParams};
@@ -237,16 +239,60 @@ impl TangentStep for Rk4Tangent<'_> {
 /// the tangent of the consistent start acceleration, `-M^-1 (K_t dq0 + C_t dv0)`.
 /// A step the integrator subdivided (Newton failure at a contact boundary) gets the
 /// tangent of the whole step, which is then first-order accurate only.
+///
+/// **How it is solved.** The meshes and clearances are the low-rank part of `K_t` and
+/// `C_t`: `K_t + c0 M + c1 C_t = K^ + W D V^T` and `C_t = C + W D_c V^T`, with `K^` the
+/// integrator's constant, already factorised effective stiffness, `V` the measured
+/// directions (`H_i`, the tilt directions `G_i`), `W` the force directions (`H_i` plus
+/// the friction directions, `G_i`), `D_c = diag(c_t)` and `D` the small block matrix of
+/// `k_t + c1 c_t` (with the tilt's 2x2 blocks). By the Woodbury identity each of the
+/// `2n` tangent columns costs what the integrator's own step costs: one product with
+/// `M` and `C` and one band solve with `K^` (`b = K^-1 (M t1 + C t2)`), then with
+/// `Z = K^-1 W`, `P = V^T Z` (the integrator's precomputed columns and projections) and
+/// `s = V^T t2`:
+///
+/// ```text
+/// (I + P D) u = V^T b + P D_c s,   dq1 = b + Z (D_c s - D u)
+/// ```
+///
+/// The `rows x rows` matrix `I + P D` is factorised once per step. No `n x n` matrix is
+/// formed or factorised in a step, and a step allocates nothing.
 pub(crate) struct NewmarkTangent<'a> {
     sys: &'a SecondOrderSystem,
     newmark: Newmark<'a>,
     c: [f64; 6],
     lin: Linearised,
-    dq: DMatrix<f64>,
-    dv: DMatrix<f64>,
-    da: DMatrix<f64>,
+    /// `d(q, v) / d(q0, v0)`: rows `0..n` are `dq`, rows `n..2n` are `dv`; column `j`
+    /// is contiguous, so each column is advanced in place.
     x: DMatrix<f64>,
+    /// `da / d(q0, v0)`, `n x 2n`.
+    da: DMatrix<f64>,
     states: Vec<ContactState>,
+    work: LowRankWork,
+}
+
+/// The per-step small matrices and the per-column buffers of [`NewmarkTangent`].
+struct LowRankWork {
+    /// `[t1; t2]` of one column.
+    t12: Vec<f64>,
+    /// `K^-1 (M t1 + C t2)` of one column.
+    b: Vec<f64>,
+    /// Per element: friction factors `em`, `arm` at the step's end.
+    em: Vec<f64>,
+    arm: Vec<f64>,
+    /// Per element: `c_t` (the diagonal of `D_c`).
+    ct: Vec<f64>,
+    /// `D`, row-major `rows x rows`.
+    d: Vec<f64>,
+    /// `P`, row-major `rows x rows`.
+    p: Vec<f64>,
+    /// `I + P D`, factorised.
+    lu: SmallLu,
+    /// Per column: `s`, `D_c s`, `u` and `D_c s - D u`.
+    s: Vec<f64>,
+    ds: Vec<f64>,
+    u: Vec<f64>,
+    e: Vec<f64>,
 }
 
 impl<'a> NewmarkTangent<'a> {
@@ -262,16 +308,30 @@ impl<'a> NewmarkTangent<'a> {
             h / 2.0 * (gamma / beta - 2.0),
         ];
         let n = sys.ndof();
+        let m = newmark.elems.len();
+        let rows = newmark.rows;
         Ok(Self {
             sys,
             newmark,
             c,
             lin: Linearised::new(n),
-            dq: DMatrix::zeros(n, 2 * n),
-            dv: DMatrix::zeros(n, 2 * n),
-            da: DMatrix::zeros(n, 2 * n),
             x: DMatrix::identity(2 * n, 2 * n),
+            da: DMatrix::zeros(n, 2 * n),
             states: vec![ContactState::Drive; sys.meshes.len() + sys.clearances.len()],
+            work: LowRankWork {
+                t12: vec![0.0; 2 * n],
+                b: vec![0.0; n],
+                em: vec![0.0; m],
+                arm: vec![0.0; m],
+                ct: vec![0.0; m],
+                d: vec![0.0; rows * rows],
+                p: vec![0.0; rows * rows],
+                lu: SmallLu::new(rows),
+                s: vec![0.0; rows],
+                ds: vec![0.0; rows],
+                u: vec![0.0; rows],
+                e: vec![0.0; rows],
+            },
         })
     }
 
@@ -280,16 +340,141 @@ impl<'a> NewmarkTangent<'a> {
             step: self.newmark.step_size(),
         }
     }
+
+    /// The element tangents at the end of the step (`t`, `q`, `v`) into `D`, `D_c`, `P`,
+    /// the friction factors and the contact states; factorises `I + P D`.
+    fn linearise_elements(&mut self, t: f64, q: &[f64], v: &[f64]) -> Result<()> {
+        let nm = &self.newmark;
+        let w = &mut self.work;
+        let (m, rows) = (nm.elems.len(), nm.rows);
+        let c1 = self.c[1];
+        w.d.fill(0.0);
+        for (i, e) in nm.elems.iter().enumerate() {
+            let x = e.law.excitation(t);
+            let tilt = e.tilt.map_or(0.0, |g| g.dot(q));
+            let (ev, tl) = e.law.force_tilt(&x, e.h.dot(q), tilt, e.h.dot(v));
+            if let Some(s) = self.states.get_mut(i) {
+                *s = ev.state;
+            }
+            let (em, arm) = e.friction.map_or((0.0, 0.0), |f| f.factors(x.theta));
+            w.em[i] = em;
+            w.arm[i] = arm;
+            w.ct[i] = ev.tangent_damping;
+            w.d[i * rows + i] = ev.tangent_stiffness + c1 * ev.tangent_damping;
+            if let Some(r) = nm.tilt_row[i] {
+                w.d[i * rows + r] = tl.cross_stiffness;
+                w.d[r * rows + i] = tl.cross_stiffness;
+                w.d[r * rows + r] = tl.tilt_stiffness;
+            }
+        }
+        for j in 0..rows {
+            for i in 0..rows {
+                let k = j * rows + i;
+                w.p[k] = if i < m {
+                    nm.p_h[k] + w.em[i] * (nm.p_f[k] + w.arm[i] * nm.p_fa[k])
+                } else {
+                    nm.p_h[k]
+                };
+            }
+        }
+        // I + P D.
+        for j in 0..rows {
+            for i in 0..rows {
+                let mut a = if i == j { 1.0 } else { 0.0 };
+                for k in 0..rows {
+                    a += w.p[j * rows + k] * w.d[k * rows + i];
+                }
+                w.lu.a[j * rows + i] = a;
+            }
+        }
+        if rows > 0 && !w.lu.factor() {
+            return Err(self.singular());
+        }
+        Ok(())
+    }
+
+    /// Advances tangent column `j` through the step (after [`Self::linearise_elements`]).
+    fn advance_column(&mut self, j: usize) {
+        let n = self.sys.ndof();
+        let c = self.c;
+        let nm = &self.newmark;
+        let w = &mut self.work;
+        let (m, rows) = (nm.elems.len(), nm.rows);
+        // Column-major storage: column `j` of `x` is `[dq_j; dv_j]`, of `da` is `da_j`.
+        let (dq, dv) = self.x.as_mut_slice()[2 * n * j..2 * n * (j + 1)].split_at_mut(n);
+        let da = &mut self.da.as_mut_slice()[n * j..n * (j + 1)];
+        {
+            let (t1, t2) = w.t12.split_at_mut(n);
+            for i in 0..n {
+                t1[i] = c[0] * dq[i] + c[2] * dv[i] + c[3] * da[i];
+                t2[i] = c[1] * dq[i] + c[4] * dv[i] + c[5] * da[i];
+            }
+        }
+        nm.solve_mc(&w.t12, &mut w.b);
+        if rows > 0 {
+            let t2 = &w.t12[n..];
+            let measured = |r: usize| match r.checked_sub(m) {
+                None => nm.elems[r].h,
+                Some(k) => {
+                    let owner = &nm.elems[nm.row_owner[k]];
+                    owner.tilt.unwrap_or(owner.h)
+                }
+            };
+            for r in 0..rows {
+                let v = measured(r);
+                w.s[r] = v.dot(t2);
+                w.ds[r] = if r < m { w.ct[r] * w.s[r] } else { 0.0 };
+                w.u[r] = v.dot(&w.b);
+            }
+            for r in 0..rows {
+                let pr = &w.p[r * rows..(r + 1) * rows];
+                w.u[r] += pr.iter().zip(&w.ds).map(|(p, d)| p * d).sum::<f64>();
+            }
+            w.lu.solve(&mut w.u);
+            for r in 0..rows {
+                let dr = &w.d[r * rows..(r + 1) * rows];
+                w.e[r] = w.ds[r] - dr.iter().zip(&w.u).map(|(d, u)| d * u).sum::<f64>();
+            }
+            let axpy = |b: &mut [f64], a: f64, y: &[f64]| {
+                for (bi, yi) in b.iter_mut().zip(y) {
+                    *bi += a * yi;
+                }
+            };
+            for i in 0..m {
+                let ei = w.e[i];
+                if ei == 0.0 {
+                    continue;
+                }
+                axpy(&mut w.b, ei, nm.y_h[i].as_slice());
+                if let Some(y) = &nm.y_f[i] {
+                    axpy(&mut w.b, ei * w.em[i], y.as_slice());
+                }
+                if let Some(y) = &nm.y_fa[i] {
+                    axpy(&mut w.b, ei * w.em[i] * w.arm[i], y.as_slice());
+                }
+            }
+            for (k, y) in nm.y_g.iter().enumerate() {
+                let er = w.e[m + k];
+                if er != 0.0 {
+                    axpy(&mut w.b, er, y.as_slice());
+                }
+            }
+        }
+        let (t1, t2) = w.t12.split_at(n);
+        for i in 0..n {
+            let q1 = w.b[i];
+            da[i] = c[0] * q1 - t1[i];
+            dv[i] = c[1] * q1 - t2[i];
+            dq[i] = q1;
+        }
+    }
 }
 
 impl TangentStep for NewmarkTangent<'_> {
     fn start(&mut self, state: &State) -> Result<()> {
         self.newmark.start(state)?;
         let n = self.sys.ndof();
-        self.dq = DMatrix::zeros(n, 2 * n);
-        self.dv = DMatrix::zeros(n, 2 * n);
-        self.dq.columns_mut(0, n).fill_with_identity();
-        self.dv.columns_mut(n, n).fill_with_identity();
+        self.x = DMatrix::identity(2 * n, 2 * n);
         self.lin.at(
             self.sys,
             state.t,
@@ -297,38 +482,22 @@ impl TangentStep for NewmarkTangent<'_> {
             state.v.as_slice(),
             &mut self.states,
         );
-        let force = &self.lin.stiffness * &self.dq + &self.lin.damping * &self.dv;
+        // -M^-1 (K_t dq0 + C_t dv0) with dq0 = [I 0], dv0 = [0 I].
+        let mut force = DMatrix::zeros(n, 2 * n);
+        force.columns_mut(0, n).copy_from(&self.lin.stiffness);
+        force.columns_mut(n, n).copy_from(&self.lin.damping);
         let chol =
             Cholesky::new(self.sys.mass.clone()).ok_or(DynamicsError::MassNotPositiveDefinite)?;
         self.da = -chol.solve(&force);
-        self.x = DMatrix::identity(2 * n, 2 * n);
         Ok(())
     }
 
     fn step(&mut self, state: &mut State) -> Result<()> {
         self.newmark.step(state)?;
-        let n = self.sys.ndof();
-        let c = self.c;
-        self.lin.at(
-            self.sys,
-            state.t,
-            state.q.as_slice(),
-            state.v.as_slice(),
-            &mut self.states,
-        );
-        let m = &self.sys.mass;
-        let kt = &self.lin.stiffness;
-        let ct = &self.lin.damping;
-        let t1 = &self.dq * c[0] + &self.dv * c[2] + &self.da * c[3];
-        let t2 = &self.dq * c[1] + &self.dv * c[4] + &self.da * c[5];
-        let rhs = m * &t1 + ct * &t2;
-        let keff = kt + m * c[0] + ct * c[1];
-        let dq1 = LU::new(keff).solve(&rhs).ok_or_else(|| self.singular())?;
-        self.da = &dq1 * c[0] - t1;
-        self.dv = &dq1 * c[1] - t2;
-        self.dq = dq1;
-        self.x.rows_mut(0, n).copy_from(&self.dq);
-        self.x.rows_mut(n, n).copy_from(&self.dv);
+        self.linearise_elements(state.t, state.q.as_slice(), state.v.as_slice())?;
+        for j in 0..self.x.ncols() {
+            self.advance_column(j);
+        }
         Ok(())
     }
 
