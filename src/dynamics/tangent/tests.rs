@@ -200,3 +200,105 @@ fn linear_oscillator_monodromy_is_exp_at() {
     let bound = w * period * (w * h).powi(2) / 12.0 * 2.0;
     assert!((&phi - &exact).amax() < bound, "{phi} vs {exact}");
 }
+
+fn newmark_with(
+    sys: &SecondOrderSystem,
+    h: f64,
+    solver: super::super::newmark::LinearSolver,
+) -> NewmarkTangent<'_> {
+    let params = NewmarkParams {
+        linear_solver: solver,
+        ..NewmarkParams::default()
+    };
+    NewmarkTangent::new(sys, h, params).unwrap()
+}
+
+/// A state of `sys` with every mesh loaded on its drive flank by `deflection` (m) and a
+/// small velocity, so that a few steps keep the contact states.
+fn loaded_state(sys: &SecondOrderSystem, deflection: f64) -> Vec<f64> {
+    let n = sys.ndof();
+    let mut y = vec![0.0; 2 * n];
+    for m in &sys.meshes {
+        let h: Vec<f64> = m.coupling.to_dense(n).iter().copied().collect();
+        let norm2: f64 = h.iter().map(|x| x * x).sum();
+        for i in 0..n {
+            y[i] += h[i] * deflection / norm2;
+            y[n + i] += 1e-3 * h[i] * deflection / norm2;
+        }
+    }
+    y
+}
+
+#[test]
+fn banded_newmark_tangent_matches_finite_differences_on_a_meshed_chain() {
+    // The band path (Woodbury on the band LU of K^) against central differences of the
+    // step map: 8 nodes (48 DOF), three backlash meshes with error, gyroscopic damping.
+    use super::super::newmark::LinearSolver;
+    let sys = synthetic::chain(8, 3);
+    let n = sys.ndof();
+    let y = loaded_state(&sys, 6e-5);
+    let h = 2.0 * std::f64::consts::PI / 900.0 / 50.0;
+    assert!(newmark_with(&sys, h, LinearSolver::Banded)
+        .newmark
+        .is_banded());
+    let scale: Vec<f64> = (0..2 * n)
+        .map(|i| if i < n { 1e-5 } else { 1e-5 * 900.0 })
+        .collect();
+    let err = fd_error(
+        &|| newmark_with(&sys, h, LinearSolver::Banded),
+        0.1,
+        &y,
+        4,
+        &scale,
+    );
+    assert!(err < 1e-6, "relative error {err:e}");
+}
+
+#[test]
+fn banded_and_dense_newmark_tangents_agree_on_the_split_torque_sized_chain() {
+    // 198 DOF and ten meshes (the size of paper 000's model), 30 steps: the band path
+    // with its reverse Cuthill-McKee order and the dense LU path compute the same
+    // derivative through different factorisations.
+    use super::super::newmark::LinearSolver;
+    let sys = synthetic::chain(33, 10);
+    let y = loaded_state(&sys, 6e-5);
+    let h = 2.0 * std::f64::consts::PI / 900.0 / 100.0;
+    let mut band = newmark_with(&sys, h, LinearSolver::Auto);
+    assert!(band.newmark.is_banded());
+    let mut dense = newmark_with(&sys, h, LinearSolver::Dense);
+    assert!(!dense.newmark.is_banded());
+    let (ya, ta, sa) = run(&mut band, 0.0, &y, 30);
+    let (yb, tb, sb) = run(&mut dense, 0.0, &y, 30);
+    assert_eq!(sa, sb);
+    let yscale = ya.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let ydiff = ya
+        .iter()
+        .zip(&yb)
+        .fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
+    assert!(ydiff <= 1e-9 * yscale, "states differ by {ydiff:e}");
+    let diff = (&ta - &tb).amax() / ta.amax();
+    assert!(diff < 1e-9, "tangents differ by {diff:e} (relative)");
+}
+
+#[test]
+fn helical_tilt_mesh_tangent_matches_finite_differences() {
+    // The tilt rows of the projected system (paper 003's helical mesh: the moment
+    // stiffness and tilting stiffness of `models/helical_pair.gear`).
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/helical_pair.gear");
+    let compiled = crate::pipeline::Compiled::from_path(&path, &crate::Options::default())
+        .unwrap()
+        .unwrap_or_else(|f| panic!("{:?}", f.diagnostics));
+    let dm = crate::simulate::dynamic_model(&compiled.system, 300.0).unwrap();
+    let sys = dm.system;
+    assert!(sys.meshes.iter().any(|m| m.tilt.is_some()), "no tilt mesh");
+    let n = sys.ndof();
+    let mut y = dm.static_state.clone().unwrap_or_else(|| vec![0.0; 2 * n]);
+    y.resize(2 * n, 0.0);
+    let size = y[..n].iter().fold(1e-7f64, |a, v| a.max(v.abs()));
+    let h = 1e-5;
+    let scale: Vec<f64> = (0..2 * n)
+        .map(|i| if i < n { size } else { size * 1e3 })
+        .collect();
+    let err = fd_error(&|| newmark(&sys, h), 0.0, &y, 4, &scale);
+    assert!(err < 1e-6, "relative error {err:e}");
+}
