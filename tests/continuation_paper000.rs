@@ -7,8 +7,9 @@
 //! The independent numbers are the sweep's group jumps, first read from the model's full
 //! 400-speed sweep (docs/validation.md, "Forced response: the paper's 400-speed sweep"):
 //! up 8838 -> 8876 rpm, down 8726 -> 8689 rpm. The test runs the sweep itself over
-//! 7979-9511 rpm (grid steps 211-252) and finds its jumps as the largest change of the
-//! meshes' RMS between neighbouring steps, checks they are those, and then that the
+//! 7979-9511 rpm (grid steps 211-252), takes in each direction the jump of its
+//! `summary.json` in which the most meshes jump together (nine up, eight down when this
+//! test was written), checks they are those, and then that the
 //! continued branch has a fold within one sweep step of each jump.
 //!
 //! The branch starts at 8050 rpm, not 8000: near 8022 rpm a multiplier of an undamped mode
@@ -43,33 +44,20 @@ const MODEL: &str = "models/split_torque_face_gear.gear";
 /// The model's sweep step (rpm): 100-15000 rpm in 400 speeds.
 const STEP: f64 = 14900.0 / 399.0;
 
-/// The consecutive pair of steps (in the sweep's order) of `direction` over which the
-/// sum over meshes of `|RMS_b - RMS_a|` is largest: `(speed_a, speed_b)` in rpm.
-fn largest_jump(csv: &str, direction: &str) -> (f64, f64) {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
-    let (d, s, r) = (col("direction"), col("speed_rpm"), col("rms_dte_m"));
-    // Rows in the sweep's order; one row per mesh per step.
-    let mut steps: Vec<(f64, Vec<f64>)> = Vec::new();
-    for line in lines {
-        let f: Vec<&str> = line.split(',').collect();
-        if f[d] != direction {
-            continue;
-        }
-        let speed: f64 = f[s].parse().expect("speed");
-        let rms: f64 = f[r].parse().expect("rms");
-        match steps.last_mut() {
-            Some((v, meshes)) if *v == speed => meshes.push(rms),
-            _ => steps.push((speed, vec![rms])),
-        }
-    }
-    let change = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f64>();
-    let w = steps
-        .windows(2)
-        .max_by(|a, b| change(&a[0].1, &a[1].1).total_cmp(&change(&b[0].1, &b[1].1)))
-        .expect("two steps");
-    (w[0].0, w[1].0)
+/// The group jump of `direction` in the sweep's `summary.json`: of the jumps `gear sweep`
+/// finds between neighbouring steps, the one in which the most meshes jump together,
+/// `(from, to)` in rpm.
+fn group_jump(summary: &str, direction: &str) -> (f64, f64) {
+    let v: serde_json::Value = serde_json::from_str(summary).expect("summary.json");
+    let j = v["jumps"]
+        .as_array()
+        .expect("jumps")
+        .iter()
+        .filter(|j| j["direction"] == direction)
+        .max_by_key(|j| j["meshes"].as_array().map_or(0, Vec::len))
+        .expect("a jump");
+    let rpm = |k: &str| j[k].as_f64().expect(k);
+    (rpm("from"), rpm("to"))
 }
 
 /// The speeds (rpm) of the branch's folds in `continue.json`.
@@ -113,9 +101,9 @@ fn paper000_primary_resonance_folds_bracket_the_sweep_jumps() {
         "--out",
         sweep.to_str().expect("utf-8 path"),
     ]);
-    let csv = std::fs::read_to_string(sweep.join("sweep.csv")).expect("sweep.csv");
-    let up = largest_jump(&csv, "up");
-    let down = largest_jump(&csv, "down");
+    let summary = std::fs::read_to_string(sweep.join("summary.json")).expect("summary.json");
+    let up = group_jump(&summary, "up");
+    let down = group_jump(&summary, "down");
     let near = |x: f64, y: f64| (x - y).abs() < 1.0;
     assert!(near(up.0, 8838.35) && near(up.1, 8875.69), "up jump {up:?}");
     assert!(
