@@ -1219,83 +1219,106 @@ const FIT_SHAPE: Prop = opt(
     "A measured mode shape, its values at named DOFs (`[at(dof = \"n1.rz\", value = 1), at(dof = \"n2.rz\", value = -0.6)]`): the target pairs with the mode, among those left by the targets before it (and with the `describe` words), of the largest MAC `|t . phi|^2 / (|t|^2 |phi|^2)` over those DOFs; re-paired at every iteration.",
 );
 
+/// The words a target's mode must be described with.
+const FIT_DESCRIBE: Prop = opt(
+    "describe",
+    Ty::Str,
+    Range::Any,
+    "Words the paired mode's description must contain (`\"tail_shaft torsion\"`): the target pairs with the lowest flexible mode, not paired to another target, whose kinetic-energy description has every word (for a critical speed, its description at the crossing); re-paired at every iteration.",
+);
+
+/// What every target that pairs with a mode takes after its own properties: its weight
+/// and how it pairs (`describe`, `shape`).
+const FIT_PAIRED: &[Prop] = &[FIT_WEIGHT, FIT_DESCRIBE, FIT_SHAPE];
+
+/// The mesh of a static target.
+const FIT_MESH: Prop = req("mesh", Ty::Ref(&["mesh"]), Range::Any, "The mesh.");
+
+/// `parts` one after another, as one array of `N` properties (`N` their total count: a
+/// wrong `N` fails to compile).
+const fn joined<const N: usize>(parts: &[&[Prop]]) -> [Prop; N] {
+    let mut out = [FIT_WEIGHT; N];
+    let (mut k, mut i) = (0, 0);
+    while i < parts.len() {
+        let mut j = 0;
+        while j < parts[i].len() {
+            out[k] = parts[i][j];
+            k += 1;
+            j += 1;
+        }
+        i += 1;
+    }
+    assert!(k == N, "joined: N is not the number of properties");
+    out
+}
+
 /// What a `fit` block matches.
 const FIT_TARGETS: &[Ctor] = &[
     Ctor {
         name: "frequency",
-        args: &[
-            req(
-                "mode",
-                Ty::Int,
-                Range::AtLeast(1.0),
-                "The order of the target among the measured modes (1 = lowest); the model's mode it pairs with is the same order among the flexible undamped modes unless `describe` says otherwise.",
-            ),
-            req(
-                "value",
-                Ty::Qty(Dim::FREQUENCY),
-                Range::Positive,
-                "The measured natural frequency.",
-            ),
-            FIT_WEIGHT,
-            opt(
-                "describe",
-                Ty::Str,
-                Range::Any,
-                "Words the paired mode's description must contain (`\"tail_shaft torsion\"`): the target pairs with the lowest flexible mode, not paired to another target, whose kinetic-energy description has every word; re-paired at every iteration.",
-            ),
-            FIT_SHAPE,
-            opt(
+        args: &joined::<6>(&[
+            &[
+                req(
+                    "mode",
+                    Ty::Int,
+                    Range::AtLeast(1.0),
+                    "The order of the target among the measured modes (1 = lowest); the model's mode it pairs with is the same order among the flexible undamped modes unless `describe` says otherwise.",
+                ),
+                req(
+                    "value",
+                    Ty::Qty(Dim::FREQUENCY),
+                    Range::Positive,
+                    "The measured natural frequency.",
+                ),
+            ],
+            FIT_PAIRED,
+            &[opt(
                 "speed",
                 Ty::Qty(Dim::SPEED),
                 Range::NonNegative,
                 "The reference speed the frequency is measured at (`3000 rpm`): the target is then a mode of the system at that speed as `gear campbell` solves it (damped, gyroscopic, speed-dependent bearings at that speed), its damped natural frequency; without it, the undamped non-rotating model.",
-            ),
-        ],
+            )],
+        ]),
         doc: "A natural frequency of the undamped, non-rotating model (`K x = w^2 M x`, mean mesh stiffness), or of the model at a given `speed`.",
     },
     Ctor {
         name: "critical_speed",
-        args: &[
-            req(
-                "mode",
-                Ty::Int,
-                Range::AtLeast(1.0),
-                "The mode whose curve of the Campbell diagram crosses the excitation line: its order among the oscillating modes at each speed (1 = lowest), unless `describe` or `shape` pair it otherwise.",
-            ),
-            req(
-                "value",
-                Ty::Qty(Dim::SPEED),
-                Range::Positive,
-                "The measured critical speed, of the model's reference (`8964 rpm`).",
-            ),
-            def(
-                "order",
-                NUMBER,
-                Range::Positive,
-                "1",
-                "The excitation's order: multiples of the speed of `of` (its tooth-passing frequency for a mesh).",
-            ),
-            opt(
-                "of",
-                Ty::Ref(&["mesh", "node"]),
-                Range::Any,
-                "What excites: a mesh (its tooth-passing frequency, `z_p` times the pinion's speed relative to its carrier) or a node or shaft station (its rotation speed); without it, the reference's speed.",
-            ),
-            FIT_WEIGHT,
-            opt(
-                "describe",
-                Ty::Str,
-                Range::Any,
-                "Words the crossing mode's description must contain at the critical speed (as for `frequency`).",
-            ),
-            FIT_SHAPE,
-        ],
+        args: &joined::<7>(&[
+            &[
+                req(
+                    "mode",
+                    Ty::Int,
+                    Range::AtLeast(1.0),
+                    "The mode whose curve of the Campbell diagram crosses the excitation line: its order among the oscillating modes at each speed (1 = lowest), unless `describe` or `shape` pair it otherwise.",
+                ),
+                req(
+                    "value",
+                    Ty::Qty(Dim::SPEED),
+                    Range::Positive,
+                    "The measured critical speed, of the model's reference (`8964 rpm`).",
+                ),
+                def(
+                    "order",
+                    NUMBER,
+                    Range::Positive,
+                    "1",
+                    "The excitation's order: multiples of the speed of `of` (its tooth-passing frequency for a mesh).",
+                ),
+                opt(
+                    "of",
+                    Ty::Ref(&["mesh", "node"]),
+                    Range::Any,
+                    "What excites: a mesh (its tooth-passing frequency, `z_p` times the pinion's speed relative to its carrier) or a node or shaft station (its rotation speed); without it, the reference's speed.",
+                ),
+            ],
+            FIT_PAIRED,
+        ]),
         doc: "A critical speed: the reference speed where a mode's frequency, solved at that speed as `gear campbell` does (gyroscopic, speed-dependent bearings), equals an excitation order's frequency.",
     },
     Ctor {
         name: "mesh_force",
         args: &[
-            req("mesh", Ty::Ref(&["mesh"]), Range::Any, "The mesh."),
+            FIT_MESH,
             req(
                 "value",
                 Ty::Qty(Dim::FORCE),
@@ -1309,7 +1332,7 @@ const FIT_TARGETS: &[Ctor] = &[
     Ctor {
         name: "load_share",
         args: &[
-            req("mesh", Ty::Ref(&["mesh"]), Range::Any, "The mesh."),
+            FIT_MESH,
             req(
                 "value",
                 NUMBER,

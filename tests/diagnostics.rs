@@ -53,7 +53,7 @@ const CONTINUE: &str = "`gear continue` and its flags at run time, after the sta
 /// Why the fit's run-time codes come from no corpus file.
 const FIT: &str = "comes from `gear fit` while it fits (pairing modes, compiling trial models), after the check the corpus runs; tested in tests/cli.rs";
 /// Why the codes of a fit target's names and searches come from no corpus file.
-const FIT_TARGETS: &str = "comes from `gear fit` when it resolves a target's shape DOFs and excitation against the compiled system, or searches a critical speed; E1116 and E1118 tested in src/fit/tests.rs";
+const FIT_TARGETS: &str = "comes from `gear fit` when it resolves a target's shape DOFs and excitation against the compiled system, or searches a critical speed; E1116, E1117 and E1118 tested in src/fit/tests.rs";
 
 /// Why the map's codes come from no corpus file.
 const MAP: &str =

@@ -19,6 +19,12 @@ const RPM: f64 = 60.0 / (2.0 * PI);
 /// Most iterations of the critical-speed search, and its relative tolerance.
 const CRITICAL_ITERATIONS: usize = 60;
 const CRITICAL_TOLERANCE: f64 = 1e-12;
+/// The critical-speed search gives up beyond this multiple of its first estimate (the
+/// speed where the mode at rest meets the line): a mode that stiffens with speed as fast as
+/// its excitation line runs the search off to ever higher speeds, where its curve is lost
+/// among the others. A mode whose frequency rises at 0.999 of the line's slope still
+/// crosses below it.
+const CRITICAL_SPAN: f64 = 1e3;
 
 /// Step of the central differences in log(param): the matrices of a param that enters
 /// linearly are differenced exactly up to `h^2 / 6` (2e-9 relative).
@@ -451,10 +457,14 @@ impl Problem<'_> {
         let g = |w: f64, f: f64| f - c * w;
         let (f0, _, _) = at(0.0)?;
         let mut w0 = f0 / c;
+        let limit = CRITICAL_SPAN * w0;
         let (f1, mut i1, mut d1) = at(w0)?;
         let mut g0 = g(w0, f1);
         let mut w1 = f1 / c;
         for _ in 0..CRITICAL_ITERATIONS {
+            if w1 > limit {
+                break;
+            }
             let (f, i, d) = at(w1)?;
             (i1, d1) = (i, d);
             let g1 = g(w1, f);
@@ -716,7 +726,7 @@ impl Problem<'_> {
     }
 
     /// The Jacobian of the residuals from that of the values.
-    fn weighted(&self, jac: &Mat<f64>) -> Mat<f64> {
+    pub(super) fn weighted(&self, jac: &Mat<f64>) -> Mat<f64> {
         Mat::from_fn(jac.nrows(), jac.ncols(), |i, j| {
             let t = &self.spec.targets[i];
             t.weight * jac[(i, j)] / t.scale()
@@ -872,7 +882,7 @@ fn solve_dense(a: &Mat<f64>, b: &[f64]) -> Option<Vec<f64>> {
 /// singular vectors, and the correlation matrix of the covariance `(j^T j)^-1`,
 /// regularised at [`UNIDENTIFIED`] of the largest singular value, so that two params the
 /// targets only see together correlate at +-1 (the sign of their unseen direction).
-fn identifiability(j: &Mat<f64>) -> (Vec<f64>, Mat<f64>, Mat<f64>) {
+pub(super) fn identifiability(j: &Mat<f64>) -> (Vec<f64>, Mat<f64>, Mat<f64>) {
     let n = j.ncols();
     let Ok(svd) = j.svd() else {
         return (vec![f64::NAN; n], Mat::zeros(n, n), Mat::zeros(n, n));
