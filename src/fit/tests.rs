@@ -223,7 +223,7 @@ fn one_frequency_does_not_identify_two_springs() {
         "{}",
         r.correlation[(0, 1)]
     );
-    let text = render_for_tests(&spec, &r);
+    let text = render_for_tests(spec, &r);
     assert!(text.contains("NOT IDENTIFIED"), "{text}");
     assert!(text.contains("correlate at"), "{text}");
 }
@@ -716,7 +716,7 @@ fn shapes_pair_by_mac_and_follow_a_crossing() {
         "a is the higher mode after the fit"
     );
     assert!(!r.switches.is_empty());
-    let text = render_for_tests(&spec, &r);
+    let text = render_for_tests(spec, &r);
     assert!(text.contains("pair switch at iteration"), "{text}");
 }
 
