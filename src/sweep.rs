@@ -848,6 +848,7 @@ pub fn run_sweep_shard(
         on_step,
         workers,
         wanted: &|d, i| shard == Shard::WHOLE || in_shard(&units, &shard, d, i),
+        slowest: Default::default(),
     };
     let job = |d: RunDirection| -> Result<Run, SweepError> {
         let (done, state) = match d {
@@ -998,6 +999,12 @@ struct Sweeper<'a> {
     /// Whether step `i` of a direction is computed (a shard's slice; with continuation
     /// a direction's steps are all in or all out).
     wanted: &'a (dyn Fn(RunDirection, usize) -> bool + Sync),
+    /// The slowest mode at each sweep value (by its bits) that `mark_unsettled` has
+    /// asked for: the up and the down run of a sweep both visit every value, and the
+    /// eigenproblem (0.1 s on paper 000's model) is a function of the value alone, so
+    /// whichever direction comes second reads it here (the same value whichever thread
+    /// computed it).
+    slowest: std::sync::Mutex<std::collections::HashMap<u64, Option<simulate::SlowestMode>>>,
 }
 
 /// What the steps of one direction share: the indices whose records are kept and the
@@ -1181,9 +1188,23 @@ impl Sweeper<'_> {
             scales,
         })
         .map_err(fail)?;
+        let slowest = || {
+            let known = self
+                .slowest
+                .lock()
+                .ok()
+                .and_then(|m| m.get(&v.to_bits()).copied());
+            known.unwrap_or_else(|| {
+                let mode = simulate::slowest_mode(&sys.at_speed(dm.speed));
+                if let Ok(mut m) = self.slowest.lock() {
+                    m.insert(v.to_bits(), mode);
+                }
+                mode
+            })
+        };
         let mut step = mark_unsettled(
             step,
-            &sys.at_speed(dm.speed),
+            slowest,
             r.step_s * r.points_per_cycle as f64,
             spec.discard,
         );
@@ -1266,7 +1287,12 @@ fn lyapunov_of(
 /// Meshes that open are left alone: their impacts make the response nonlinear, and its
 /// class can be a property of the motion. The eigenproblem is solved only for a step
 /// that has a suspect mesh.
-fn mark_unsettled(mut step: Step, sys: &System, period: f64, discard: usize) -> Step {
+fn mark_unsettled(
+    mut step: Step,
+    slowest: impl FnOnce() -> Option<simulate::SlowestMode>,
+    period: f64,
+    discard: usize,
+) -> Step {
     let o = ClassifyOptions::default();
     let suspect = |m: &MeshStep| {
         !matches!(m.motion, Motion::Period(1) | Motion::Unbounded) && m.contact.open == 0.0
@@ -1274,7 +1300,7 @@ fn mark_unsettled(mut step: Step, sys: &System, period: f64, discard: usize) -> 
     if !step.meshes.iter().any(suspect) {
         return step;
     }
-    let Some(mode) = simulate::slowest_mode(sys) else {
+    let Some(mode) = slowest() else {
         return step;
     };
     let visible = post::transient_visible(mode.decay_rate, discard as f64 * period, &o);

@@ -71,6 +71,30 @@ fn step_loops_do_not_allocate() {
         assert_eq!(stats.samples, 1516);
     }
 
+    // Newmark's block path (`LinearSolver::Blocks`, which Auto picks for a linear part of
+    // independent shafts): six 30-DOF chains coupled by ten meshes.
+    let shafts = gear::dynamics::synthetic::shafts(6, 5, 10);
+    let mut nm = Newmark::new(&shafts, 1e-5, NewmarkParams::default()).unwrap();
+    assert!(nm.is_blocks());
+    let mut s = State::rest(shafts.ndof());
+    nm.start(&s).unwrap();
+    let before = allocations();
+    for _ in 0..500 {
+        nm.step(&mut s).unwrap();
+    }
+    assert_eq!(allocations() - before, 0, "Newmark block step");
+    let t_end = s.t + 500.0 * 1e-5;
+    let mut samples: Vec<f64> = Vec::with_capacity(600);
+    let before = allocations();
+    nm.run(
+        &mut s,
+        t_end,
+        &Sampling::EveryStep,
+        &mut |_: f64, q: &[f64], _: &[f64]| samples.push(q[0]),
+    )
+    .unwrap();
+    assert_eq!(allocations() - before, 0, "Newmark block run");
+
     // Newmark and RK4 on the same chain reduced by Craig-Bampton (`reduction =
     // craig_bampton(modes = 20)`): the reduced system is dense within each part.
     let reduced = chain_reduced(33, 10, 20).expect("the chain reduces");

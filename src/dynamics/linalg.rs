@@ -358,6 +358,10 @@ impl RowGroups {
         g
     }
 
+    fn terms(&self) -> usize {
+        self.groups.value.len() + self.tail.value.len()
+    }
+
     /// `x[target] += row . t` for every row.
     #[inline]
     fn mul_add(&self, t: &[f64], x: &mut [f64]) {
@@ -442,6 +446,10 @@ impl TriangularGroups {
             g.tail_scale.push(*d);
         }
         g
+    }
+
+    fn terms(&self) -> usize {
+        self.outer.value.len() + 10 * self.inner.len() + self.tail.value.len()
     }
 
     #[inline]
@@ -539,6 +547,11 @@ impl BandRows {
         }
     }
 
+    /// Multiply-adds of one [`BandRows::solve_with`] (the stored terms, padding included).
+    pub(crate) fn terms(&self) -> usize {
+        self.mc.terms() + self.lower.terms() + self.upper.terms()
+    }
+
     /// `x <- K^-1 (x + M t1 + C t2)` in place, all in the caller's order; `t12` holds
     /// `t1` then `t2`.
     #[inline]
@@ -549,6 +562,188 @@ impl BandRows {
         self.mc.mul_add(t12, x);
         self.lower.solve(x);
         self.upper.solve(x);
+    }
+}
+
+/// The connected components of the symmetrised non-zero pattern of `a`, each as its
+/// indices in ascending order, components ordered by their smallest index.
+pub(crate) fn components(a: &DMatrix<f64>) -> Vec<Vec<usize>> {
+    let n = a.nrows();
+    let mut part = vec![usize::MAX; n];
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for seed in 0..n {
+        if part[seed] != usize::MAX {
+            continue;
+        }
+        let id = out.len();
+        part[seed] = id;
+        let mut members = vec![seed];
+        let mut k = 0;
+        while k < members.len() {
+            let i = members[k];
+            k += 1;
+            for j in 0..n {
+                if part[j] == usize::MAX && (a[(i, j)] != 0.0 || a[(j, i)] != 0.0) {
+                    part[j] = id;
+                    members.push(j);
+                }
+            }
+        }
+        members.sort_unstable();
+        out.push(members);
+    }
+    out
+}
+
+/// One independent part of a [`Blocks`]: its unknowns (the caller's indices) and
+/// `K_p^-1 [M_p C_p]`, column-major, `n_p x 2 n_p`.
+#[derive(Debug, Clone)]
+struct BlockPart {
+    index: Vec<u32>,
+    kinv_mc: Vec<f64>,
+    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+}
+
+/// Newmark's linear step on a linear part that splits into independent parts (the
+/// shafts of a geared system without its meshes, and within a straight shaft its axial,
+/// torsional and bending sets): `x += K^-1 (M t1 + C t2)` as one dense product
+/// `K_p^-1 [M_p C_p]` per part, precomputed. Where the band rows ([`BandRows`]) run
+/// two triangular substitutions, each a chain of dependent row sums through gathered
+/// entries, this is a column-major product over contiguous columns with no dependency
+/// between rows, four columns per pass (vectorised); it does about as many
+/// multiply-adds as the band rows on paper 000's model (docs/performance.md, issue 16).
+/// Its sums are in another order than the band path's, so results agree with it to
+/// round-off, not bit for bit.
+#[derive(Debug, Clone)]
+pub(crate) struct Blocks {
+    parts: Vec<BlockPart>,
+    /// The largest part (the length of the work buffer [`Blocks::mul_add`] needs).
+    largest: usize,
+}
+
+impl Blocks {
+    /// From `khat` (the effective stiffness), `m`, `c` (the caller's order) and the parts
+    /// from [`components`] of their pattern; `None` when a part's `khat` is singular.
+    pub(crate) fn new(
+        khat: &DMatrix<f64>,
+        m: &DMatrix<f64>,
+        c: &DMatrix<f64>,
+        parts: &[Vec<usize>],
+    ) -> Option<Self> {
+        let mut out = Vec::with_capacity(parts.len());
+        for idx in parts {
+            let np = idx.len();
+            let sub = |a: &DMatrix<f64>| DMatrix::from_fn(np, np, |r, s| a[(idx[r], idx[s])]);
+            let lu = sub(khat).lu();
+            if !lu.is_invertible() {
+                return None;
+            }
+            let mut mc = DMatrix::zeros(np, 2 * np);
+            mc.columns_mut(0, np).copy_from(&sub(m));
+            mc.columns_mut(np, np).copy_from(&sub(c));
+            let kinv_mc = lu.solve(&mc)?;
+            if kinv_mc.iter().any(|x| !x.is_finite()) {
+                return None;
+            }
+            out.push(BlockPart {
+                index: idx.iter().map(|&i| i as u32).collect(),
+                kinv_mc: kinv_mc.as_slice().to_vec(),
+                lu,
+            });
+        }
+        let largest = parts.iter().map(Vec::len).max().unwrap_or(0);
+        Some(Self {
+            parts: out,
+            largest,
+        })
+    }
+
+    /// The length of the work buffer [`Blocks::mul_add`] needs.
+    pub(crate) fn work_len(&self) -> usize {
+        self.largest
+    }
+
+    /// The number of unknowns of each part.
+    pub(crate) fn sizes(&self) -> Vec<usize> {
+        self.parts.iter().map(|p| p.index.len()).collect()
+    }
+
+    /// `x += K^-1 (M t1 + C t2)`, all in the caller's order; `t12` holds `t1` then `t2`
+    /// (length `2 n`), `work` at least [`Blocks::work_len`] long.
+    ///
+    /// On a processor with AVX the same loops run compiled for it (four lanes instead of
+    /// two): the same multiplications and additions in the same order (Rust never fuses
+    /// them into FMA), so the results are the same bits with or without it.
+    #[inline]
+    pub(crate) fn mul_add(&self, t12: &[f64], x: &mut [f64], work: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx") {
+                // SAFETY: the processor has AVX (checked just above).
+                unsafe { self.mul_add_avx(t12, x, work) };
+                return;
+            }
+        }
+        self.mul_add_portable(t12, x, work);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn mul_add_avx(&self, t12: &[f64], x: &mut [f64], work: &mut [f64]) {
+        self.mul_add_portable(t12, x, work);
+    }
+
+    #[inline(always)]
+    fn mul_add_portable(&self, t12: &[f64], x: &mut [f64], work: &mut [f64]) {
+        let n = x.len();
+        for p in &self.parts {
+            let np = p.index.len();
+            let y = &mut work[..np];
+            y.fill(0.0);
+            let input = |j: usize| {
+                if j < np {
+                    t12[p.index[j] as usize]
+                } else {
+                    t12[n + p.index[j - np] as usize]
+                }
+            };
+            let mut cols = p.kinv_mc.chunks_exact(4 * np);
+            let mut j = 0;
+            for four in cols.by_ref() {
+                let (c0, rest) = four.split_at(np);
+                let (c1, rest) = rest.split_at(np);
+                let (c2, c3) = rest.split_at(np);
+                let (x0, x1, x2, x3) = (input(j), input(j + 1), input(j + 2), input(j + 3));
+                for ((((yr, a0), a1), a2), a3) in y.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+                    *yr += a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3;
+                }
+                j += 4;
+            }
+            for col in cols.remainder().chunks_exact(np) {
+                let xj = input(j);
+                for (yr, a) in y.iter_mut().zip(col) {
+                    *yr += a * xj;
+                }
+                j += 1;
+            }
+            for (&i, &yr) in p.index.iter().zip(y.iter()) {
+                x[i as usize] += yr;
+            }
+        }
+    }
+
+    /// `b <- K^-1 b` part by part (set-up only: allocates).
+    pub(crate) fn solve(&self, b: &mut [f64]) {
+        for p in &self.parts {
+            let mut x = nalgebra::DVector::from_iterator(
+                p.index.len(),
+                p.index.iter().map(|&i| b[i as usize]),
+            );
+            p.lu.solve_mut(&mut x);
+            for (&i, &v) in p.index.iter().zip(x.iter()) {
+                b[i as usize] = v;
+            }
+        }
     }
 }
 

@@ -48,11 +48,13 @@
 
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 
-use super::linalg::{bandwidth, permuted, reverse_cuthill_mckee, Band, BandRows, SmallLu};
+use super::linalg::{
+    bandwidth, components, permuted, reverse_cuthill_mckee, Band, BandRows, Blocks, SmallLu,
+};
 use super::mesh_law::{Excitation, MeshEval};
 use super::system::{
-    check_divergence, emit_between, emit_initial, flushed, whole_steps, Clock, DivergenceCheck,
-    Elem, Observer, RunStats, Sampling, SecondOrderSystem, State, StepEnds,
+    check_divergence, emit_between, emit_initial, flushed, whole_steps, Clock, Coupling,
+    DivergenceCheck, Elem, Observer, RunStats, Sampling, SecondOrderSystem, State, StepEnds,
 };
 use super::{invalid, DynamicsError, Result};
 
@@ -66,7 +68,28 @@ pub enum LinearSolver {
     Dense,
     /// Band LU without pivoting (falls back to dense if a pivot is tiny).
     Banded,
+    /// One dense `K^-1 [M C]` per independent part of the linear system (the connected
+    /// components of the pattern of `K + M + C`: shafts, and their axial, torsional and
+    /// bending sets); `Auto` picks it when its products cost fewer than
+    /// [`BLOCKS_OVER_BAND`] times the band path's stored terms. Falls back to the band
+    /// or dense path when a load is given as a function.
+    Blocks,
 }
+
+/// `false` when the environment variable `GEAR_NEWMARK_BLOCKS` is `off` (read once per
+/// process): `Auto` then keeps the band path, as before the block path existed. It is
+/// there to compare the two on a whole command, e.g. a sweep (tests/newmark_blocks.rs,
+/// docs/performance.md); they agree to round-off.
+fn blocks_from_env() -> bool {
+    static CHOICE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *CHOICE.get_or_init(|| std::env::var("GEAR_NEWMARK_BLOCKS").as_deref() != Ok("off"))
+}
+
+/// How many dense multiply-adds of [`LinearSolver::Blocks`] `Auto` accepts per stored
+/// term of the band path (products and substitutions): the dense column products run
+/// several times faster per term than the substitutions' chains of gathered, dependent
+/// row sums (measured on paper 000's model, docs/performance.md, issue 16).
+pub const BLOCKS_OVER_BAND: f64 = 2.5;
 
 /// Newmark parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,6 +104,10 @@ pub struct NewmarkParams {
     pub max_iterations: usize,
     /// How the effective stiffness is factorised.
     pub linear_solver: LinearSolver,
+    /// Whether `Auto` may take the block path ([`LinearSolver::Blocks`]) when it is
+    /// cheaper than the band path (default: yes, unless the environment variable
+    /// `GEAR_NEWMARK_BLOCKS` is `off`).
+    pub blocks: bool,
     /// When a run counts as diverged.
     pub divergence: DivergenceCheck,
     /// How many times a step whose Newton iterations fail may be halved (0: never).
@@ -97,6 +124,7 @@ impl Default for NewmarkParams {
             newton_tolerance: 1e-12,
             max_iterations: 50,
             linear_solver: LinearSolver::Auto,
+            blocks: blocks_from_env(),
             divergence: DivergenceCheck::default(),
             max_halvings: 6,
             reorder: true,
@@ -128,6 +156,11 @@ enum Linear {
         /// `khat`'s factors, `M` and `C` row by row on their non-zeros, for the step.
         rows: Box<BandRows>,
     },
+    Blocks {
+        blocks: Box<Blocks>,
+        /// `K^-1 b_j` for each load term, on its non-zeros.
+        kinv_loads: Vec<Coupling>,
+    },
     Dense {
         /// `K^-1 [M C]`, `n x 2n`.
         kinv_mc: DMatrix<f64>,
@@ -155,6 +188,7 @@ impl Linear {
                     b[i] = x[k];
                 }
             }
+            Linear::Blocks { blocks, .. } => blocks.solve(b.as_mut_slice()),
             Linear::Dense { lu, .. } => {
                 lu.solve_mut(b);
             }
@@ -204,11 +238,16 @@ pub struct Newmark<'a> {
     tilt_row: Vec<Option<usize>>,
     row_owner: Vec<usize>,
     // Per element, K^-1 of H, of the friction direction and of the friction arm direction;
-    // per tilt row, K^-1 G.
-    y_h: Vec<DVector<f64>>,
-    y_g: Vec<DVector<f64>>,
-    y_f: Vec<Option<DVector<f64>>>,
-    y_fa: Vec<Option<DVector<f64>>>,
+    // per tilt row, K^-1 G; on their non-zeros (the parts of the linear system the
+    // element couples), so the Woodbury correction touches only those DOFs.
+    y_h: Vec<Coupling>,
+    y_g: Vec<Coupling>,
+    y_f: Vec<Option<Coupling>>,
+    y_fa: Vec<Option<Coupling>>,
+    /// Whether an element has friction (else `pe` is `p_h`, set once).
+    friction: bool,
+    /// Work of the block products ([`Blocks::mul_add`]).
+    block_work: Vec<f64>,
     // Projections P (row j, column i) = H_j . y_i (G_j for tilt rows), row-major rows x rows;
     // the friction ones have zero tilt columns.
     p_h: Vec<f64>,
@@ -300,8 +339,9 @@ impl<'a> Newmark<'a> {
         let banded = match params.linear_solver {
             LinearSolver::Dense => false,
             LinearSolver::Banded => true,
-            LinearSolver::Auto if narrow(kl, ku) => true,
-            LinearSolver::Auto if params.reorder && n > 1 => {
+            // Blocks: the band (or dense) path is its fallback, chosen as for Auto.
+            LinearSolver::Auto | LinearSolver::Blocks if narrow(kl, ku) => true,
+            LinearSolver::Auto | LinearSolver::Blocks if params.reorder && n > 1 => {
                 let p = reverse_cuthill_mckee(&pattern);
                 let (pkl, pku) = bandwidth(&permuted(&pattern, &p));
                 // Reordered: worth it when the band step (two band products and one
@@ -314,7 +354,7 @@ impl<'a> Newmark<'a> {
                     false
                 }
             }
-            LinearSolver::Auto => false,
+            LinearSolver::Auto | LinearSolver::Blocks => false,
         };
         let mut linear = None;
         if banded {
@@ -342,6 +382,36 @@ impl<'a> Newmark<'a> {
                     khat: kb,
                     perm: perm.clone(),
                     rows,
+                });
+            }
+        }
+        // Blocks: asked for, or cheaper than the band rows found above.
+        let blocks_wanted = sys.load.custom.is_none()
+            && match (params.linear_solver, &linear) {
+                (LinearSolver::Blocks, _) => true,
+                (LinearSolver::Auto, Some(Linear::Band { rows, .. })) if params.blocks => {
+                    let parts = components(&pattern);
+                    let dense: usize = parts.iter().map(|p| 2 * p.len() * p.len()).sum();
+                    parts.len() > 1 && (dense as f64) <= BLOCKS_OVER_BAND * rows.terms() as f64
+                }
+                _ => false,
+            };
+        if blocks_wanted {
+            let parts = components(&pattern);
+            if let Some(blocks) = Blocks::new(&khat, &sys.mass, &sys.velocity, &parts) {
+                let kinv_loads = sys
+                    .load
+                    .terms
+                    .iter()
+                    .map(|t| {
+                        let mut b = t.coupling.to_dense(n);
+                        blocks.solve(b.as_mut_slice());
+                        Coupling::dense(b.as_slice())
+                    })
+                    .collect();
+                linear = Some(Linear::Blocks {
+                    blocks: Box::new(blocks),
+                    kinv_loads,
                 });
             }
         }
@@ -433,6 +503,12 @@ impl<'a> Newmark<'a> {
             }
         }
         let limit = sys.deflection_limit(&params.divergence);
+        let sparse = |y: &DVector<f64>| Coupling::dense(y.as_slice());
+        let friction = elems.iter().any(|e| e.friction.is_some());
+        let block_work = match &linear {
+            Linear::Blocks { blocks, .. } => vec![0.0; blocks.work_len()],
+            _ => Vec::new(),
+        };
         Ok(Self {
             sys,
             elems,
@@ -445,10 +521,13 @@ impl<'a> Newmark<'a> {
             rows,
             tilt_row,
             row_owner,
-            y_h,
-            y_g,
-            y_f,
-            y_fa,
+            y_h: y_h.iter().map(sparse).collect(),
+            y_g: y_g.iter().map(sparse).collect(),
+            y_f: y_f.iter().map(|y| y.as_ref().map(sparse)).collect(),
+            y_fa: y_fa.iter().map(|y| y.as_ref().map(sparse)).collect(),
+            friction,
+            block_work,
+            pe: p_h.clone(),
             p_h,
             p_f,
             p_fa,
@@ -463,7 +542,6 @@ impl<'a> Newmark<'a> {
             exc: vec![Excitation::default(); m],
             em: vec![0.0; m],
             arm: vec![0.0; m],
-            pe: vec![0.0; rows * rows],
             ustar: vec![0.0; rows],
             s: vec![0.0; rows],
             u: vec![0.0; rows],
@@ -500,6 +578,21 @@ impl<'a> Newmark<'a> {
         matches!(self.linear, Linear::Band { .. })
     }
 
+    /// Whether the linear step runs as one dense product per independent part
+    /// ([`LinearSolver::Blocks`]).
+    pub fn is_blocks(&self) -> bool {
+        matches!(self.linear, Linear::Blocks { .. })
+    }
+
+    /// The sizes of the independent parts the block path runs on (`None` on another
+    /// path).
+    pub fn block_sizes(&self) -> Option<Vec<usize>> {
+        match &self.linear {
+            Linear::Blocks { blocks, .. } => Some(blocks.sizes()),
+            _ => None,
+        }
+    }
+
     /// Whether the band solver runs on a reverse Cuthill-McKee ordering.
     pub fn is_reordered(&self) -> bool {
         matches!(self.linear, Linear::Band { perm: Some(_), .. })
@@ -509,7 +602,7 @@ impl<'a> Newmark<'a> {
     pub fn band(&self) -> Option<(usize, usize)> {
         match &self.linear {
             Linear::Band { khat, .. } => Some(khat.bandwidths()),
-            Linear::Dense { .. } => None,
+            Linear::Blocks { .. } | Linear::Dense { .. } => None,
         }
     }
 
@@ -620,6 +713,14 @@ impl<'a> Newmark<'a> {
                 self.sys.load.add_to(t1, qs);
                 rows.solve_with(self.tmp.as_slice(), qs);
             }
+            Linear::Blocks { blocks, kinv_loads } => {
+                let qs = self.qs.as_mut_slice();
+                qs.fill(0.0);
+                for (term, y) in self.sys.load.terms.iter().zip(kinv_loads) {
+                    y.axpy(term.value(t1), qs);
+                }
+                blocks.mul_add(self.tmp.as_slice(), qs, &mut self.block_work);
+            }
             Linear::Dense {
                 kinv_mc,
                 kinv_loads,
@@ -641,23 +742,27 @@ impl<'a> Newmark<'a> {
         if m > 0 {
             self.solve_contacts(t1, state)?;
             // q1 = q* - sum_i F_i (y_h + em (y_f + arm y_fa)).
+            // On the non-zeros of each column: the same sums as a dense `axpy` (a skipped
+            // zero term changes no sum but the sign of a zero, which the update below
+            // flushes to +0).
+            let qs = self.qs.as_mut_slice();
             for i in 0..m {
                 let fi = self.f[i];
                 if fi == 0.0 {
                     continue;
                 }
-                self.qs.axpy(-fi, &self.y_h[i], 1.0);
+                self.y_h[i].axpy(-fi, qs);
                 if let Some(y) = &self.y_f[i] {
-                    self.qs.axpy(-fi * self.em[i], y, 1.0);
+                    y.axpy(-fi * self.em[i], qs);
                 }
                 if let Some(y) = &self.y_fa[i] {
-                    self.qs.axpy(-fi * self.em[i] * self.arm[i], y, 1.0);
+                    y.axpy(-fi * self.em[i] * self.arm[i], qs);
                 }
             }
             for (r, y) in self.y_g.iter().enumerate() {
                 let fr = self.f[m + r];
                 if fr != 0.0 {
-                    self.qs.axpy(-fr, y, 1.0);
+                    y.axpy(-fr, qs);
                 }
             }
         }
@@ -781,14 +886,17 @@ impl<'a> Newmark<'a> {
             }
         }
         let rows = self.rows;
-        for j in 0..rows {
-            for i in 0..rows {
-                let k = j * rows + i;
-                self.pe[k] = if i < m {
-                    self.p_h[k] + self.em[i] * (self.p_f[k] + self.arm[i] * self.p_fa[k])
-                } else {
-                    self.p_h[k]
-                };
+        // Without friction `pe` is `p_h` (set at construction).
+        if self.friction {
+            for j in 0..rows {
+                for i in 0..rows {
+                    let k = j * rows + i;
+                    self.pe[k] = if i < m {
+                        self.p_h[k] + self.em[i] * (self.p_f[k] + self.arm[i] * self.p_fa[k])
+                    } else {
+                        self.p_h[k]
+                    };
+                }
             }
         }
         let tol = self.params.newton_tolerance;

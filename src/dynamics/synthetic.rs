@@ -10,6 +10,20 @@ use super::system::{Coupling, Mesh, SecondOrderSystem};
 /// A synthetic shaft-like system: `nodes` 6-DOF nodes in a chain (6x6 blocks), Rayleigh
 /// damping plus a skew gyroscopic part, and `meshes` meshes between distant nodes.
 pub fn chain(nodes: usize, meshes: usize) -> SecondOrderSystem {
+    chain_of_parts(nodes, meshes, nodes)
+}
+
+/// `parts` separate chains ("shafts") of `nodes` 6-DOF nodes each, built as [`chain`]
+/// builds one (the chains numbered one after the other), coupled only by the `meshes`
+/// meshes: a linear part of independent blocks, as a geared system's shafts are without
+/// their meshes (the case of `LinearSolver::Blocks`).
+pub fn shafts(parts: usize, nodes: usize, meshes: usize) -> SecondOrderSystem {
+    chain_of_parts(parts * nodes, meshes, nodes.max(1))
+}
+
+/// A chain of `nodes` nodes without the links between node `a` and `a + 1` where
+/// `a + 1` is a multiple of `part`.
+fn chain_of_parts(nodes: usize, meshes: usize, part: usize) -> SecondOrderSystem {
     let n = 6 * nodes;
     let mut m = DMatrix::<f64>::zeros(n, n);
     let mut k = DMatrix::<f64>::zeros(n, n);
@@ -24,7 +38,7 @@ pub fn chain(nodes: usize, meshes: usize) -> SecondOrderSystem {
         let (i, j) = (6 * a + 3, 6 * a + 4);
         g[(i, j)] = 0.05;
         g[(j, i)] = -0.05;
-        if a + 1 < nodes {
+        if a + 1 < nodes && (a + 1) % part != 0 {
             for d in 0..6 {
                 for e in 0..6 {
                     let s = if d == e {

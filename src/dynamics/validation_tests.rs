@@ -925,6 +925,56 @@ fn newmark_banded_and_dense_paths_agree() {
 }
 
 #[test]
+fn newmark_block_path_agrees_with_the_band_path() {
+    // Six separate chains ("shafts") coupled only by ten meshes with backlash: the linear
+    // part splits into six 30-DOF blocks. The independent number is the band path's
+    // solution of the same steps (band LU substitutions, tested against dense LU above);
+    // the block path's dense K_p^-1 [M_p C_p] products sum in another order, so the two
+    // agree to round-off, not bit for bit.
+    let sys = super::synthetic::shafts(6, 5, 10);
+    let run = |solver: LinearSolver| {
+        let params = NewmarkParams {
+            linear_solver: solver,
+            ..NewmarkParams::default()
+        };
+        let mut nm = Newmark::new(&sys, 1e-5, params).unwrap();
+        let mut s = State::rest(sys.ndof());
+        let mut u0 = Vec::new();
+        nm.run(
+            &mut s,
+            2e-2,
+            &Sampling::EveryStep,
+            &mut |_: f64, q: &[f64], _: &[f64]| u0.push(q[0]),
+        )
+        .unwrap();
+        (nm.is_blocks(), nm.is_banded(), s.q, u0)
+    };
+    let (blocks, _, qk, uk) = run(LinearSolver::Blocks);
+    let (band_blocks, banded, qb, ub) = run(LinearSolver::Banded);
+    let (auto_blocks, _, qa, _) = run(LinearSolver::Auto);
+    assert!(blocks && banded && !band_blocks);
+    // Six blocks of 30: 2 x 6 x 30^2 = 10 800 dense terms, cheaper than the band path's
+    // (a 6x6-block chain's band LU fills its band): Auto takes the blocks.
+    assert!(auto_blocks);
+    assert_eq!(qa, qk, "Auto runs the block path itself");
+    let scale = qb.amax();
+    let diff = (&qk - &qb).amax() / scale;
+    let worst = uk
+        .iter()
+        .zip(&ub)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+        / ub.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    println!("blocks vs band: final state {diff:.2e}, history of q0 {worst:.2e}");
+    assert!(scale > 0.0 && diff < 1e-9, "{diff:e}");
+    assert!(worst < 1e-9, "{worst:e}");
+    // One chain is one block of 198 DOF: Auto keeps the band path.
+    let chain = super::synthetic::chain(33, 10);
+    let nm = Newmark::new(&chain, 1e-5, NewmarkParams::default()).unwrap();
+    assert!(nm.is_banded() && !nm.is_blocks());
+}
+
+#[test]
 fn sampling_between_fixed_steps_is_interpolated() {
     // q = cos(2 pi t) with RK4 at h = 1e-3, samples every 0.0123 (not on the steps).
     let sys = sdof(1.0, 0.0, TAU * TAU);
