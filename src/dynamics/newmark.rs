@@ -70,11 +70,17 @@ pub enum LinearSolver {
     Banded,
     /// One dense `K^-1 [M C]` per independent part of the linear system (the connected
     /// components of the pattern of `K + M + C`: shafts, and their axial, torsional and
-    /// bending sets); `Auto` picks it when its products cost fewer than
-    /// [`BLOCKS_OVER_BAND`] times the band path's stored terms. Falls back to the band
+    /// bending sets); `Auto` picks it for systems of at least [`BLOCKS_MIN_DOF`] DOF when
+    /// its products cost fewer than [`BLOCKS_OVER_BAND`] times the band path's stored
+    /// terms. Falls back to the band
     /// or dense path when a load is given as a function.
     Blocks,
 }
+
+/// The smallest system `Auto` takes the block path for. Below it a step is dominated
+/// by the mesh laws, not the linear algebra, and the small shipped models (2-27 DOF)
+/// keep the band path's results bit for bit.
+pub const BLOCKS_MIN_DOF: usize = 64;
 
 /// `false` when the environment variable `GEAR_NEWMARK_BLOCKS` is `off` (read once per
 /// process): `Auto` then keeps the band path, as before the block path existed. It is
@@ -389,7 +395,9 @@ impl<'a> Newmark<'a> {
         let blocks_wanted = sys.load.custom.is_none()
             && match (params.linear_solver, &linear) {
                 (LinearSolver::Blocks, _) => true,
-                (LinearSolver::Auto, Some(Linear::Band { rows, .. })) if params.blocks => {
+                (LinearSolver::Auto, Some(Linear::Band { rows, .. }))
+                    if params.blocks && n >= BLOCKS_MIN_DOF =>
+                {
                     let parts = components(&pattern);
                     let dense: usize = parts.iter().map(|p| 2 * p.len() * p.len()).sum();
                     parts.len() > 1 && (dense as f64) <= BLOCKS_OVER_BAND * rows.terms() as f64
