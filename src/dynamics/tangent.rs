@@ -277,6 +277,8 @@ struct LowRankWork {
     t12: Vec<f64>,
     /// `K^-1 (M t1 + C t2)` of one column.
     b: Vec<f64>,
+    /// Work of the block path's products ([`Newmark::solve_mc`]).
+    block: Vec<f64>,
     /// Per element: friction factors `em`, `arm` at the step's end.
     em: Vec<f64>,
     arm: Vec<f64>,
@@ -310,6 +312,7 @@ impl<'a> NewmarkTangent<'a> {
         let n = sys.ndof();
         let m = newmark.elems.len();
         let rows = newmark.rows;
+        let block_work = newmark.mc_work_len();
         Ok(Self {
             sys,
             newmark,
@@ -321,6 +324,7 @@ impl<'a> NewmarkTangent<'a> {
             work: LowRankWork {
                 t12: vec![0.0; 2 * n],
                 b: vec![0.0; n],
+                block: vec![0.0; block_work],
                 em: vec![0.0; m],
                 arm: vec![0.0; m],
                 ct: vec![0.0; m],
@@ -410,7 +414,7 @@ impl<'a> NewmarkTangent<'a> {
                 t2[i] = c[1] * dq[i] + c[4] * dv[i] + c[5] * da[i];
             }
         }
-        nm.solve_mc(&w.t12, &mut w.b);
+        nm.solve_mc(&w.t12, &mut w.b, &mut w.block);
         if rows > 0 {
             let t2 = &w.t12[n..];
             let measured = |r: usize| match r.checked_sub(m) {
@@ -435,28 +439,23 @@ impl<'a> NewmarkTangent<'a> {
                 let dr = &w.d[r * rows..(r + 1) * rows];
                 w.e[r] = w.ds[r] - dr.iter().zip(&w.u).map(|(d, u)| d * u).sum::<f64>();
             }
-            let axpy = |b: &mut [f64], a: f64, y: &[f64]| {
-                for (bi, yi) in b.iter_mut().zip(y) {
-                    *bi += a * yi;
-                }
-            };
             for i in 0..m {
                 let ei = w.e[i];
                 if ei == 0.0 {
                     continue;
                 }
-                axpy(&mut w.b, ei, nm.y_h[i].as_slice());
+                nm.y_h[i].axpy(ei, &mut w.b);
                 if let Some(y) = &nm.y_f[i] {
-                    axpy(&mut w.b, ei * w.em[i], y.as_slice());
+                    y.axpy(ei * w.em[i], &mut w.b);
                 }
                 if let Some(y) = &nm.y_fa[i] {
-                    axpy(&mut w.b, ei * w.em[i] * w.arm[i], y.as_slice());
+                    y.axpy(ei * w.em[i] * w.arm[i], &mut w.b);
                 }
             }
             for (k, y) in nm.y_g.iter().enumerate() {
                 let er = w.e[m + k];
                 if er != 0.0 {
-                    axpy(&mut w.b, er, y.as_slice());
+                    y.axpy(er, &mut w.b);
                 }
             }
         }
