@@ -1071,6 +1071,9 @@ pub struct ContinueSpec {
     pub dimensionless: bool,
     /// Probed quantities (`--probe`, `probes`): RMS and largest magnitude per point.
     pub probes: Vec<ProbeName>,
+    /// Levels of branch switching at period doublings (`--switch`, `--switch-depth`):
+    /// 0 follows the one branch, 1 also the period-2N branches it sheds, 2 theirs too.
+    pub switch_depth: usize,
 }
 
 impl Default for ContinueSpec {
@@ -1087,6 +1090,7 @@ impl Default for ContinueSpec {
             settle: 100,
             dimensionless: false,
             probes: Vec::new(),
+            switch_depth: 0,
         }
     }
 }
@@ -1114,10 +1118,18 @@ pub struct ContinueSettings {
     pub dimensionless: bool,
     /// The command line's probes replace the block's.
     pub probes: Vec<ProbeName>,
+    /// Switch onto the period-2N branch at every period doubling (`--switch`, `switch`).
+    pub switch: bool,
+    /// Levels of switching (`--switch-depth`, `switch_depth`; default 1 with `switch`).
+    pub switch_depth: Option<usize>,
 }
 
 /// Most mesh periods per orbit of a continuation (`--period`, `period`).
 pub const CONTINUE_MAX_PERIOD: usize = 64;
+
+/// Most levels of branch switching at period doublings (`--switch-depth`): a period-1
+/// branch, its period-2, 4, 8, 16, 32 and 64 branches.
+pub const CONTINUE_MAX_SWITCH_DEPTH: usize = 6;
 
 impl ContinueSettings {
     /// The settings a `continue` block writes.
@@ -1133,6 +1145,8 @@ impl ContinueSettings {
             points_per_cycle: block.count("points_per_cycle"),
             dimensionless: block.switch("dimensionless"),
             probes: block.probes(),
+            switch: block.switch("switch"),
+            switch_depth: block.count("switch_depth"),
         }
     }
     /// `self` (the command line) over `below` (the block). A parameter on the command
@@ -1157,6 +1171,8 @@ impl ContinueSettings {
             } else {
                 self.probes
             },
+            switch: self.switch || below.switch,
+            switch_depth: self.switch_depth.or(below.switch_depth),
         }
     }
     /// The continuation, defaults applied, or the setting out of its range in words.
@@ -1187,11 +1203,24 @@ impl ContinueSettings {
             points_per_cycle: self.points_per_cycle.unwrap_or(d.points_per_cycle),
             dimensionless: self.dimensionless,
             probes: self.probes.clone(),
+            switch_depth: match (self.switch, self.switch_depth) {
+                (_, Some(k)) => k,
+                (true, None) => 1,
+                (false, None) => 0,
+            },
             ..d
         };
         if !(1..=CONTINUE_MAX_PERIOD).contains(&spec.period) {
             return Err(format!(
                 "--period must be 1 to {CONTINUE_MAX_PERIOD} mesh periods"
+            ));
+        }
+        if spec.switch_depth > CONTINUE_MAX_SWITCH_DEPTH
+            || spec.period << spec.switch_depth > CONTINUE_MAX_PERIOD
+        {
+            return Err(format!(
+                "--switch-depth must be 0 to {CONTINUE_MAX_SWITCH_DEPTH}, and the deepest branch's period ({} x 2^{}) at most {CONTINUE_MAX_PERIOD} mesh periods",
+                spec.period, spec.switch_depth
             ));
         }
         if spec.points_per_cycle < 4 || spec.points_per_cycle > 100_000 {

@@ -646,6 +646,15 @@ struct ContinueArgs {
     /// `probes`.
     #[arg(long = "probe", value_name = "NAME")]
     probe: Vec<String>,
+    /// At every period doubling, switch onto the period-2N branch (along the eigenvector
+    /// of the multiplier -1) and follow it in both directions: another entry of
+    /// `branches`, with `from`.
+    #[arg(long)]
+    switch: bool,
+    /// Levels of switching (implies --switch; default 1): 2 also switches at the period
+    /// doublings of the period-2N branches (a cascade), at most 6.
+    #[arg(long = "switch-depth", value_name = "K")]
+    switch_depth: Option<usize>,
     /// Print one JSON document instead of text.
     #[arg(long)]
     json: bool,

@@ -1038,6 +1038,18 @@ const ANALYSIS: &[Prop] = &[
         "Most points of the branch (continue; `--max-points`; default 200).",
     ),
     opt(
+        "switch",
+        Ty::Word(&["true", "false", "on", "off"]),
+        Range::Any,
+        "Branch switching at period doublings (continue; `--switch`): at every period doubling the branch sheds, the period-2N branch is found along the eigenvector of the multiplier -1 and followed in both directions.",
+    ),
+    opt(
+        "switch_depth",
+        Ty::Int,
+        Range::AtLeast(1.0),
+        "Levels of branch switching (continue; `--switch-depth`; default 1 with `switch`): 2 also switches at the period doublings of the period-2N branches, and so on (a cascade), at most 6; implies `switch`.",
+    ),
+    opt(
         "over",
         Ty::Ref(&["param"]),
         Range::Any,
@@ -1404,6 +1416,8 @@ pub fn analysis_accepts(ty: &str, prop: &str) -> bool {
             "points_per_cycle",
             "dimensionless",
             "probes",
+            "switch",
+            "switch_depth",
         ],
         "map" => &[
             "type",

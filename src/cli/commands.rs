@@ -776,6 +776,8 @@ pub(super) fn cmd_continue(a: ContinueArgs) -> ExitCode {
         overlay: a.overlay.map(Into::into),
         json: a.json,
         probes: a.probe,
+        switch: a.switch,
+        switch_depth: a.switch_depth,
     };
     let bar = Bar::new();
     let progress = bar.counter();

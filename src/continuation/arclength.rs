@@ -105,7 +105,7 @@ impl Scales {
             lambda: range.abs().max(f64::MIN_POSITIVE),
         }
     }
-    fn to_scaled(&self, x: &DVector<f64>, lambda: f64) -> DVector<f64> {
+    pub(crate) fn to_scaled(&self, x: &DVector<f64>, lambda: f64) -> DVector<f64> {
         let n2 = x.len();
         DVector::from_fn(n2 + 1, |i, _| {
             if i < n2 {

@@ -90,13 +90,22 @@ fn marker(kind: Kind, p: &Point) -> Complex<f64> {
     }
 }
 
+/// Size of the parameter part of a unit tangent below which the branch runs at fixed
+/// parameter (round-off: the tangent is a null vector found by an LU solve).
+const VERTICAL: f64 = 1e-7;
+
 /// Bisection steps on the arclength (the location to `ds / 2^BISECTIONS`).
 const BISECTIONS: usize = 14;
 
 /// Every bifurcation between the consecutive points `a` and `b`, located.
 pub(crate) fn between(family: &dyn Family, sc: &Scales, a: &Point, b: &Point) -> Vec<Bifurcation> {
     let mut tests: Vec<(Kind, Option<usize>)> = Vec::new();
-    let folded = side(Kind::Fold, None, a) != side(Kind::Fold, None, b);
+    // A turn of the parameter; not the round-off sign of a tangent that is orthogonal
+    // to the parameter axis on both sides (a family at fixed parameter: the period-2N
+    // orbits of a linear stretch at its period doubling, `x* + a v` for every `a`).
+    let lambda_part = |p: &Point| p.tangent[p.tangent.len() - 1].abs();
+    let folded = side(Kind::Fold, None, a) != side(Kind::Fold, None, b)
+        && lambda_part(a).max(lambda_part(b)) > VERTICAL;
     if folded {
         tests.push((Kind::Fold, None));
     } else if side(Kind::BranchPoint, None, a) != side(Kind::BranchPoint, None, b) {

@@ -27,6 +27,10 @@ pub struct ContinueArgs {
     pub json: bool,
     /// `--probe` names (repeatable).
     pub probes: Vec<String>,
+    /// `--switch`: follow the period-2N branches of the period doublings.
+    pub switch: bool,
+    /// `--switch-depth K`: levels of switching (implies `--switch`).
+    pub switch_depth: Option<usize>,
 }
 
 fn value_of(
@@ -107,6 +111,8 @@ pub fn continue_spec(model: &Compiled, args: &ContinueArgs) -> Result<ContinueSp
         points_per_cycle: args.points_per_cycle,
         dimensionless: args.dimensionless,
         probes: args.probes.iter().map(|p| ProbeName::flag(p)).collect(),
+        switch: args.switch,
+        switch_depth: args.switch_depth,
     };
     spec_of(model, &flags.over(&block))
 }
@@ -225,37 +231,46 @@ fn write_files(
 
 /// The figure of the RMS (or, with `max`, the largest) DTE of every mesh.
 fn plot(r: &ContinueResult, overlay: Option<&OverlayData>, max: bool) -> Result<String, String> {
-    let b = &r.branch;
     let (factor, unit) = if r.spec.dimensionless {
         (1.0 / r.scale, "")
     } else {
         (1e6, " (µm)")
     };
-    let param: Vec<f64> = b.points.iter().map(|p| r.out_value(p.lambda)).collect();
-    let stable: Vec<bool> = b.points.iter().map(|p| p.stable).collect();
     let pick = |e: &super::shooting::ElementStats| if max { e.max } else { e.rms };
-    let values: Vec<Vec<f64>> = (0..r.mesh_names.len())
-        .map(|i| {
-            b.points
+    // Per branch and mesh: its label (the mesh, with the period on a switched branch),
+    // parameter values, DTE values and stability; each its own colour.
+    let mut series: Vec<(String, Vec<f64>, Vec<f64>, Vec<bool>)> = Vec::new();
+    for (k, (period, b)) in r.branches().into_iter().enumerate() {
+        let param: Vec<f64> = b.points.iter().map(|p| r.out_value(p.lambda)).collect();
+        let stable: Vec<bool> = b.points.iter().map(|p| p.stable).collect();
+        for (i, m) in r.mesh_names.iter().enumerate() {
+            let values = b
+                .points
                 .iter()
                 .map(|p| p.elements.get(i).map_or(f64::NAN, |e| pick(e) * factor))
-                .collect()
-        })
-        .collect();
-    let curves: Vec<BranchCurve<'_>> = r
-        .mesh_names
+                .collect();
+            let label = if k == 0 {
+                m.clone()
+            } else {
+                format!("{m} (period {period})")
+            };
+            series.push((label, param.clone(), values, stable.clone()));
+        }
+    }
+    let curves: Vec<BranchCurve<'_>> = series
         .iter()
-        .zip(&values)
-        .map(|(m, v)| BranchCurve {
+        .filter(|s| !s.1.is_empty())
+        .map(|(m, param, v, stable)| BranchCurve {
             mesh: m,
-            param: &param,
+            param,
             values: v,
-            stable: &stable,
+            stable,
         })
         .collect();
-    let marks: Vec<Mark> = b
-        .bifurcations
-        .iter()
+    let marks: Vec<Mark> = r
+        .branches()
+        .into_iter()
+        .flat_map(|(_, b)| b.bifurcations.iter())
         .filter_map(|x| {
             let e = x.point.elements.first()?;
             use super::bifurcation::Kind;
@@ -306,7 +321,14 @@ fn plot(r: &ContinueResult, overlay: Option<&OverlayData>, max: bool) -> Result<
         format!(" ({})", r.unit)
     };
     let fig = Figure::new(
-        &format!("{what} along the period-{} branch", r.spec.period),
+        &if r.switched.is_empty() {
+            format!("{what} along the period-{} branch", r.spec.period)
+        } else {
+            format!(
+                "{what} along the period-{} branch and its period-doubled ones",
+                r.spec.period
+            )
+        },
         &format!("{}{unit_x}", r.spec.param.name()),
         &format!("{what}{unit}"),
     )

@@ -99,7 +99,7 @@ impl IntoDiagnostics for ContinueError {
                     Some(r) => d.note(format!("the last relative residual was {r:.3e} (converged below 1e-10)")),
                     None => d,
                 };
-                vec![d.help("start nearer the orbit (--start at a value where the response is settled), give more --points-per-cycle, or continue over a smaller range")]
+                vec![d.help("start nearer the orbit (--start at a value where the response is settled), give the --period of the motion that settles there (`gear simulate --floquet` reports it), give more --points-per-cycle, or continue over a smaller range")]
             }
             ContinueError::StepTooSmall { .. } => vec![Diagnostic::error(
                 codes::CONTINUATION_STEP_TOO_SMALL,

@@ -15,10 +15,13 @@ pub(crate) mod floquet;
 pub(crate) mod model;
 pub(crate) mod settled;
 pub(crate) mod shooting;
+pub(crate) mod switch;
 
 use nalgebra::DVector;
 
-use arclength::{first_point, next_point, ArcOptions, ContinueError, Family, Point, START_STEP};
+use arclength::{
+    first_point, next_point, ArcOptions, ContinueError, Family, Point, Scales, START_STEP,
+};
 use bifurcation::Bifurcation;
 
 /// A computed branch: its points in arclength order and the bifurcations between them.
@@ -27,6 +30,9 @@ pub(crate) struct Branch {
     pub(crate) bifurcations: Vec<Bifurcation>,
     /// Why the branch stopped before leaving the parameter range (a corrector failure).
     pub(crate) stopped: Option<ContinueError>,
+    /// The scales of the unknowns the branch was computed in (a switched branch keeps
+    /// its parent's).
+    pub(crate) scales: Scales,
 }
 
 /// Follows the branch through the orbit near `guess` at `opts.start` until the parameter
@@ -40,14 +46,40 @@ pub(crate) fn continue_branch(
     floor: f64,
     on_point: &dyn Fn(&Point),
 ) -> Result<Branch, ContinueError> {
-    let (lo, hi) = (opts.from.min(opts.to), opts.from.max(opts.to));
     let (first, sc) = first_point(family, opts, guess, floor)?;
+    let range = (opts.from.min(opts.to), opts.from.max(opts.to));
+    let (branch, _) = follow(
+        family,
+        sc,
+        first,
+        range,
+        opts.max_points,
+        &|_| false,
+        on_point,
+    );
+    Ok(branch)
+}
+
+/// Follows the branch from `first` along its tangent until the parameter leaves `range`
+/// (the last point then on its end), `max_points` points are computed, the corrector
+/// fails (`stopped`), or `stop` is true of a new point: that point is not kept and is
+/// returned beside the branch.
+pub(crate) fn follow(
+    family: &dyn Family,
+    sc: Scales,
+    first: Point,
+    (lo, hi): (f64, f64),
+    max_points: usize,
+    stop: &dyn Fn(&Point) -> bool,
+    on_point: &dyn Fn(&Point),
+) -> (Branch, Option<Point>) {
     on_point(&first);
     let mut points = vec![first];
     let mut bifurcations = Vec::new();
     let mut ds = START_STEP;
     let mut stopped = None;
-    while points.len() < opts.max_points.max(1) {
+    let mut stopped_by = None;
+    while points.len() < max_points.max(1) {
         let Some(last) = points.last() else { break };
         let next = match next_point(family, &sc, last, &mut ds) {
             Ok(p) => p,
@@ -56,6 +88,10 @@ pub(crate) fn continue_branch(
                 break;
             }
         };
+        if stop(&next) {
+            stopped_by = Some(next);
+            break;
+        }
         bifurcations.extend(bifurcation::between(family, &sc, last, &next));
         let outside = next.lambda < lo || next.lambda > hi;
         if outside {
@@ -73,11 +109,13 @@ pub(crate) fn continue_branch(
     // A bifurcation located beyond the range (between the last point and the one that
     // left it) is not reported.
     bifurcations.retain(|b| b.point.lambda >= lo && b.point.lambda <= hi);
-    Ok(Branch {
+    let branch = Branch {
         points,
         bifurcations,
         stopped,
-    })
+        scales: sc,
+    };
+    (branch, stopped_by)
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@ use nalgebra::DVector;
 use super::arclength::{ArcOptions, ContinueError, Family, Point, Setting};
 use super::bifurcation::{Bifurcation, Kind};
 use super::shooting::Scheme;
+use super::switch::{switch_all, SwitchOptions, Switched};
 use super::{continue_branch, Branch};
 use crate::analysis::{Integrator, SweepParam, SweepSpec};
 use crate::pipeline::Compiled;
@@ -269,6 +270,8 @@ pub struct ContinueResult {
     /// Deflection per dimensionless unit (the half backlash) with `--dimensionless`.
     pub(crate) scale: f64,
     pub(crate) branch: Branch,
+    /// The branches switched onto at period doublings (`--switch`), parents first.
+    pub(crate) switched: Vec<Switched>,
     /// The model's title, under the figures.
     pub(crate) title: Option<String>,
     /// The probed quantities (`--probe`) and their statistics per point of the branch.
@@ -369,10 +372,22 @@ pub fn continue_model(
         settle_periods: spec.settle,
     };
     let count = std::sync::atomic::AtomicUsize::new(0);
-    let branch = continue_branch(&family, &opts, &guess, floor, &|_p: &Point| {
+    let counted = |_p: &Point| {
         let k = count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         on_point(k + 1);
-    })?;
+    };
+    let branch = continue_branch(&family, &opts, &guess, floor, &counted)?;
+    let switched = if spec.switch_depth > 0 {
+        let range = (spec.from.min(spec.to), spec.from.max(spec.to));
+        let opts = SwitchOptions {
+            range,
+            max_points: spec.max_points,
+            depth: spec.switch_depth,
+        };
+        switch_all(&family, &branch, &opts, &counted)
+    } else {
+        Vec::new()
+    };
     let probes = if probe_labels.is_empty() {
         Vec::new()
     } else {
@@ -389,6 +404,7 @@ pub fn continue_model(
         element_names,
         scale,
         branch,
+        switched,
         title: model.system.graph.title.clone(),
         probe_labels,
         probes,
@@ -456,7 +472,8 @@ impl ContinueResult {
         s
     }
 
-    fn point_json(&self, i: usize, p: &Point) -> serde_json::Value {
+    /// Point `p` as JSON; `i`, its index on the first branch, gives its probes.
+    fn point_json(&self, i: Option<usize>, p: &Point) -> serde_json::Value {
         use serde_json::json;
         let meshes: Vec<serde_json::Value> = self
             .mesh_names
@@ -483,7 +500,7 @@ impl ContinueResult {
             "multipliers": p.multipliers.iter().take(MULTIPLIERS_SHOWN).map(|m| json!([m.re, m.im])).collect::<Vec<_>>(),
             "meshes": meshes,
         });
-        if !self.probe_labels.is_empty() {
+        if let (false, Some(i)) = (self.probe_labels.is_empty(), i) {
             v["probes"] = json!(self.probes_json(i));
         }
         v
@@ -503,120 +520,142 @@ impl ContinueResult {
         v
     }
 
-    /// Why the branch stopped before the end of the range, as a diagnostic.
-    fn stopped_diagnostic(&self) -> Option<crate::diagnostics::Diagnostic> {
+    /// Why `branch` stopped before the end of the range, as a diagnostic.
+    fn stopped_diagnostic(branch: &Branch) -> Option<crate::diagnostics::Diagnostic> {
         use crate::diagnostics::IntoDiagnostics;
-        self.branch
+        branch
             .stopped
             .clone()
             .and_then(|e| e.into_diagnostics().into_iter().next())
     }
 
-    /// The JSON document of issue 13.
+    /// Every branch with its period (mesh periods): the first, then the switched ones.
+    pub(crate) fn branches(&self) -> Vec<(usize, &Branch)> {
+        let mut out = vec![(self.spec.period, &self.branch)];
+        out.extend(
+            self.switched
+                .iter()
+                .map(|w| (self.spec.period * w.multiple, &w.branch)),
+        );
+        out
+    }
+
+    /// The JSON document of issue 13: one entry of `branches` per branch, a switched
+    /// one with `from` (the index of its parent in `branches`, the index of the period
+    /// doubling among the parent's `bifurcations`, and its value).
     pub fn to_json(&self) -> String {
         use serde_json::json;
-        let b = &self.branch;
-        let mut doc = json!({
+        let mut branches = Vec::new();
+        for (k, (period, b)) in self.branches().into_iter().enumerate() {
+            // The probes are computed along the first branch only.
+            let point = |i: usize, p: &Point| self.point_json((k == 0).then_some(i), p);
+            let mut v = json!({
+                "period": period,
+                "points": b.points.iter().enumerate().map(|(i, p)| point(i, p)).collect::<Vec<_>>(),
+                "bifurcations": b.bifurcations.iter().map(|x| self.bifurcation_json(x)).collect::<Vec<_>>(),
+            });
+            if let Some(w) = k.checked_sub(1).and_then(|i| self.switched.get(i)) {
+                let parent = if w.parent == 0 {
+                    &self.branch
+                } else {
+                    &self.switched[w.parent - 1].branch
+                };
+                let value = parent
+                    .bifurcations
+                    .get(w.bifurcation)
+                    .map(|x| self.out_value(x.point.lambda));
+                v["from"] = json!({
+                    "branch": w.parent,
+                    "bifurcation": w.bifurcation,
+                    "value": value,
+                });
+            }
+            if let Some(d) = Self::stopped_diagnostic(b) {
+                v["stopped"] = json!({
+                    "code": d.code.to_string(),
+                    "message": d.message,
+                    "help": d.help,
+                });
+            }
+            branches.push(v);
+        }
+        let doc = json!({
             "param": self.spec.param.name(),
             "unit": self.unit,
-            "branches": [{
-                "period": self.spec.period,
-                "points": b.points.iter().enumerate().map(|(i, p)| self.point_json(i, p)).collect::<Vec<_>>(),
-                "bifurcations": b.bifurcations.iter().map(|x| self.bifurcation_json(x)).collect::<Vec<_>>(),
-            }],
+            "branches": branches,
         });
-        if let Some(d) = self.stopped_diagnostic() {
-            doc["branches"][0]["stopped"] = json!({
-                "code": d.code.to_string(),
-                "message": d.message,
-                "help": d.help,
-            });
-        }
         serde_json::to_string_pretty(&doc).unwrap_or_default()
     }
 
-    /// One row per point and mesh.
+    /// One row per branch, point and mesh (`branch` counts from 0, the first branch).
     pub fn points_csv(&self) -> String {
         let mut s = format!(
-            "point,{},speed_rpm,stable,largest_multiplier,mesh,{},{},{},{},drive,open,back\n",
+            "branch,period,point,{},speed_rpm,stable,largest_multiplier,mesh,{},{},{},{},drive,open,back\n",
             self.spec.param.name(),
             self.dte_key("rms"),
             self.dte_key("p2p"),
             self.dte_key("min"),
             self.dte_key("max")
         );
-        for (i, p) in self.branch.points.iter().enumerate() {
-            let mu = p.multipliers.first().map_or(0.0, |m| m.norm());
-            for (name, e) in self.mesh_names.iter().zip(&p.elements) {
+        for (k, (period, b)) in self.branches().into_iter().enumerate() {
+            for (i, p) in b.points.iter().enumerate() {
+                let mu = p.multipliers.first().map_or(0.0, |m| m.norm());
+                for (name, e) in self.mesh_names.iter().zip(&p.elements) {
+                    s += &format!(
+                        "{k},{period},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                        i + 1,
+                        self.out_value(p.lambda),
+                        p.speed * 60.0 / TAU,
+                        p.stable,
+                        mu,
+                        name,
+                        e.rms / self.scale,
+                        (e.max - e.min) / self.scale,
+                        e.min / self.scale,
+                        e.max / self.scale,
+                        e.contact[0],
+                        e.contact[1],
+                        e.contact[2]
+                    );
+                }
+            }
+        }
+        s
+    }
+
+    /// One row per bifurcation of every branch.
+    pub fn bifurcations_csv(&self) -> String {
+        let mut s = format!(
+            "branch,period,kind,{},speed_rpm,multiplier_re,multiplier_im,mesh\n",
+            self.spec.param.name()
+        );
+        for (k, (period, branch)) in self.branches().into_iter().enumerate() {
+            for b in &branch.bifurcations {
+                let mesh = match (b.kind, b.element) {
+                    (Kind::Grazing, Some(e)) => {
+                        self.element_names.get(e).cloned().unwrap_or_default()
+                    }
+                    _ => String::new(),
+                };
                 s += &format!(
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                    i + 1,
-                    self.out_value(p.lambda),
-                    p.speed * 60.0 / TAU,
-                    p.stable,
-                    mu,
-                    name,
-                    e.rms / self.scale,
-                    (e.max - e.min) / self.scale,
-                    e.min / self.scale,
-                    e.max / self.scale,
-                    e.contact[0],
-                    e.contact[1],
-                    e.contact[2]
+                    "{k},{period},{},{},{},{},{},{}\n",
+                    b.kind.name(),
+                    self.out_value(b.point.lambda),
+                    b.point.speed * 60.0 / TAU,
+                    b.multiplier.re,
+                    b.multiplier.im,
+                    mesh
                 );
             }
         }
         s
     }
 
-    /// One row per bifurcation.
-    pub fn bifurcations_csv(&self) -> String {
-        let mut s = format!(
-            "kind,{},speed_rpm,multiplier_re,multiplier_im,mesh\n",
-            self.spec.param.name()
-        );
-        for b in &self.branch.bifurcations {
-            let mesh = match (b.kind, b.element) {
-                (Kind::Grazing, Some(e)) => self.element_names.get(e).cloned().unwrap_or_default(),
-                _ => String::new(),
-            };
-            s += &format!(
-                "{},{},{},{},{},{}\n",
-                b.kind.name(),
-                self.out_value(b.point.lambda),
-                b.point.speed * 60.0 / TAU,
-                b.multiplier.re,
-                b.multiplier.im,
-                mesh
-            );
-        }
-        s
-    }
-
-    /// The text summary.
-    pub fn render(&self) -> String {
+    /// The text lines of `b`'s bifurcations and of why it stopped.
+    fn render_bifurcations(&self, b: &Branch, unit: &str) -> String {
         let r = crate::render::number;
-        let b = &self.branch;
         let name = self.spec.param.name();
-        let unit = if self.unit.is_empty() {
-            String::new()
-        } else {
-            format!(" {}", self.unit)
-        };
-        let mut s = format!(
-            "continuation over {name}: {} points, period {} ({} stable, {} unstable)\n",
-            b.points.len(),
-            self.spec.period,
-            b.points.iter().filter(|p| p.stable).count(),
-            b.points.iter().filter(|p| !p.stable).count()
-        );
-        if let (Some(a), Some(z)) = (b.points.first(), b.points.last()) {
-            s += &format!(
-                "from {}{unit} to {}{unit}\n",
-                r(self.out_value(a.lambda)),
-                r(self.out_value(z.lambda))
-            );
-        }
+        let mut s = String::new();
         for x in &b.bifurcations {
             let mesh = match (x.kind, x.element) {
                 (Kind::Grazing, Some(e)) => format!(
@@ -637,6 +676,56 @@ impl ContinueResult {
                 r(x.multiplier.norm())
             );
         }
+        s
+    }
+
+    /// The text of why `b` stopped early (empty when it did not).
+    fn render_stopped(b: &Branch) -> String {
+        let mut s = String::new();
+        if let Some(d) = Self::stopped_diagnostic(b) {
+            s += &format!(
+                "the branch stopped early: error[{}]: {}\n",
+                d.code, d.message
+            );
+            if let Some(h) = &d.help {
+                s += &format!(" = help: {h}\n");
+            }
+        }
+        s
+    }
+
+    /// The text summary: the first branch, then every switched one.
+    pub fn render(&self) -> String {
+        let r = crate::render::number;
+        let b = &self.branch;
+        let name = self.spec.param.name();
+        let unit = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        let counts = |b: &Branch, period: usize| {
+            format!(
+                "{} points, period {period} ({} stable, {} unstable)",
+                b.points.len(),
+                b.points.iter().filter(|p| p.stable).count(),
+                b.points.iter().filter(|p| !p.stable).count()
+            )
+        };
+        let range = |b: &Branch| match (b.points.first(), b.points.last()) {
+            (Some(a), Some(z)) => format!(
+                "from {}{unit} to {}{unit}\n",
+                r(self.out_value(a.lambda)),
+                r(self.out_value(z.lambda))
+            ),
+            _ => String::new(),
+        };
+        let mut s = format!(
+            "continuation over {name}: {}\n",
+            counts(b, self.spec.period)
+        );
+        s += &range(b);
+        s += &self.render_bifurcations(b, &unit);
         for (j, l) in self.probe_labels.iter().enumerate() {
             let peak = b
                 .points
@@ -655,14 +744,29 @@ impl ContinueResult {
                 );
             }
         }
-        if let Some(d) = self.stopped_diagnostic() {
+        s += &Self::render_stopped(b);
+        for (k, w) in self.switched.iter().enumerate() {
+            let period = self.spec.period * w.multiple;
+            let parent = if w.parent == 0 {
+                b
+            } else {
+                &self.switched[w.parent - 1].branch
+            };
+            let at = parent
+                .bifurcations
+                .get(w.bifurcation)
+                .map_or(String::new(), |x| {
+                    format!(" at {name} = {}{unit}", r(self.out_value(x.point.lambda)))
+                });
             s += &format!(
-                "the branch stopped early: error[{}]: {}\n",
-                d.code, d.message
+                "\nbranch {} (switched from branch {} at its period-doubling{at}): {}\n",
+                k + 1,
+                w.parent,
+                counts(&w.branch, period)
             );
-            if let Some(h) = &d.help {
-                s += &format!(" = help: {h}\n");
-            }
+            s += &range(&w.branch);
+            s += &self.render_bifurcations(&w.branch, &unit);
+            s += &Self::render_stopped(&w.branch);
         }
         s
     }

@@ -1,0 +1,90 @@
+//! `gear continue` through the binary: a shooting that really does not converge (E1091)
+//! and what the user sees of it, and `--switch` on a period doubling.
+
+use std::process::Command;
+
+fn gear() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_gear"))
+}
+
+fn model(rel: &str) -> String {
+    format!("{}/{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn a_period_three_orbit_where_none_exists_is_e1091_and_writes_nothing() {
+    // tests/sweep_models/sdof_backlash.gear at zeta = 0.01 and Omega = 2: inside the
+    // principal parametric tongue the motion that settles is period-2 (the period-1
+    // orbit is unstable there, multiplier beyond -1). Asked for a period-3 orbit, Newton's
+    // method from the settled state (100 periods of 3 mesh periods) wanders and does not
+    // reach its tolerance in 30 iterations: a real non-convergence, not a rendered one.
+    let dir = std::env::temp_dir().join(format!("gear-e1091-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = gear()
+        .args([
+            "continue",
+            &model("tests/sweep_models/sdof_backlash.gear"),
+            "--param",
+            "Omega",
+            "--from",
+            "2.0",
+            "--to",
+            "2.2",
+            "--period",
+            "3",
+            "--set",
+            "zeta=0.01",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        out.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(
+        stderr.contains("error[E1091]: no periodic orbit found at Omega = 2.000000")
+            && stderr.contains("did not converge in 30 iterations"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("the last relative residual was"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("help: start nearer the orbit") && stderr.contains("--period"),
+        "{stderr}"
+    );
+    // Nothing written: not the directory, not a partial file.
+    assert!(!dir.exists(), "{} was created", dir.display());
+    // The same model asked for the period it settles on converges.
+    let ok = gear()
+        .args([
+            "continue",
+            &model("tests/sweep_models/sdof_backlash.gear"),
+            "--param",
+            "Omega",
+            "--from",
+            "2.0",
+            "--to",
+            "2.01",
+            "--period",
+            "2",
+            "--max-points",
+            "2",
+            "--set",
+            "zeta=0.01",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+}
