@@ -88,3 +88,60 @@ fn a_period_three_orbit_where_none_exists_is_e1091_and_writes_nothing() {
         String::from_utf8_lossy(&ok.stderr)
     );
 }
+
+#[test]
+fn switch_writes_the_period_two_branch_beside_the_first() {
+    // The oscillator above at zeta = 0.02: the period-1 branch over Omega 2.0-2.2 has
+    // one period doubling (near 2.090, the top of the parametric tongue) and `--switch`
+    // follows the period-2 branch it sheds (the orbits and the numbers are checked in
+    // src/continuation/switch/tests.rs; here what the user gets).
+    let dir = std::env::temp_dir().join(format!("gear-switch-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = gear()
+        .args([
+            "continue",
+            &model("tests/sweep_models/sdof_backlash.gear"),
+            "--param",
+            "Omega",
+            "--from",
+            "2.0",
+            "--to",
+            "2.2",
+            "--set",
+            "zeta=0.02",
+            "--switch",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("branch 1 (switched from branch 0 at its period-doubling at Omega = 2.0"),
+        "{stdout}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("continue.json")).unwrap()).unwrap();
+    let branches = json["branches"].as_array().unwrap();
+    assert_eq!(branches.len(), 2, "{json}");
+    assert_eq!(branches[0]["period"], 1);
+    assert_eq!(branches[1]["period"], 2);
+    let j = branches[1]["from"]["bifurcation"].as_u64().unwrap() as usize;
+    assert_eq!(branches[0]["bifurcations"][j]["kind"], "period-doubling");
+    assert!(branches[1]["points"].as_array().unwrap().len() > 5);
+    let csv = std::fs::read_to_string(dir.join("points.csv")).unwrap();
+    assert!(csv.starts_with("branch,period,point,Omega,"), "{csv}");
+    assert!(csv.lines().any(|l| l.starts_with("1,2,")), "{csv}");
+    let svg = std::fs::read_to_string(dir.join("rms_dte.svg")).unwrap();
+    assert!(
+        svg.contains("mesh (period 2)") && svg.contains("period-doubled"),
+        "legend"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

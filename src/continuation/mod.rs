@@ -120,3 +120,6 @@ pub(crate) fn follow(
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod neutral_tests;
