@@ -230,6 +230,9 @@ fn write_files(
 }
 
 /// The figure of the RMS (or, with `max`, the largest) DTE of every mesh.
+/// One curve of a continuation figure: label, parameter values, DTE values, stability.
+type Series = (String, Vec<f64>, Vec<f64>, Vec<bool>);
+
 fn plot(r: &ContinueResult, overlay: Option<&OverlayData>, max: bool) -> Result<String, String> {
     let (factor, unit) = if r.spec.dimensionless {
         (1.0 / r.scale, "")
@@ -239,7 +242,7 @@ fn plot(r: &ContinueResult, overlay: Option<&OverlayData>, max: bool) -> Result<
     let pick = |e: &super::shooting::ElementStats| if max { e.max } else { e.rms };
     // Per branch and mesh: its label (the mesh, with the period on a switched branch),
     // parameter values, DTE values and stability; each its own colour.
-    let mut series: Vec<(String, Vec<f64>, Vec<f64>, Vec<bool>)> = Vec::new();
+    let mut series: Vec<Series> = Vec::new();
     for (k, (period, b)) in r.branches().into_iter().enumerate() {
         let param: Vec<f64> = b.points.iter().map(|p| r.out_value(p.lambda)).collect();
         let stable: Vec<bool> = b.points.iter().map(|p| p.stable).collect();

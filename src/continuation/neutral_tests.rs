@@ -35,8 +35,16 @@ fn modal_damping(sys: &crate::dynamics::SecondOrderSystem) -> Vec<(f64, f64)> {
 }
 
 #[test]
-#[ignore = "investigation: prints the modal damping of paper 000's model"]
-fn split_torque_undamped_modes() {
+fn split_torque_unit_multipliers_are_an_undamped_mode_not_the_rigid_rotation() {
+    // Paper 000's model at 8000 rpm (no reduction), every mesh at its mean stiffness
+    // and with its contact damping: the modal damping ratios phi^T C phi / (2 w) of the
+    // modes of (M, K). Exactly one mode has w ~ 0: the rigid rotation of the closed
+    // drive line, which the shooting's reduction removes (`Reduction::of`). Five modes
+    // at 21.9 kHz (one per pinion shaft: the five are identical) have a damping ratio of
+    // round-off size: no damper (bearings without spin damping, meshes along their line
+    // of action) touches their shapes, so their multipliers lie on the unit circle,
+    // exp(i w T) exactly, and Newmark's average-acceleration rule keeps an undamped
+    // mode's multiplier on it too. That is where the branch's |mu| = 1.000 comes from.
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/split_torque_face_gear.gear");
     let model = crate::pipeline::Compiled::from_path(&path, &crate::Options::default())
@@ -51,13 +59,21 @@ fn split_torque_undamped_modes() {
     };
     let family = family_of(&model, &spec).unwrap();
     let s = family.at(rpm(8000.0)).unwrap();
-    let t = s.step * s.steps as f64;
-    for (w, z) in modal_damping(&s.system) {
-        eprintln!(
-            "w {w:.4e} rad/s  f {:.1} Hz  zeta {z:.3e}  |mu| exact {:.9}  angle {:.4}",
-            w / std::f64::consts::TAU,
-            (-z * w * t).exp(),
-            (w * t * (1.0 - z * z).max(0.0).sqrt()) % std::f64::consts::TAU
-        );
+    let modes = modal_damping(&s.system);
+    let rigid: Vec<_> = modes.iter().filter(|m| m.0 < 1.0).collect();
+    assert_eq!(rigid.len(), 1, "{rigid:?}");
+    let undamped: Vec<_> = modes
+        .iter()
+        .filter(|m| m.0 >= 1.0 && m.1.abs() < 1e-12)
+        .collect();
+    assert_eq!(undamped.len(), 5, "{undamped:?}");
+    for (w, _) in &undamped {
+        let f = w / std::f64::consts::TAU;
+        assert!((f - 21894.4).abs() < 1.0, "{f} Hz");
     }
+    // Every other elastic mode is damped (ratio above 1e-9).
+    assert!(modes
+        .iter()
+        .filter(|m| m.0 >= 1.0 && m.1.abs() >= 1e-12)
+        .all(|m| m.1 > 1e-9));
 }
