@@ -125,7 +125,6 @@ stdout; README's Editors section shows VS Code, Neovim and Helix set-ups.";
 pub(crate) const CONTINUE: &str = "\
 Examples:
   gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark
-  gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --json
   gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --out branch
   gear continue models/kahraman_spur.gear --param speed --from 3000rpm --to 3100rpm --max-points 5 --points-per-cycle 32 --integrator newmark --reduction craig_bampton:0
   gear continue models/kahraman_spur.gear --param frequency_ratio --from 0.63 --to 0.66 --max-points 30 --switch";
