@@ -927,16 +927,8 @@ impl<'a> Newmark<'a> {
         let rows = self.rows;
         // Without friction `pe` is `p_h` (set at construction).
         if self.friction {
-            for j in 0..rows {
-                for i in 0..rows {
-                    let k = j * rows + i;
-                    self.pe[k] = if i < m {
-                        self.p_h[k] + self.em[i] * (self.p_f[k] + self.arm[i] * self.p_fa[k])
-                    } else {
-                        self.p_h[k]
-                    };
-                }
-            }
+            let p = [&self.p_h[..], &self.p_f[..], &self.p_fa[..]];
+            projection_with_friction(p, (m, rows), &self.em, &self.arm, &mut self.pe);
         }
         let tol = self.params.newton_tolerance;
         let inputs = ResidualInputs {
@@ -1087,5 +1079,28 @@ impl<'a> Newmark<'a> {
         stats.subdivided_steps = self.subdivided;
         stats.max_halvings = self.deepest;
         Ok(stats)
+    }
+}
+
+/// `P` with friction, `pe = p_h + em (p_f + arm p_fa)` in the elements' columns (the
+/// first `m` of `rows`; the tilt columns have no friction part), row-major `rows x rows`, from
+/// `[p_h, p_f, p_fa]` and each element's friction factor `em` and arm `arm`: what a
+/// Newmark step and its tangent solve with.
+pub(super) fn projection_with_friction(
+    [p_h, p_f, p_fa]: [&[f64]; 3],
+    (m, rows): (usize, usize),
+    em: &[f64],
+    arm: &[f64],
+    pe: &mut [f64],
+) {
+    for j in 0..rows {
+        for i in 0..rows {
+            let k = j * rows + i;
+            pe[k] = if i < m {
+                p_h[k] + em[i] * (p_f[k] + arm[i] * p_fa[k])
+            } else {
+                p_h[k]
+            };
+        }
     }
 }

@@ -371,16 +371,8 @@ impl<'a> NewmarkTangent<'a> {
                 w.d[r * rows + r] = tl.tilt_stiffness;
             }
         }
-        for j in 0..rows {
-            for i in 0..rows {
-                let k = j * rows + i;
-                w.p[k] = if i < m {
-                    nm.p_h[k] + w.em[i] * (nm.p_f[k] + w.arm[i] * nm.p_fa[k])
-                } else {
-                    nm.p_h[k]
-                };
-            }
-        }
+        let p = [&nm.p_h[..], &nm.p_f[..], &nm.p_fa[..]];
+        super::newmark::projection_with_friction(p, (m, rows), &w.em, &w.arm, &mut w.p);
         // I + P D.
         for j in 0..rows {
             for i in 0..rows {
