@@ -17,7 +17,7 @@
 use nalgebra::{Complex, DMatrix, DVector};
 
 pub(crate) use super::error::ContinueError;
-use super::floquet::{multipliers, spectral_radius, unstable, Unstable};
+use super::floquet::{is_stable, multipliers, unstable, Unstable};
 use super::shooting::{scaled_norm, ElementStats, PeriodProblem, Scheme, MAX_ITERATIONS};
 use crate::dynamics::{DynamicsError, SecondOrderSystem};
 
@@ -266,7 +266,7 @@ fn point_of(
         speed: ev.speed,
         x,
         tangent: t,
-        stable: spectral_radius(&mu) < 1.0,
+        stable: is_stable(&mu),
         unstable: unstable(&mu),
         multipliers: mu,
         elements: ev.elements,

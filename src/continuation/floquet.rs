@@ -17,6 +17,21 @@ pub(crate) fn multipliers(monodromy: &DMatrix<f64>) -> Option<Vec<Complex<f64>>>
     Some(eig)
 }
 
+/// Multipliers within this much of the unit circle (|mu| <= 1 + NEUTRAL) are neutral,
+/// not unstable: an undamped mode of the model (a DOF no damper touches, as the five
+/// pinion-shaft modes at 21.9 kHz of paper 000's model) keeps its multipliers on the
+/// circle under Newmark's average acceleration, and round-off puts them at 1 +- 1e-7.
+/// Counted as unstable they made every point of such a branch "unstable" and every
+/// round-off crossing a Neimark-Sacker point or a fold. A growth of 1e-6 per period takes
+/// a million periods to double an amplitude, far beyond any run's window.
+pub(crate) const NEUTRAL: f64 = 1e-6;
+
+/// Whether an orbit with multipliers `mu` is stable: none outside the unit circle by more
+/// than [`NEUTRAL`].
+pub(crate) fn is_stable(mu: &[Complex<f64>]) -> bool {
+    spectral_radius(mu) <= 1.0 + NEUTRAL
+}
+
 /// Largest modulus of a set of multipliers (0 for none).
 pub(crate) fn spectral_radius(mu: &[Complex<f64>]) -> f64 {
     mu.iter().map(|m| m.norm()).fold(0.0, f64::max)
@@ -28,7 +43,8 @@ pub(crate) fn is_real(m: &Complex<f64>) -> bool {
 }
 
 /// Counts that change at the bifurcations of a periodic orbit: real multipliers beyond
-/// +1, real multipliers beyond -1, complex pairs outside the unit circle.
+/// +1, real multipliers beyond -1, complex pairs outside the unit circle (each by more
+/// than [`NEUTRAL`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Unstable {
     pub(crate) beyond_plus_one: usize,
@@ -43,7 +59,7 @@ pub(crate) fn unstable(mu: &[Complex<f64>]) -> Unstable {
         complex_outside: 0,
     };
     for m in mu {
-        if m.norm() <= 1.0 {
+        if m.norm() <= 1.0 + NEUTRAL {
             continue;
         }
         if is_real(m) {
@@ -62,6 +78,29 @@ pub(crate) fn unstable(mu: &[Complex<f64>]) -> Unstable {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An undamped mode's pair a round-off outside the circle (|mu| = 1 + 2e-8, as on paper
+    /// 000's model at 8050 rpm) is neutral: the orbit is stable and nothing bifurcates;
+    /// a pair at 1 + 1e-4 is a Neimark-Sacker count, a real 1 + 1e-4 a fold's.
+    #[test]
+    fn an_undamped_pair_on_the_circle_is_neutral_not_unstable() {
+        let on = Complex::from_polar(1.0 + 2e-8, 0.119);
+        let mu = [on, on.conj(), Complex::new(0.5, 0.0)];
+        assert!(is_stable(&mu));
+        assert_eq!(
+            unstable(&mu),
+            Unstable {
+                beyond_plus_one: 0,
+                beyond_minus_one: 0,
+                complex_outside: 0
+            }
+        );
+        let out = Complex::from_polar(1.0 + 1e-4, 0.119);
+        let mu = [out, out.conj(), Complex::new(1.0 + 1e-4, 0.0)];
+        assert!(!is_stable(&mu));
+        let u = unstable(&mu);
+        assert_eq!((u.complex_outside, u.beyond_plus_one), (1, 1));
+    }
 
     #[test]
     fn rotation_matrix_has_its_pair() {

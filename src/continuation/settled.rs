@@ -129,7 +129,7 @@ pub(crate) fn settled_orbit(
 pub(crate) fn describe(mu: &[Complex<f64>], period: usize) -> SettledOrbit {
     let r = crate::render::number;
     let radius = spectral_radius(mu);
-    let stable = radius < 1.0;
+    let stable = super::floquet::is_stable(mu);
     let pair = mu
         .iter()
         .filter(|m| !is_real(m) && m.im > 0.0)

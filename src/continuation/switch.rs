@@ -24,7 +24,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::arclength::{correct, ContinueError, Family, Point, Scales, Setting};
 use super::bifurcation::Kind;
-use super::floquet::{multipliers, spectral_radius, unstable};
+use super::floquet::{is_stable, multipliers, unstable};
 use super::{follow, Branch};
 
 /// The family of `inner` whose orbits last `factor` of its periods.
@@ -137,7 +137,7 @@ fn doubling_point(
         speed: pd.speed,
         x: pd.x.clone(),
         tangent,
-        stable: spectral_radius(&mu) < 1.0,
+        stable: is_stable(&mu),
         unstable: unstable(&mu),
         multipliers: mu,
         elements: run.elements,
