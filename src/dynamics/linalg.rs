@@ -619,6 +619,8 @@ pub(crate) struct Blocks {
     parts: Vec<BlockPart>,
     /// The largest part (the length of the work buffer [`Blocks::mul_add`] needs).
     largest: usize,
+    /// Whether the processor has AVX: detected once here, not on every step.
+    avx: bool,
 }
 
 impl Blocks {
@@ -652,9 +654,14 @@ impl Blocks {
             });
         }
         let largest = parts.iter().map(Vec::len).max().unwrap_or(0);
+        #[cfg(target_arch = "x86_64")]
+        let avx = std::arch::is_x86_feature_detected!("avx");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx = false;
         Some(Self {
             parts: out,
             largest,
+            avx,
         })
     }
 
@@ -678,8 +685,8 @@ impl Blocks {
     pub(crate) fn mul_add(&self, t12: &[f64], x: &mut [f64], work: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx") {
-                // SAFETY: the processor has AVX (checked just above).
+            if self.avx {
+                // SAFETY: the processor has AVX (detected in `Blocks::new`).
                 unsafe { self.mul_add_avx(t12, x, work) };
                 return;
             }
