@@ -3,7 +3,9 @@
 //!
 //! - fold: the parameter component of the tangent changes sign (the branch turns back;
 //!   with piecewise-linear contact the multipliers may jump past +1 at a grazing point
-//!   instead of passing it, and the turn is still a fold);
+//!   instead of passing it, and the turn is still a fold). The sign is the branch's
+//!   heading, carried across stretches where the tangent is orthogonal to the parameter
+//!   axis to round-off (see [`heading`]): a family at fixed parameter is no turn;
 //! - branch point: the sign of `det [[Phi - I, G_lambda], [tau^T]]` changes without a turn;
 //! - period doubling: the count of real multipliers beyond -1 changes;
 //! - Neimark-Sacker: the count of complex pairs outside the unit circle changes;
@@ -56,7 +58,7 @@ fn visits(p: &Point, e: usize) -> (bool, bool) {
 /// The test of one kind: a value that differs between the two sides.
 fn side(kind: Kind, element: Option<usize>, p: &Point) -> i64 {
     match kind {
-        Kind::Fold => (p.tangent[p.tangent.len() - 1] > 0.0) as i64,
+        Kind::Fold => (lambda_part(p) > 0.0) as i64,
         Kind::BranchPoint => (p.augmented_sign > 0.0) as i64,
         Kind::PeriodDoubling => p.unstable.beyond_minus_one as i64,
         Kind::NeimarkSacker => p.unstable.complex_outside as i64,
@@ -90,22 +92,47 @@ fn marker(kind: Kind, p: &Point) -> Complex<f64> {
     }
 }
 
-/// Size of the parameter part of a unit tangent below which the branch runs at fixed
-/// parameter (round-off: the tangent is a null vector found by an LU solve).
-const VERTICAL: f64 = 1e-7;
+/// The parameter part of the unit tangent at `p` (scaled).
+fn lambda_part(p: &Point) -> f64 {
+    p.tangent[p.tangent.len() - 1]
+}
+
+/// Size of the parameter part of a unit tangent (scaled coordinates) below which the
+/// branch runs at fixed parameter and has no heading. Such a stretch is a family of
+/// orbits at one parameter value: the period-2N orbits `x* + a v` of a linear stretch at
+/// its period doubling, for every `a`, until the orbit grazes. There the tangent is the
+/// null vector of `Phi - I` and its parameter part is round-off of either sign: up to
+/// 9e-7 on the period-2 branches of `models/kahraman_spur.gear` (frequency ratio
+/// 0.6436 and 0.6809), where a bound of 1e-7 reported three folds at the period doubling
+/// and its grazing point that are no turn of the parameter. A real turn has a parameter
+/// part of the order of the step times the curvature on both sides.
+const VERTICAL: f64 = 1e-5;
+
+/// Which way the branch runs along the parameter at `p`: `Some(true)` for increasing,
+/// `None` when its tangent is orthogonal to the parameter axis to round-off
+/// ([`VERTICAL`]).
+pub(crate) fn heading(p: &Point) -> Option<bool> {
+    let part = lambda_part(p);
+    (part.abs() > VERTICAL).then_some(part > 0.0)
+}
 
 /// Bisection steps on the arclength (the location to `ds / 2^BISECTIONS`).
 const BISECTIONS: usize = 14;
 
-/// Every bifurcation between the consecutive points `a` and `b`, located.
-pub(crate) fn between(family: &dyn Family, sc: &Scales, a: &Point, b: &Point) -> Vec<Bifurcation> {
+/// Every bifurcation between the consecutive points `a` and `b`, located. `was` is the
+/// branch's heading before `b` (the last [`heading`] that was not `None`, up to and
+/// including `a`'s): a fold is a heading at `b` opposite to it, so a stretch at fixed
+/// parameter between them is crossed without a fold, and a turn is still found when
+/// `a` lies on such a stretch.
+pub(crate) fn between(
+    family: &dyn Family,
+    sc: &Scales,
+    a: &Point,
+    b: &Point,
+    was: Option<bool>,
+) -> Vec<Bifurcation> {
     let mut tests: Vec<(Kind, Option<usize>)> = Vec::new();
-    // A turn of the parameter; not the round-off sign of a tangent that is orthogonal
-    // to the parameter axis on both sides (a family at fixed parameter: the period-2N
-    // orbits of a linear stretch at its period doubling, `x* + a v` for every `a`).
-    let lambda_part = |p: &Point| p.tangent[p.tangent.len() - 1].abs();
-    let folded = side(Kind::Fold, None, a) != side(Kind::Fold, None, b)
-        && lambda_part(a).max(lambda_part(b)) > VERTICAL;
+    let folded = matches!((was, heading(b)), (Some(x), Some(y)) if x != y);
     if folded {
         tests.push((Kind::Fold, None));
     } else if side(Kind::BranchPoint, None, a) != side(Kind::BranchPoint, None, b) {
@@ -124,7 +151,11 @@ pub(crate) fn between(family: &dyn Family, sc: &Scales, a: &Point, b: &Point) ->
     let ds = distance_along(sc, a, b);
     let mut out = Vec::new();
     for (kind, element) in tests {
-        let want = side(kind, element, a);
+        // A fold's bisection keeps the side of the heading before it.
+        let want = match (kind, was) {
+            (Kind::Fold, Some(up)) => up as i64,
+            _ => side(kind, element, a),
+        };
         let (mut lo, mut hi) = (0.0, ds);
         let mut best = b.clone();
         for _ in 0..BISECTIONS {

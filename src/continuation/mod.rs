@@ -79,6 +79,9 @@ pub(crate) fn follow(
     let mut ds = START_STEP;
     let mut stopped = None;
     let mut stopped_by = None;
+    // The last heading along the parameter that was not round-off (see
+    // `bifurcation::heading`).
+    let mut heading = None;
     while points.len() < max_points.max(1) {
         let Some(last) = points.last() else { break };
         let next = match next_point(family, &sc, last, &mut ds) {
@@ -92,7 +95,8 @@ pub(crate) fn follow(
             stopped_by = Some(next);
             break;
         }
-        bifurcations.extend(bifurcation::between(family, &sc, last, &next));
+        heading = bifurcation::heading(last).or(heading);
+        bifurcations.extend(bifurcation::between(family, &sc, last, &next, heading));
         let outside = next.lambda < lo || next.lambda > hi;
         if outside {
             // The branch ends on the range's end: the point at lambda = that end.
