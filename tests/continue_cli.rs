@@ -145,3 +145,70 @@ fn switch_writes_the_period_two_branch_beside_the_first() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn kahraman_switched_branch_has_no_fold_where_the_parameter_does_not_turn() {
+    // models/kahraman_spur.gear over frequency ratio 0.635-0.65 (RK4, 100 steps per
+    // period): the period-1 branch's period doubling at 0.643618 sheds a period-2 branch
+    // that is first a family at fixed ratio (the in-contact system is linear: the orbits
+    // x* + a v for every a) and, once the mesh starts to open (grazing), runs down in
+    // ratio. Its parameter never turns back, so no point of it is a fold. Before
+    // session 10 a fold marker was printed at 0.643618 (multiplier 1.04023) where the
+    // tangent's parameter part, round-off of either sign along the fixed-ratio family,
+    // met the branch's downward run after the grazing point.
+    let out = gear()
+        .args([
+            "continue",
+            &model("models/kahraman_spur.gear"),
+            "--param",
+            "frequency_ratio",
+            "--from",
+            "0.635",
+            "--to",
+            "0.65",
+            "--switch",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let branches = json["branches"].as_array().unwrap();
+    assert_eq!(branches.len(), 2, "{json}");
+    let pd = &branches[0]["bifurcations"][branches[1]["from"]["bifurcation"].as_u64().unwrap() as usize];
+    assert_eq!(pd["kind"], "period-doubling");
+    assert!((pd["value"].as_f64().unwrap() - 0.643618).abs() < 1e-6, "{pd}");
+    let values: Vec<f64> = branches[1]["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["value"].as_f64().unwrap())
+        .collect();
+    assert!(values.len() > 5, "{values:?}");
+    // The independent check: the parameter along the branch is monotone (to 1e-8, the
+    // corrector's wander along the fixed-ratio family) and it reaches the range's end.
+    for w in values.windows(2) {
+        assert!(w[1] <= w[0] + 1e-8, "{values:?}");
+    }
+    assert!((values[values.len() - 1] - 0.635).abs() < 1e-9, "{values:?}");
+    let kinds: Vec<&str> = branches[1]["bifurcations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b["kind"].as_str().unwrap())
+        .collect();
+    assert!(!kinds.contains(&"fold"), "{kinds:?}");
+    // The grazing point is still reported, with the mesh named.
+    let grazing = branches[1]["bifurcations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["kind"] == "grazing")
+        .unwrap_or_else(|| panic!("{kinds:?}"));
+    assert_eq!(grazing["mesh"], "spur_mesh", "{grazing}");
+}
