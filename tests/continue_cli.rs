@@ -212,3 +212,79 @@ fn kahraman_switched_branch_has_no_fold_where_the_parameter_does_not_turn() {
         .unwrap_or_else(|| panic!("{kinds:?}"));
     assert_eq!(grazing["mesh"], "spur_mesh", "{grazing}");
 }
+
+#[test]
+fn an_overlay_of_a_sweep_over_another_parameter_or_scale_is_refused_before_the_branch() {
+    // A sweep of the oscillator over frequency_ratio (3 steps, 10 cycles), then a branch
+    // over zeta with that sweep as --overlay: its steps (0.5-1.3) would be drawn on the
+    // zeta axis (0.04-0.06). Before session 10 they were, silently. Likewise a sweep in
+    // metres under a --dimensionless branch (the scales differ by the half backlash).
+    let base = std::env::temp_dir().join(format!("gear-overlay-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let sweep = base.join("sweep");
+    let ok = gear()
+        .args([
+            "sweep",
+            &model("tests/sweep_models/sdof_backlash.gear"),
+            "--param",
+            "frequency_ratio",
+            "--from",
+            "0.9",
+            "--to",
+            "1.1",
+            "--steps",
+            "3",
+            "--cycles",
+            "10",
+            "--integrator",
+            "rk4",
+            "--out",
+        ])
+        .arg(&sweep)
+        .output()
+        .unwrap();
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    let branch = base.join("branch");
+    let run = |extra: &[&str]| {
+        gear()
+            .args(["continue", &model("tests/sweep_models/sdof_backlash.gear")])
+            .args(extra)
+            .args(["--max-points", "3", "--overlay"])
+            .arg(&sweep)
+            .arg("--out")
+            .arg(&branch)
+            .output()
+            .unwrap()
+    };
+    let out = run(&["--param", "zeta", "--from", "0.04", "--to", "0.06"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("is over `frequency_ratio`, the branch over `zeta`")
+            && stderr.contains("a sweep over zeta"),
+        "{stderr}"
+    );
+    assert!(!branch.exists());
+    let out = run(&[
+        "--param",
+        "frequency_ratio",
+        "--from",
+        "0.9",
+        "--to",
+        "1.1",
+        "--dimensionless",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("give --dimensionless to both or to neither"),
+        "{stderr}"
+    );
+    assert!(!branch.exists());
+    // The same parameter and scale is drawn: the sweep's 3 x 2 steps are grey dots.
+    let out = run(&["--param", "frequency_ratio", "--from", "0.9", "--to", "1.1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let svg = std::fs::read_to_string(branch.join("rms_dte.svg")).unwrap();
+    assert!(svg.contains("up sweep (mesh)"), "legend");
+    let _ = std::fs::remove_dir_all(&base);
+}

@@ -154,7 +154,7 @@ pub fn run_continue(
 ) -> Result<String, ContinueError> {
     let spec = continue_spec(model, args)?;
     let overlay = match &args.overlay {
-        Some(dir) => Some(read_overlay(dir).map_err(ContinueError::Io)?),
+        Some(dir) => Some(read_overlay(dir, &spec)?),
         None => None,
     };
     let total = spec.max_points;
@@ -168,12 +168,47 @@ pub fn run_continue(
 /// A sweep's steps from its `--out` folder: (label, values, RMS per mesh, max per mesh).
 type OverlayData = Vec<(String, Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>)>;
 
-fn read_overlay(dir: &Path) -> Result<OverlayData, String> {
+/// The sweep's steps in `dir` to draw over the branch of `spec`. The sweep must be over
+/// the same parameter in the unit the branch is drawn in (rpm for speed, the plain or
+/// SI value otherwise: its CSV's third column names it), and dimensionless exactly when
+/// the branch is: otherwise its steps would be drawn on another axis or scale.
+fn read_overlay(dir: &Path, spec: &ContinueSpec) -> Result<OverlayData, ContinueError> {
     let path = dir.join("sweep.csv");
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| format!("--overlay: cannot read `{}`: {e}", path.display()))?;
-    let (up, down) = crate::sweep::read_csv(&text, &Default::default())
-        .map_err(|e| format!("--overlay `{}`: {e}", path.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        ContinueError::Io(format!("--overlay: cannot read `{}`: {e}", path.display()))
+    })?;
+    let header: Vec<&str> = text.lines().next().unwrap_or("").split(',').collect();
+    let want = match spec.param {
+        SweepParam::Speed => "speed_rpm".to_string(),
+        ref p => p.name().to_string(),
+    };
+    let found = header.get(2).copied().unwrap_or("");
+    if found != want {
+        return Err(ContinueError::Usage(format!(
+            "--overlay: the sweep in `{}` is over `{found}`, the branch over `{want}`: its steps would be drawn on the wrong axis; give the --out folder of a sweep over {} (a param sweep with --from and --to without a unit, in SI)",
+            dir.display(),
+            spec.param.name(),
+        )));
+    }
+    let metres = header.iter().any(|h| h.ends_with("dte_m"));
+    if metres == spec.dimensionless {
+        let (sweep, branch) = if metres {
+            ("with DTE in metres", "--dimensionless")
+        } else {
+            ("with --dimensionless", "in metres")
+        };
+        return Err(ContinueError::Usage(format!(
+            "--overlay: the sweep in `{}` was run {sweep} and the branch is asked {branch}: give --dimensionless to both or to neither",
+            dir.display()
+        )));
+    }
+    read_steps(&text)
+        .map_err(|e| ContinueError::Io(format!("--overlay `{}`: {e}", path.display())))
+}
+
+/// The steps of a sweep CSV's text, per direction, as drawn over a branch.
+fn read_steps(text: &str) -> Result<OverlayData, String> {
+    let (up, down) = crate::sweep::read_csv(text, &Default::default())?;
     let mut out = Vec::new();
     for (label, steps) in [("up sweep", up), ("down sweep", down)] {
         if steps.is_empty() {
@@ -295,10 +330,12 @@ fn plot(r: &ContinueResult, overlay: Option<&OverlayData>, max: bool) -> Result<
         .into_iter()
         .flatten()
         .map(|(label, x, rms, mx)| {
+            // A dimensionless sweep's steps are already in half backlashes.
+            let to_shown = if r.spec.dimensionless { 1.0 } else { factor };
             let series = if max { mx } else { rms };
             let first = series
                 .first()
-                .map_or_else(Vec::new, |s| s.iter().map(|v| v * factor).collect());
+                .map_or_else(Vec::new, |s| s.iter().map(|v| v * to_shown).collect());
             (
                 format!(
                     "{label} ({})",
