@@ -180,9 +180,13 @@ fn kahraman_switched_branch_has_no_fold_where_the_parameter_does_not_turn() {
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let branches = json["branches"].as_array().unwrap();
     assert_eq!(branches.len(), 2, "{json}");
-    let pd = &branches[0]["bifurcations"][branches[1]["from"]["bifurcation"].as_u64().unwrap() as usize];
+    let pd =
+        &branches[0]["bifurcations"][branches[1]["from"]["bifurcation"].as_u64().unwrap() as usize];
     assert_eq!(pd["kind"], "period-doubling");
-    assert!((pd["value"].as_f64().unwrap() - 0.643618).abs() < 1e-6, "{pd}");
+    assert!(
+        (pd["value"].as_f64().unwrap() - 0.643618).abs() < 1e-6,
+        "{pd}"
+    );
     let values: Vec<f64> = branches[1]["points"]
         .as_array()
         .unwrap()
@@ -195,7 +199,10 @@ fn kahraman_switched_branch_has_no_fold_where_the_parameter_does_not_turn() {
     for w in values.windows(2) {
         assert!(w[1] <= w[0] + 1e-8, "{values:?}");
     }
-    assert!((values[values.len() - 1] - 0.635).abs() < 1e-9, "{values:?}");
+    assert!(
+        (values[values.len() - 1] - 0.635).abs() < 1e-9,
+        "{values:?}"
+    );
     let kinds: Vec<&str> = branches[1]["bifurcations"]
         .as_array()
         .unwrap()
@@ -243,7 +250,11 @@ fn an_overlay_of_a_sweep_over_another_parameter_or_scale_is_refused_before_the_b
         .arg(&sweep)
         .output()
         .unwrap();
-    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
     let branch = base.join("branch");
     let run = |extra: &[&str]| {
         gear()
@@ -283,7 +294,11 @@ fn an_overlay_of_a_sweep_over_another_parameter_or_scale_is_refused_before_the_b
     assert!(!branch.exists());
     // The same parameter and scale is drawn: the sweep's 3 x 2 steps are grey dots.
     let out = run(&["--param", "frequency_ratio", "--from", "0.9", "--to", "1.1"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let svg = std::fs::read_to_string(branch.join("rms_dte.svg")).unwrap();
     assert!(svg.contains("up sweep (mesh)"), "legend");
     let _ = std::fs::remove_dir_all(&base);

@@ -202,8 +202,7 @@ fn read_overlay(dir: &Path, spec: &ContinueSpec) -> Result<OverlayData, Continue
             dir.display()
         )));
     }
-    read_steps(&text)
-        .map_err(|e| ContinueError::Io(format!("--overlay `{}`: {e}", path.display())))
+    read_steps(&text).map_err(|e| ContinueError::Io(format!("--overlay `{}`: {e}", path.display())))
 }
 
 /// The steps of a sweep CSV's text, per direction, as drawn over a branch.

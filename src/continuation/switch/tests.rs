@@ -162,7 +162,9 @@ fn summary(r: &ContinueResult) -> String {
 }
 
 /// The period doublings of `branch`: their index among its bifurcations, and them.
-fn doublings(branch: &super::super::Branch) -> Vec<(usize, &super::super::bifurcation::Bifurcation)> {
+fn doublings(
+    branch: &super::super::Branch,
+) -> Vec<(usize, &super::super::bifurcation::Bifurcation)> {
     branch
         .bifurcations
         .iter()
@@ -201,7 +203,12 @@ fn a_period_doubling_switches_onto_the_period_two_branch_the_sweep_settles_on() 
     let start = &b.points[0];
     assert!((start.lambda - pd.point.lambda).abs() < 1e-12);
     let err = squares_apart(&pd.point, start);
-    assert!(err < 1e-9, "mu^2 {err}: {:?} {:?}", pd.point.multipliers, start.multipliers);
+    assert!(
+        err < 1e-9,
+        "mu^2 {err}: {:?} {:?}",
+        pd.point.multipliers,
+        start.multipliers
+    );
     let w_index = r.switched.iter().position(|x| x.bifurcation == j).unwrap() + 1;
     // The JSON names the period and where the branch came from.
     let json: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
@@ -219,7 +226,12 @@ fn a_period_doubling_switches_onto_the_period_two_branch_the_sweep_settles_on() 
         .position(|s| s[0].value > pd.point.lambda && pd.point.lambda >= s[1].value)
         .unwrap();
     use crate::post::Motion;
-    assert_eq!(steps[k].meshes[0].motion, Motion::Period(1), "{}", steps[k].value);
+    assert_eq!(
+        steps[k].meshes[0].motion,
+        Motion::Period(1),
+        "{}",
+        steps[k].value
+    );
     assert_eq!(
         steps[k + 1].meshes[0].motion,
         Motion::Period(2),
@@ -281,7 +293,12 @@ fn depth_two_switches_onto_the_period_four_branch_of_a_cascade() {
     // has no fold. (A tangent test without a heading carried across the fixed-Omega
     // stretch reported one at its grazing point, 2.233324.)
     for w in two.branch.points.windows(2) {
-        assert!(w[1].lambda <= w[0].lambda + 1e-8, "{} -> {}: {text}", w[0].lambda, w[1].lambda);
+        assert!(
+            w[1].lambda <= w[0].lambda + 1e-8,
+            "{} -> {}: {text}",
+            w[0].lambda,
+            w[1].lambda
+        );
     }
     assert!(
         two.branch.bifurcations.iter().all(|b| b.kind != Kind::Fold),
@@ -304,10 +321,20 @@ fn depth_two_switches_onto_the_period_four_branch_of_a_cascade() {
     let start = &four.branch.points[0];
     assert!((start.lambda - pd2.point.lambda).abs() < 1e-12);
     let err = squares_apart(&pd2.point, start);
-    assert!(err < 1e-9, "mu^2 {err}: {:?} {:?}", pd2.point.multipliers, start.multipliers);
+    assert!(
+        err < 1e-9,
+        "mu^2 {err}: {:?} {:?}",
+        pd2.point.multipliers,
+        start.multipliers
+    );
     // The JSON says period 4, switched from the period-2 branch.
     let json: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
-    let i4 = r.switched.iter().position(|w| std::ptr::eq(w, four)).unwrap() + 1;
+    let i4 = r
+        .switched
+        .iter()
+        .position(|w| std::ptr::eq(w, four))
+        .unwrap()
+        + 1;
     assert_eq!(json["branches"][i4]["period"], 4);
     assert_eq!(json["branches"][i4]["from"]["branch"], i2 + 1);
     // The brute-force down sweep from the period-2 range through the second doubling:
@@ -318,7 +345,12 @@ fn depth_two_switches_onto_the_period_four_branch_of_a_cascade() {
     // orbit.
     let steps = sweep_down(&model, 1.95, 1.8, 4);
     use crate::post::Motion;
-    assert_eq!(steps[0].meshes[0].motion, Motion::Period(2), "{}", steps[0].value);
+    assert_eq!(
+        steps[0].meshes[0].motion,
+        Motion::Period(2),
+        "{}",
+        steps[0].value
+    );
     let family = family_of(&model, &spec).unwrap();
     for s in &steps[1..] {
         let got = s.meshes[0].rms_dte_m;
