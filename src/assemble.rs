@@ -643,14 +643,14 @@ fn build(graph: &ElementGraph, speed: f64) -> System {
     let mut f = vec![0.0; n];
     for t in &graph.torques {
         if let Some(i) = graph.dofs.index(t.node, 5) {
-            f[i] += t.mean;
+            f[i] += t.harmonic.mean;
         }
     }
     // A force's mean along its direction (lowering refused a component on a DOF the
     // model leaves out).
-    for fl in graph.forces.iter().filter(|fl| fl.mean != 0.0) {
+    for fl in graph.forces.iter().filter(|fl| fl.harmonic.mean != 0.0) {
         for (i, d) in fl.components(&graph.dofs).unwrap_or_default() {
-            f[i] += fl.mean * d;
+            f[i] += fl.harmonic.mean * d;
         }
     }
     let meshes = graph

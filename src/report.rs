@@ -561,7 +561,7 @@ pub fn system_json(sys: &crate::assemble::System) -> String {
     let torques: Vec<serde_json::Value> = g
         .torques
         .iter()
-        .map(|t| json!({"name": t.name, "node": g.nodes[t.node].name, "mean_n_m": t.mean, "amplitude_n_m": t.amplitude, "frequency_hz": t.frequency_hz, "order": t.order, "phase_rad": t.phase}))
+        .map(|t| json!({"name": t.name, "node": g.nodes[t.node].name, "mean_n_m": t.harmonic.mean, "amplitude_n_m": t.harmonic.amplitude, "frequency_hz": t.harmonic.frequency_hz, "order": t.harmonic.order, "phase_rad": t.harmonic.phase}))
         .collect();
     let unbalances: Vec<serde_json::Value> = g
         .unbalances
@@ -571,7 +571,7 @@ pub fn system_json(sys: &crate::assemble::System) -> String {
     let forces: Vec<serde_json::Value> = g
         .forces
         .iter()
-        .map(|f| json!({"name": f.name, "node": g.nodes[f.node].name, "direction": f.direction, "mean_n": f.mean, "amplitude_n": f.amplitude, "frequency_hz": f.frequency_hz, "order": f.order, "phase_rad": f.phase}))
+        .map(|f| json!({"name": f.name, "node": g.nodes[f.node].name, "direction": f.direction, "mean_n": f.harmonic.mean, "amplitude_n": f.harmonic.amplitude, "frequency_hz": f.harmonic.frequency_hz, "order": f.harmonic.order, "phase_rad": f.harmonic.phase}))
         .collect();
     let mut v = json!({
         "title": g.title,

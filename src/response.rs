@@ -303,8 +303,8 @@ fn singular(speed: f64, w: f64, why: &str) -> Diagnostic {
 fn has_excitation(sys: &System, errors: &[Vec<c64>]) -> bool {
     let g = &sys.graph;
     g.unbalances.iter().any(|u| u.amount != 0.0)
-        || g.torques.iter().any(|t| t.amplitude != 0.0)
-        || g.forces.iter().any(|f| f.amplitude != 0.0)
+        || g.torques.iter().any(|t| t.harmonic.amplitude != 0.0)
+        || g.forces.iter().any(|f| f.harmonic.amplitude != 0.0)
         || errors.iter().flatten().any(|e| e.norm() > 0.0)
 }
 
@@ -393,25 +393,23 @@ fn excitations_at(sys: &System, speed: f64, errors: &[Vec<c64>]) -> Vec<Excitati
             x_.rhs[y] += p * c64::new(0.0, -s);
         });
     }
-    for t in g.torques.iter().filter(|t| t.amplitude != 0.0) {
+    // `amplitude cos(w t + phase)`: the phasor `amplitude e^{i phase}` at `w`.
+    let phasor =
+        |h: &crate::lower::HarmonicLoad| c64::new(h.phase.cos(), h.phase.sin()) * h.amplitude;
+    for t in g.torques.iter().filter(|t| t.harmonic.amplitude != 0.0) {
         let Some(dof) = g.dofs.index(t.node, 5) else {
             continue;
         };
-        let shaft = (g.nodes[t.node].speed_ratio * speed).abs();
-        let w = match (t.frequency_hz, t.order) {
-            (Some(f), _) => 2.0 * PI * f,
-            (None, Some(o)) => o * shaft,
-            (None, None) => shaft,
-        };
-        let p = c64::new(t.phase.cos(), t.phase.sin()) * t.amplitude;
+        let w = t.harmonic.frequency(g.nodes[t.node].speed_ratio * speed);
+        let p = phasor(&t.harmonic);
         add(&mut out, w, &mut |x: &mut Excitation| x.rhs[dof] += p);
     }
-    for fl in g.forces.iter().filter(|f| f.amplitude != 0.0) {
+    for fl in g.forces.iter().filter(|f| f.harmonic.amplitude != 0.0) {
         let Ok(parts) = fl.components(&g.dofs) else {
             continue;
         };
-        let w = fl.harmonic_frequency(g.nodes[fl.node].speed_ratio * speed);
-        let p = c64::new(fl.phase.cos(), fl.phase.sin()) * fl.amplitude;
+        let w = fl.harmonic.frequency(g.nodes[fl.node].speed_ratio * speed);
+        let p = phasor(&fl.harmonic);
         add(&mut out, w, &mut |x: &mut Excitation| {
             for &(i, d) in &parts {
                 x.rhs[i] += p * d;

@@ -324,7 +324,7 @@ fn default_probes(sys: &System) -> Vec<crate::analysis::ProbeName> {
     nodes.extend(
         g.forces
             .iter()
-            .filter(|f| f.amplitude != 0.0)
+            .filter(|f| f.harmonic.amplitude != 0.0)
             .map(|f| f.node),
     );
     nodes.sort_unstable();

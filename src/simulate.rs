@@ -415,31 +415,26 @@ fn add_loads(out: &mut SecondOrderSystem, g: &ElementGraph, f: &[f64], speed: f6
     if !mean.is_empty() {
         out.load.add_constant(Coupling::sparse(&mean), 1.0);
     }
-    for t in &g.torques {
-        if t.amplitude == 0.0 {
-            continue;
-        }
+    for t in g.torques.iter().filter(|t| t.harmonic.amplitude != 0.0) {
         let Some(dof) = g.dofs.index(t.node, 5) else {
             continue;
         };
-        let w = match (t.frequency_hz, t.order) {
-            (Some(f), _) => 2.0 * PI * f,
-            (None, Some(o)) => o * (g.nodes[t.node].speed_ratio * speed).abs(),
-            (None, None) => (g.nodes[t.node].speed_ratio * speed).abs(),
-        };
+        let h = &t.harmonic;
+        let w = h.frequency(g.nodes[t.node].speed_ratio * speed);
         out.load
-            .add_harmonic(Coupling::unit(dof, 1.0), t.amplitude, w, t.phase);
+            .add_harmonic(Coupling::unit(dof, 1.0), h.amplitude, w, h.phase);
     }
-    for fl in g.forces.iter().filter(|fl| fl.amplitude != 0.0) {
+    for fl in g.forces.iter().filter(|fl| fl.harmonic.amplitude != 0.0) {
         let Ok(parts) = fl.components(&g.dofs) else {
             continue;
         };
         if parts.is_empty() {
             continue;
         }
-        let w = fl.harmonic_frequency(g.nodes[fl.node].speed_ratio * speed);
+        let h = &fl.harmonic;
+        let w = h.frequency(g.nodes[fl.node].speed_ratio * speed);
         out.load
-            .add_harmonic(Coupling::sparse(&parts), fl.amplitude, w, fl.phase);
+            .add_harmonic(Coupling::sparse(&parts), h.amplitude, w, h.phase);
     }
     for u in &g.unbalances {
         if let (Some(x), Some(y)) = (g.dofs.index(u.node, 0), g.dofs.index(u.node, 1)) {

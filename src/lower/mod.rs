@@ -153,17 +153,14 @@ pub struct Element {
     pub g: Option<DMatrix<f64>>,
 }
 
-/// A mean external torque on a node (about the node axis), with its harmonic part kept for the
-/// time-domain solvers.
+/// The time dependence the `torque` and `force` items share,
+/// `mean + amplitude cos(w t + phase)`: the mean enters the system's mean load
+/// (`gear static`), the harmonic part the time and frequency responses.
 #[derive(Debug, Clone, PartialEq)]
-pub struct TorqueLoad {
-    /// The load item's name.
-    pub name: String,
-    /// The node it acts on (index into [`ElementGraph::nodes`]).
-    pub node: usize,
-    /// Mean torque (N m).
+pub struct HarmonicLoad {
+    /// Mean value (N m for a torque, N for a force).
     pub mean: f64,
-    /// Amplitude of the harmonic part (N m).
+    /// Amplitude of the harmonic part (N m for a torque, N for a force).
     pub amplitude: f64,
     /// Frequency of the harmonic part (Hz), when given as a frequency.
     pub frequency_hz: Option<f64>,
@@ -171,13 +168,51 @@ pub struct TorqueLoad {
     pub order: Option<f64>,
     /// Phase of the harmonic part (rad).
     pub phase: f64,
+}
+
+impl HarmonicLoad {
+    /// The load's time dependence as its item gives it (SI values; absent terms zero).
+    fn of_item(it: &ModelItem) -> HarmonicLoad {
+        HarmonicLoad {
+            mean: it.si("mean").unwrap_or(0.0),
+            amplitude: it.si("amplitude").unwrap_or(0.0),
+            frequency_hz: it.si("frequency"),
+            order: it.si("order"),
+            phase: it.si("phase").unwrap_or(0.0),
+        }
+    }
+
+    /// Whether the load is zero at all times.
+    pub fn is_zero(&self) -> bool {
+        self.mean == 0.0 && self.amplitude == 0.0
+    }
+
+    /// The harmonic part's frequency (rad/s) with the node turning at `shaft` (rad/s,
+    /// either sign): the given frequency, or the order (1 by default) of the shaft.
+    pub fn frequency(&self, shaft: f64) -> f64 {
+        match (self.frequency_hz, self.order) {
+            (Some(f), _) => 2.0 * std::f64::consts::PI * f,
+            (None, Some(o)) => o * shaft.abs(),
+            (None, None) => shaft.abs(),
+        }
+    }
+}
+
+/// An external torque on a node (about the node axis), `mean + amplitude cos(w t + phase)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueLoad {
+    /// The load item's name.
+    pub name: String,
+    /// The node it acts on (index into [`ElementGraph::nodes`]).
+    pub node: usize,
+    /// Its mean and harmonic part (N m).
+    pub harmonic: HarmonicLoad,
     /// Span of the load item.
     pub span: Span,
 }
 
 /// An external force on a node along a fixed unit `direction` of the node's frame,
-/// `F(t) = mean + amplitude cos(w t + phase)` (the `force` item): its mean enters the
-/// system's mean load (`gear static`), its harmonic part the time and frequency responses.
+/// `F(t) = mean + amplitude cos(w t + phase)` (the `force` item).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForceLoad {
     /// The item's name.
@@ -186,16 +221,8 @@ pub struct ForceLoad {
     pub node: usize,
     /// Unit vector in the node's frame (`x`, `y`, `z` of the node's DOFs).
     pub direction: [f64; 3],
-    /// N.
-    pub mean: f64,
-    /// N.
-    pub amplitude: f64,
-    /// Frequency of the harmonic part (Hz), when given as a frequency.
-    pub frequency_hz: Option<f64>,
-    /// Frequency of the harmonic part as a multiple of the node's speed.
-    pub order: Option<f64>,
-    /// Phase of the harmonic part (rad).
-    pub phase: f64,
+    /// Its mean and harmonic part (N).
+    pub harmonic: HarmonicLoad,
     /// Span of the force item.
     pub span: Span,
 }
@@ -216,16 +243,6 @@ impl ForceLoad {
             }
         }
         Ok(out)
-    }
-
-    /// The harmonic part's frequency (rad/s) with the node turning at `shaft` (rad/s,
-    /// its magnitude): the given frequency, or the order (1 by default) of the shaft.
-    pub fn harmonic_frequency(&self, shaft: f64) -> f64 {
-        match (self.frequency_hz, self.order) {
-            (Some(f), _) => 2.0 * std::f64::consts::PI * f,
-            (None, Some(o)) => o * shaft.abs(),
-            (None, None) => shaft.abs(),
-        }
     }
 }
 
@@ -602,11 +619,7 @@ impl<'a> Lowerer<'a> {
                 ("torque", Some(node)) => torques.push(TorqueLoad {
                     name: it.name.clone(),
                     node,
-                    mean: it.si("mean").unwrap_or(0.0),
-                    amplitude: it.si("amplitude").unwrap_or(0.0),
-                    frequency_hz: it.si("frequency"),
-                    order: it.si("order"),
-                    phase: it.si("phase").unwrap_or(0.0),
+                    harmonic: HarmonicLoad::of_item(it),
                     span: it.name_span,
                 }),
                 ("force", Some(node)) => forces.push(ForceLoad {
@@ -616,11 +629,7 @@ impl<'a> Lowerer<'a> {
                         Some(Value::Vec3(v, _)) => *v,
                         _ => [0.0; 3],
                     },
-                    mean: it.si("mean").unwrap_or(0.0),
-                    amplitude: it.si("amplitude").unwrap_or(0.0),
-                    frequency_hz: it.si("frequency"),
-                    order: it.si("order"),
-                    phase: it.si("phase").unwrap_or(0.0),
+                    harmonic: HarmonicLoad::of_item(it),
                     span: it.name_span,
                 }),
                 ("unbalance", Some(node)) => unbalances.push(UnbalanceLoad {
@@ -640,7 +649,7 @@ impl<'a> Lowerer<'a> {
     /// translation the model's `dofs` leave out is an error (as a torque without `rz`).
     fn forces_on_kept_dofs(&mut self, forces: &[ForceLoad], kept: &[usize]) {
         for f in forces {
-            if f.mean == 0.0 && f.amplitude == 0.0 {
+            if f.harmonic.is_zero() {
                 continue;
             }
             if let Some(j) = (0..3).find(|&j| f.direction[j] != 0.0 && !kept.contains(&j)) {
@@ -665,7 +674,7 @@ impl<'a> Lowerer<'a> {
     /// A torque acts on `rz`: in a model that leaves `rz` out it is an error.
     fn torques_without_spin(&mut self, torques: &[TorqueLoad]) {
         for t in torques {
-            if t.mean != 0.0 || t.amplitude != 0.0 {
+            if !t.harmonic.is_zero() {
                 self.errors.push(
                     Diagnostic::error(
                         codes::UNSUPPORTED,

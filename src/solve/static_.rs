@@ -473,7 +473,7 @@ fn unbalanced(sys: &System, phi: &[f64], rhs: &[f64]) -> Option<Diagnostic> {
     for t in &sys.graph.torques {
         d = d.primary(t.span, "load");
     }
-    for fl in sys.graph.forces.iter().filter(|fl| fl.mean != 0.0) {
+    for fl in sys.graph.forces.iter().filter(|fl| fl.harmonic.mean != 0.0) {
         d = d.primary(fl.span, "load");
     }
     Some(d.help(
