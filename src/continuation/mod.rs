@@ -123,3 +123,6 @@ mod tests;
 
 #[cfg(test)]
 mod neutral_tests;
+
+#[cfg(test)]
+mod event_tests;

@@ -9,6 +9,17 @@ use crate::dynamics::rk::Rk4Options;
 use crate::dynamics::tangent::{NewmarkTangent, Rk4Tangent, TangentStep};
 use crate::dynamics::{ContactState, DynamicsError, SecondOrderSystem, State};
 
+/// The Newmark settings of shooting: the defaults with contact-fraction damping
+/// ([`NewmarkParams::contact_fraction_damping`]), so that the period map is continuous
+/// in the start state when a law damps in contact only (`gap_damping = off`; for other
+/// laws it is the plain step, bit for bit).
+pub(crate) fn shooting_params() -> NewmarkParams {
+    NewmarkParams {
+        contact_fraction_damping: true,
+        ..NewmarkParams::default()
+    }
+}
+
 /// Which of the model's fixed-step integrators the orbit is computed with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Scheme {
@@ -188,7 +199,7 @@ impl PeriodProblem<'_> {
                 self.run_with(&mut s, x0)
             }
             Scheme::Newmark => {
-                let mut s = NewmarkTangent::new(self.system, self.step, NewmarkParams::default())?;
+                let mut s = NewmarkTangent::new(self.system, self.step, shooting_params())?;
                 self.run_with(&mut s, x0)
             }
         }
@@ -267,7 +278,7 @@ impl PeriodProblem<'_> {
                 }
             }
             Scheme::Newmark => {
-                let mut s = Newmark::new(self.system, self.step, NewmarkParams::default())?;
+                let mut s = Newmark::new(self.system, self.step, shooting_params())?;
                 s.start(&state)?;
                 for k in 0..total {
                     s.step(&mut state)?;
@@ -315,7 +326,7 @@ impl PeriodProblem<'_> {
                 Rk4Options::default(),
             )?)),
             Scheme::Newmark => {
-                let mut s = Newmark::new(self.system, self.step, NewmarkParams::default())?;
+                let mut s = Newmark::new(self.system, self.step, shooting_params())?;
                 s.start(&state)?;
                 Stepper::Newmark(Box::new(s))
             }

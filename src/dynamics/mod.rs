@@ -23,6 +23,7 @@
 //! (explicit, fixed step, refuses unstable steps) and [`DormandPrince`] (adaptive
 //! RK4(5) with dense output). All three step without allocating.
 
+mod contact_fraction;
 pub mod dimensionless;
 mod linalg;
 pub mod mesh_law;

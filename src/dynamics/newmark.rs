@@ -48,6 +48,7 @@
 
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 
+use super::contact_fraction::{self, FractionTerms};
 use super::linalg::{
     bandwidth, components, permuted, reverse_cuthill_mckee, Band, BandRows, Blocks, SmallLu,
 };
@@ -120,6 +121,11 @@ pub struct NewmarkParams {
     pub max_halvings: u32,
     /// Try a reverse Cuthill-McKee ordering when the natural one is not banded (Auto only).
     pub reorder: bool,
+    /// Weight the damping of a law that damps in contact only by the fraction of the
+    /// step spent in contact (the crossing located on the deflection taken linear over
+    /// the step), which makes the step map continuous (`contact_fraction` module; what
+    /// shooting uses). Default `false`: the plain step of `simulate` and `sweep`.
+    pub contact_fraction_damping: bool,
 }
 
 impl Default for NewmarkParams {
@@ -134,6 +140,7 @@ impl Default for NewmarkParams {
             divergence: DivergenceCheck::default(),
             max_halvings: 6,
             reorder: true,
+            contact_fraction_damping: false,
         }
     }
 }
@@ -214,6 +221,9 @@ struct ResidualInputs<'s, 'a> {
     ustar: &'s [f64],
     s: &'s [f64],
     a1: f64,
+    /// Per element, its deflection at the step's start when its damping is weighted by
+    /// the step's contact fraction (`contact_fraction`), else NaN; `None`: no weighting.
+    start: Option<&'s [f64]>,
 }
 
 /// What it writes: the forces `f`, their derivatives `df` (dF/du), `dx` (dF/dw) and
@@ -225,6 +235,7 @@ struct ResidualOutputs<'s> {
     dg: &'s mut [f64],
     g: &'s mut [f64],
     evals: &'s mut [MeshEval],
+    fraction: &'s mut [FractionTerms],
 }
 
 /// The Newmark integrator for one system and one step; see the module documentation.
@@ -291,6 +302,12 @@ pub struct Newmark<'a> {
     du: Vec<f64>,
     jac: SmallLu,
     evals: Vec<MeshEval>,
+    /// Per element with contact-fraction damping, its deflection at the step's start
+    /// (NaN for the others); empty without it.
+    d0: Vec<f64>,
+    /// Per element, the contact-fraction terms of the last step's end point
+    /// ([`FractionTerms::NONE`] without weighting): the tangent step reads them.
+    pub(super) fraction: Vec<FractionTerms>,
     started: bool,
     newton_total: u64,
     /// The half-step integrator (built on the first Newton failure).
@@ -567,6 +584,12 @@ impl<'a> Newmark<'a> {
             du: vec![0.0; rows],
             jac: SmallLu::new(rows),
             evals: vec![MeshEval::default(); m],
+            d0: if params.contact_fraction_damping {
+                vec![f64::NAN; m]
+            } else {
+                Vec::new()
+            },
+            fraction: vec![FractionTerms::NONE; m],
             started: false,
             newton_total: 0,
             sub: None,
@@ -718,6 +741,7 @@ impl<'a> Newmark<'a> {
         state.t = t1;
         self.a.copy_from(&sub.a);
         self.evals.copy_from_slice(&sub.evals);
+        self.fraction.copy_from_slice(&sub.fraction);
         self.newton_total += sub.newton_total - n0;
         // Count steps of this level; nested halvings only deepen.
         self.subdivided += 1;
@@ -843,6 +867,7 @@ impl<'a> Newmark<'a> {
             ustar,
             s,
             a1,
+            start,
         } = inputs;
         let ResidualOutputs {
             f,
@@ -851,11 +876,12 @@ impl<'a> Newmark<'a> {
             dg,
             g,
             evals,
+            fraction,
         } = out;
         let m = elems.len();
         let rows = u.len();
         for i in 0..m {
-            let ev = match tilt_row[i] {
+            let mut ev = match tilt_row[i] {
                 None => elems[i].law.force(&exc[i], u[i], a1 * u[i] - s[i]),
                 Some(r) => {
                     let (ev, tl) = elems[i]
@@ -867,9 +893,16 @@ impl<'a> Newmark<'a> {
                     ev
                 }
             };
+            let d0 = start.map_or(f64::NAN, |d| d[i]);
+            let terms = if d0.is_nan() {
+                FractionTerms::NONE
+            } else {
+                contact_fraction::reweight(elems[i].law, &mut ev, d0)
+            };
             f[i] = ev.force;
-            df[i] = ev.tangent_stiffness + a1 * ev.tangent_damping;
+            df[i] = ev.tangent_stiffness + a1 * ev.tangent_damping + terms.d_end;
             evals[i] = ev;
+            fraction[i] = terms;
         }
         let mut worst = 0.0f64;
         for j in 0..rows {
@@ -912,6 +945,9 @@ impl<'a> Newmark<'a> {
             self.arm[i] = arm;
             self.ustar[i] = e.h.dot(self.qs.as_slice());
             self.s[i] = e.h.dot(&self.tmp.as_slice()[n..]);
+            if !self.d0.is_empty() && contact_fraction::applies(e.law) {
+                self.d0[i] = e.h.dot(state.q.as_slice()) - e.law.excitation(state.t).error;
+            }
             // Predictor: Taylor expansion of the last state.
             self.u[i] = e.h.dot(state.q.as_slice())
                 + h * e.h.dot(state.v.as_slice())
@@ -940,6 +976,7 @@ impl<'a> Newmark<'a> {
             ustar: &self.ustar,
             s: &self.s,
             a1,
+            start: (!self.d0.is_empty()).then_some(&self.d0[..]),
         };
         let mut norm = Self::residual(
             &inputs,
@@ -951,6 +988,7 @@ impl<'a> Newmark<'a> {
                 dg: &mut self.dg,
                 g: &mut self.g,
                 evals: &mut self.evals,
+                fraction: &mut self.fraction,
             },
         );
         let mut it = 0;
@@ -1013,6 +1051,7 @@ impl<'a> Newmark<'a> {
                         dg: &mut self.dgt,
                         g: &mut self.gt,
                         evals: &mut self.evals,
+                        fraction: &mut self.fraction,
                     },
                 );
                 if nt <= (1.0 - 1e-4 * lam) * norm || lam < 1e-3 || nt <= tol {

@@ -20,6 +20,7 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use super::linalg::SmallLu;
 
+use super::contact_fraction::FractionTerms;
 use super::mesh_law::ContactState;
 use super::newmark::{Newmark, NewmarkParams};
 use super::rk::{Rk4, Rk4Options};
@@ -284,6 +285,11 @@ struct LowRankWork {
     arm: Vec<f64>,
     /// Per element: `c_t` (the diagonal of `D_c`).
     ct: Vec<f64>,
+    /// Per element: the force's derivative by the start deflection (contact-fraction
+    /// damping, `super::contact_fraction`; 0 without it), and per column that
+    /// deflection's tangent `H.dq0`.
+    d_start: Vec<f64>,
+    g0: Vec<f64>,
     /// `D`, row-major `rows x rows`.
     d: Vec<f64>,
     /// `P`, row-major `rows x rows`.
@@ -328,6 +334,8 @@ impl<'a> NewmarkTangent<'a> {
                 em: vec![0.0; m],
                 arm: vec![0.0; m],
                 ct: vec![0.0; m],
+                d_start: vec![0.0; m],
+                g0: vec![0.0; m],
                 d: vec![0.0; rows * rows],
                 p: vec![0.0; rows * rows],
                 lu: SmallLu::new(rows),
@@ -363,8 +371,18 @@ impl<'a> NewmarkTangent<'a> {
             let (em, arm) = e.friction.map_or((0.0, 0.0), |f| f.factors(x.theta));
             w.em[i] = em;
             w.arm[i] = arm;
-            w.ct[i] = ev.tangent_damping;
-            w.d[i * rows + i] = ev.tangent_stiffness + c1 * ev.tangent_damping;
+            // With contact-fraction damping the step weighted the damping by the fraction
+            // of the step in contact: its tangent has that weight, the weight's
+            // derivative by the end deflection and, per column, by the start one.
+            let terms = nm.fraction[i];
+            let (ct, d_end) = if terms == FractionTerms::NONE {
+                (ev.tangent_damping, 0.0)
+            } else {
+                (e.law.damping * terms.weight, terms.d_end)
+            };
+            w.ct[i] = ct;
+            w.d_start[i] = terms.d_start;
+            w.d[i * rows + i] = ev.tangent_stiffness + c1 * ct + d_end;
             if let Some(r) = nm.tilt_row[i] {
                 w.d[i * rows + r] = tl.cross_stiffness;
                 w.d[r * rows + i] = tl.cross_stiffness;
@@ -405,6 +423,13 @@ impl<'a> NewmarkTangent<'a> {
                 t1[i] = c[0] * dq[i] + c[2] * dv[i] + c[3] * da[i];
                 t2[i] = c[1] * dq[i] + c[4] * dv[i] + c[5] * da[i];
             }
+            for i in 0..m {
+                w.g0[i] = if w.d_start[i] == 0.0 {
+                    0.0
+                } else {
+                    nm.elems[i].h.dot(dq)
+                };
+            }
         }
         nm.solve_mc(&w.t12, &mut w.b, &mut w.block);
         if rows > 0 {
@@ -419,7 +444,11 @@ impl<'a> NewmarkTangent<'a> {
             for r in 0..rows {
                 let v = measured(r);
                 w.s[r] = v.dot(t2);
-                w.ds[r] = if r < m { w.ct[r] * w.s[r] } else { 0.0 };
+                w.ds[r] = if r < m {
+                    w.ct[r] * w.s[r] - w.d_start[r] * w.g0[r]
+                } else {
+                    0.0
+                };
                 w.u[r] = v.dot(&w.b);
             }
             for r in 0..rows {

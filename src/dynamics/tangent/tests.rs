@@ -302,3 +302,98 @@ fn helical_tilt_mesh_tangent_matches_finite_differences() {
     let err = fd_error(&|| newmark(&sys, h), 0.0, &y, 4, &scale);
     assert!(err < 1e-6, "relative error {err:e}");
 }
+
+/// The SDOF backlash oscillator with its damping in contact only (`gap_damping = off`).
+fn sdof_contact_damping(omega: f64) -> SecondOrderSystem {
+    let mut sys = sdof(omega);
+    sys.meshes[0].law.damping_mode = super::super::DampingMode::InContact;
+    sys
+}
+
+fn fraction_params() -> NewmarkParams {
+    NewmarkParams {
+        contact_fraction_damping: true,
+        ..NewmarkParams::default()
+    }
+}
+
+/// One Newmark step of `sys` from `(t, y)` with `params`: the end state.
+fn one_step(
+    sys: &SecondOrderSystem,
+    h: f64,
+    params: NewmarkParams,
+    t: f64,
+    y: [f64; 2],
+) -> [f64; 2] {
+    let mut nm = super::super::Newmark::new(sys, h, params).unwrap();
+    let mut st = State::new(
+        t,
+        DVector::from_vec(vec![y[0]]),
+        DVector::from_vec(vec![y[1]]),
+    );
+    nm.start(&st).unwrap();
+    nm.step(&mut st).unwrap();
+    [st.q[0], st.v[0]]
+}
+
+#[test]
+fn contact_fraction_step_is_continuous_where_the_plain_step_jumps() {
+    // One step entering contact (the half backlash is 1): from q0 in the gap moving at
+    // v0 = 1, the step ends on the drive flank when q0 > about 1 - h. Along q0 the plain
+    // step's end velocity jumps where the end point crosses the edge: the trapezoidal
+    // damping impulse (h/2) c v1 switches on at once, c = 2 zeta = 0.1, h = 0.07, v1 ~ 1,
+    // and the end state shares it about equally between velocity and the implicit
+    // correction: about 1.7e-3 in v1. The contact-fraction step's changes by what the
+    // spacing of q0 (1e-4) gives, times a derivative of order 1.
+    let sys = sdof_contact_damping(0.9);
+    let h = 2.0 * std::f64::consts::PI / 0.9 / 100.0;
+    let jumps = |params: NewmarkParams| {
+        let ends: Vec<[f64; 2]> = (0..=400)
+            .map(|j| one_step(&sys, h, params, 0.0, [0.9 + 1e-4 * j as f64, 1.0]))
+            .collect();
+        ends.windows(2)
+            .map(|w| (w[1][1] - w[0][1]).abs())
+            .fold(0.0f64, f64::max)
+    };
+    let plain = jumps(NewmarkParams::default());
+    let fraction = jumps(fraction_params());
+    println!("largest change of v1: plain {plain:e}, contact fraction {fraction:e}");
+    assert!(plain > 1e-3, "plain step: largest change of v1 {plain:e}");
+    assert!(
+        fraction < 3e-4,
+        "contact-fraction step: largest change of v1 {fraction:e}"
+    );
+}
+
+#[test]
+fn contact_fraction_tangent_matches_finite_differences_across_contact_changes() {
+    // 40 steps from the gap onto the drive flank and, from the drive flank, back into
+    // the gap: the step that crosses an edge weights the damping by its fraction in
+    // contact, and the tangent carries that weight's dependence on the start and end
+    // deflections (without it, finite differences and tangent differ by the damping
+    // impulse's derivative, about 0.1/h relative).
+    let sys = sdof_contact_damping(0.9);
+    let h = 2.0 * std::f64::consts::PI / 0.9 / 100.0;
+    let make = || NewmarkTangent::new(&sys, h, fraction_params()).unwrap();
+    for y in [[0.5, 0.3], [1.3, -0.4]] {
+        let (_, _, seen) = run(&mut make(), 0.0, &y, 40);
+        assert!(seen.iter().any(|s| s[0] == ContactState::Open), "{y:?}");
+        assert!(seen.iter().any(|s| s[0] == ContactState::Drive), "{y:?}");
+        let err = fd_error(&make, 0.0, &y, 40, &[1.0, 1.0]);
+        assert!(err < 1e-6, "{y:?}: relative error {err:e}");
+    }
+}
+
+#[test]
+fn contact_fraction_step_is_the_plain_step_without_a_crossing() {
+    // Whole steps on the drive flank, in the gap and on the back side: the same bits.
+    let sys = sdof_contact_damping(0.9);
+    let h = 2.0 * std::f64::consts::PI / 0.9 / 100.0;
+    for y in [[1.3, 0.01], [0.2, 0.05], [-1.4, -0.01]] {
+        assert_eq!(
+            one_step(&sys, h, NewmarkParams::default(), 0.3, y),
+            one_step(&sys, h, fraction_params(), 0.3, y),
+            "{y:?}"
+        );
+    }
+}
