@@ -17,9 +17,12 @@
 //! +1, where shooting's Jacobian `Phi - I` is singular and Newton stalls at a relative
 //! residual of 1.2e-5 (docs/validation.md).
 //!
-//! **It fails today** (session 9): the branch stops at 8098.55 rpm (E1092), long before the
-//! folds; docs/validation.md ("Paper 000's primary-resonance branch") says why. It is
-//! kept as the acceptance test of that target.
+//! **Session 9 it failed**: the branch stopped at 8098.55 rpm (E1092), long before the
+//! folds, because the plain Newmark period map is discontinuous with `gap_damping = off`
+//! (confirmed in session 10: `continuation::event_tests`). Session 10 made the shooting
+//! map continuous (`dynamics::contact_fraction`); this test was not run to its end then
+//! (docs/validation.md, "Paper 000's primary-resonance branch"). It is the acceptance
+//! test of that target.
 //!
 //! `#[ignore]`d: a few minutes of CPU in release (README, "Longer runs"):
 //! `cargo test --release --test continuation_paper000 -- --ignored --nocapture`.
