@@ -15,6 +15,10 @@
 //!    harmonic torque), from rest: RK4 with h = 1e-5 s (100 points per 1 ms mesh period)
 //!    for 1000 mesh periods, and RK45 at rtol 1e-6, atol 1e-9 over 100 mesh periods.
 //!
+//! 3. (Rust only) the floor: the same single-DOF RK4 written by hand in scalars (no library code;
+//!    `sdof_rk4_by_hand`), which shows what the dependent chain of four RK4 stages costs
+//!    on the machine.
+//!
 //! Each run prints its wall time (the best of several repetitions) and its CPU time (the
 //! mean over them, from `/proc/thread-self/schedstat`, Linux), the number of steps or
 //! right-hand-side evaluations, and the RMS of the mesh deflection over its last tenth
@@ -117,6 +121,62 @@ fn run_rk4(
     (rec.rms(), s.q[0])
 }
 
+/// The floor of this arithmetic on the machine: paper 004's RK4 written by hand in
+/// scalars, line for line the Python float RK4 of the twin (`sdof_rk4`), with the
+/// stiffness's `cos` advanced by a rotation of half a step (re-seeded every 32 steps, as
+/// `gear`'s rotors are) and the RMS of `lambda` over the last tenth at 100 points per
+/// period. No library code, no observer, no divergence check: what is left is the
+/// dependent chain of the four stages.
+fn sdof_rk4_by_hand(h: f64, steps: usize, period: f64) -> f64 {
+    let (zeta, load, a1, omega) = (0.05, 0.1, 0.2, 0.9);
+    let rhs = |c: f64, lam: f64, dlam: f64| {
+        let k = 1.0 + a1 * c;
+        let f = if lam > 1.0 {
+            k * (lam - 1.0)
+        } else if lam < -1.0 {
+            k * (lam + 1.0)
+        } else {
+            0.0
+        };
+        load - f - 2.0 * zeta * dlam
+    };
+    let (sh, ch) = (omega * 0.5 * h).sin_cos();
+    let (mut lam, mut dlam) = (1.0 + load, 0.0);
+    let t_end = h * steps as f64;
+    let start = t_end - 0.1 * t_end - 1e-12 * t_end;
+    let every = (period / 100.0 / h).round() as usize;
+    let (mut acc, mut cnt) = (0.0, 0usize);
+    let (mut s, mut c) = (0.0f64, 1.0f64);
+    for i in 0..steps {
+        if i % 32 == 0 {
+            (s, c) = (omega * (i as f64 * h)).sin_cos();
+        }
+        let c1 = c;
+        (s, c) = (s * ch + c * sh, c * ch - s * sh);
+        let c2 = c;
+        (s, c) = (s * ch + c * sh, c * ch - s * sh);
+        let c4 = c;
+        let (k1q, k1v) = (dlam, rhs(c1, lam, dlam));
+        let (k2q, k2v) = (
+            dlam + 0.5 * h * k1v,
+            rhs(c2, lam + 0.5 * h * k1q, dlam + 0.5 * h * k1v),
+        );
+        let (k3q, k3v) = (
+            dlam + 0.5 * h * k2v,
+            rhs(c2, lam + 0.5 * h * k2q, dlam + 0.5 * h * k2v),
+        );
+        let (k4q, k4v) = (dlam + h * k3v, rhs(c4, lam + h * k3q, dlam + h * k3v));
+        lam += h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
+        dlam += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        let t = (i + 1) as f64 * h;
+        if (i + 1) % every == 0 && t >= start {
+            acc += lam * lam;
+            cnt += 1;
+        }
+    }
+    (acc / cnt as f64).sqrt()
+}
+
 fn run_rk45(
     sys: &SecondOrderSystem,
     start: &State,
@@ -179,6 +239,15 @@ fn main() {
     let (t, c, (rms, _)) = best_of(20, || run_rk4(&sys, &start, period / 200.0, 20_000, period));
     println!(
         "sdof rk4    : 20000 steps in {:.3} ms ({:.1} ns/step), CPU mean {:.3} ms ({:.1} ns/step), rms lambda {:.9}",
+        t * 1e3,
+        t / 20_000.0 * 1e9,
+        c * 1e3,
+        c / 20_000.0 * 1e9,
+        rms
+    );
+    let (t, c, rms) = best_of(20, || sdof_rk4_by_hand(period / 200.0, 20_000, period));
+    println!(
+        "sdof by hand: 20000 steps in {:.3} ms ({:.1} ns/step), CPU mean {:.3} ms ({:.1} ns/step), rms lambda {:.9}",
         t * 1e3,
         t / 20_000.0 * 1e9,
         c * 1e3,

@@ -733,11 +733,19 @@ fn state_index(s: crate::dynamics::ContactState) -> usize {
     }
 }
 
-impl crate::dynamics::Observer for Recorder<'_> {
-    fn observe(&mut self, t: f64, q: &[f64], v: &[f64]) {
+impl Recorder<'_> {
+    /// One sample, with `eval(i)` element `i` (meshes, then clearances) at it.
+    #[inline]
+    fn record(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        eval: impl Fn(usize) -> Option<crate::dynamics::MeshEval>,
+    ) {
         self.time.push(t);
         for i in 0..self.meshes {
-            if let Some(e) = self.sys.element_eval(i, t, q, v) {
+            if let Some(e) = eval(i) {
                 self.dte[i].push(e.deflection);
                 self.rate[i].push(e.deflection_rate);
                 self.force[i].push(e.force);
@@ -755,7 +763,7 @@ impl crate::dynamics::Observer for Recorder<'_> {
             .zip(self.clear_sums.iter_mut())
             .enumerate()
         {
-            if let Some(e) = self.sys.element_eval(self.meshes + j, t, q, v) {
+            if let Some(e) = eval(self.meshes + j) {
                 st[state_index(e.state)] += 1;
                 let x = e.deflection;
                 sums[0] += x;
@@ -764,6 +772,28 @@ impl crate::dynamics::Observer for Recorder<'_> {
                 sums[3] = sums[3].max(x);
             }
         }
+    }
+}
+
+impl crate::dynamics::Observer for Recorder<'_> {
+    fn observe(&mut self, t: f64, q: &[f64], v: &[f64]) {
+        let sys = self.sys;
+        self.record(t, q, v, |i| sys.element_eval(i, t, q, v));
+    }
+
+    fn observe_excited(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        excitations: &[crate::dynamics::Excitation],
+    ) {
+        let sys = self.sys;
+        self.record(t, q, v, |i| {
+            excitations
+                .get(i)
+                .and_then(|x| sys.element_eval_with(i, x, q, v))
+        });
     }
 }
 

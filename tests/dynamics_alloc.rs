@@ -122,6 +122,10 @@ fn step_loops_do_not_allocate() {
     assert!(rk.is_fused(), "8 DOF take the fused step");
     // The six clearances take the laws resolved at set-up, the mesh (friction) its own.
     assert_eq!(rk.resolved_laws(), 6, "resolved clearance laws");
+    assert!(
+        !rk.is_flat(),
+        "the mesh with friction keeps the fused run loop"
+    );
     let mut s = State::rest(8);
     let mut samples: Vec<f64> = Vec::with_capacity(20_000);
     let sampling = Sampling::Uniform {
@@ -193,6 +197,7 @@ fn sdof_fused_run_does_not_allocate() {
     let mut rk = Rk4::new(&sys, h, Rk4Options::default()).unwrap();
     assert!(rk.is_fused(), "1 DOF takes the fused step");
     assert_eq!(rk.resolved_laws(), 1, "the mesh law resolved at set-up");
+    assert!(rk.is_flat(), "1 DOF runs on the flat kernel (rk/flat.rs)");
     let (q, v) = sdof.static_state();
     let mut s = State::new(0.0, q, v);
     let mut samples: Vec<f64> = Vec::with_capacity(10_001);
@@ -211,7 +216,11 @@ fn sdof_fused_run_does_not_allocate() {
     for _ in 0..1000 {
         rk.step(&mut s).unwrap();
     }
-    assert_eq!(allocations() - before, 0, "RK4, fused 1-DOF step");
+    assert_eq!(
+        allocations() - before,
+        0,
+        "RK4, flat 1-DOF run and fused steps"
+    );
     assert_eq!(samples.len(), 10_001);
 }
 

@@ -19,6 +19,7 @@ use super::system::{
 use super::{invalid, DynamicsError, Result};
 
 mod fast;
+mod flat;
 mod resolved;
 
 /// The first-order right-hand side with its precomputed parts.
@@ -434,6 +435,8 @@ pub struct Rk4<'a> {
     /// The fused step's phase rotors, for systems of at most `fast::MAX_DOF` DOF without a
     /// load given as a function (`rk/fast.rs`); `None`: the general step.
     fast: Option<fast::Fast>,
+    /// Whether [`Rk4::run`] may take the flat kernel (`rk/flat.rs`) where it applies.
+    flat: bool,
 }
 
 /// Which step [`Rk4`] takes (tests compare them; [`Rk4::new`] picks `Fused` when it can).
@@ -515,6 +518,7 @@ impl<'a> Rk4<'a> {
             bq: vec![0.0; n],
             bv: vec![0.0; n],
             fast,
+            flat: kernel == Rk4Kernel::Fused,
         })
     }
 
@@ -594,6 +598,9 @@ impl<'a> Rk4<'a> {
         sampling: &Sampling,
         obs: &mut O,
     ) -> Result<RunStats> {
+        if let Some(done) = self.run_fused(state, t_end, sampling, obs) {
+            return done;
+        }
         let n = self.rhs.n;
         state.check_dimension(n)?;
         let t0 = state.t;

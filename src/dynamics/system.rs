@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::mesh_law::{cycle_fraction, MeshEval, MeshLaw};
+use super::mesh_law::{cycle_fraction, Excitation, MeshEval, MeshLaw};
 use super::{invalid, DynamicsError, Result};
 
 /// A sparse vector over the degrees of freedom (a mesh coupling vector `H`, a friction
@@ -466,6 +466,17 @@ impl State {
 pub trait Observer {
     /// One sample: time `t`, displacements `q`, velocities `v`.
     fn observe(&mut self, t: f64, q: &[f64], v: &[f64]);
+
+    /// One sample at the end of a step together with the excitations the integrator
+    /// evaluated at that time, one per mesh then clearance in the order of
+    /// [`SecondOrderSystem::element_eval`] (RK4's flat kernel hands them over; an observer
+    /// that evaluates the mesh laws can take them with
+    /// [`SecondOrderSystem::element_eval_with`] instead of evaluating the excitation
+    /// again). By default [`Observer::observe`].
+    fn observe_excited(&mut self, t: f64, q: &[f64], v: &[f64], excitations: &[Excitation]) {
+        let _ = excitations;
+        self.observe(t, q, v);
+    }
 }
 
 impl<F: FnMut(f64, &[f64], &[f64])> Observer for F {
@@ -759,12 +770,20 @@ impl SecondOrderSystem {
     /// Mesh `i` (meshes first, then clearances) evaluated at `(t, q, v)`.
     pub fn element_eval(&self, i: usize, t: f64, q: &[f64], v: &[f64]) -> Option<MeshEval> {
         let e = self.elements_iter().nth(i)?;
-        let w = e.tilt.map_or(0.0, |g| g.dot(q));
-        Some(
-            e.law
-                .force_tilt(&e.law.excitation(t), e.h.dot(q), w, e.h.dot(v))
-                .0,
-        )
+        Some(eval_element(&e, &e.law.excitation(t), q, v))
+    }
+
+    /// [`Self::element_eval`] with the excitation `x` of element `i` at the sample's time
+    /// given (as [`Observer::observe_excited`] hands it over) instead of evaluated.
+    pub fn element_eval_with(
+        &self,
+        i: usize,
+        x: &Excitation,
+        q: &[f64],
+        v: &[f64],
+    ) -> Option<MeshEval> {
+        let e = self.elements_iter().nth(i)?;
+        Some(eval_element(&e, x, q, v))
     }
 
     /// Names of the meshes then the clearances, in the order of [`Self::element_eval`].
@@ -865,6 +884,13 @@ pub(crate) fn flushed(x: f64) -> f64 {
     } else {
         x
     }
+}
+
+/// Element `e`'s law at `(q, v)` with the excitation `x`.
+#[inline]
+fn eval_element(e: &Elem<'_>, x: &Excitation, q: &[f64], v: &[f64]) -> MeshEval {
+    let w = e.tilt.map_or(0.0, |g| g.dot(q));
+    e.law.force_tilt(x, e.h.dot(q), w, e.h.dot(v)).0
 }
 
 /// Stops a run on non-finite states or runaway deflections, naming the mesh.

@@ -19,7 +19,11 @@
 //! some `1e-14`; the direct `theta.cos()` carries the rounding of `theta = w t + phase`
 //! itself (about `1e-13` rad at `theta ~ 600`), so the two are equally accurate.
 
-use super::super::system::{flush_tiny, LoadTerm};
+use super::super::system::{
+    check_divergence, emit_between, emit_initial, flushed, whole_steps, Clock, LoadTerm, Observer,
+    RunStats, Sampling, State, StepEnds,
+};
+use super::super::{invalid, Result};
 use super::resolved::Scalar;
 use super::{Rhs, Rk4};
 
@@ -44,7 +48,7 @@ pub(super) struct Rotor {
     s: f64,
     c: f64,
     /// Steps left before the next direct evaluation.
-    left: u32,
+    pub(super) left: u32,
 }
 
 impl Rotor {
@@ -64,7 +68,7 @@ impl Rotor {
     /// At the start of a step of (nominal) size `h` from `t`: seeded directly unless the
     /// rotor stands at `t` with seeds left.
     #[inline]
-    fn start(&mut self, t: f64, h: f64) {
+    pub(super) fn start(&mut self, t: f64, h: f64) {
         if t != self.t || h != self.h || self.left == 0 {
             if h != self.h {
                 self.h = h;
@@ -78,7 +82,7 @@ impl Rotor {
 
     /// Half a step on, to `t`.
     #[inline(always)]
-    fn half_step(&mut self, t: f64) {
+    pub(super) fn half_step(&mut self, t: f64) {
         let (sh, ch) = self.half;
         let (s, c) = (self.s, self.c);
         self.s = s * ch + c * sh;
@@ -87,7 +91,7 @@ impl Rotor {
     }
 
     #[inline(always)]
-    fn base(&self) -> (f64, f64) {
+    pub(super) fn base(&self) -> (f64, f64) {
         (self.s, self.c)
     }
 }
@@ -97,9 +101,12 @@ impl Rotor {
 /// rotation switched off); and the laws resolved at set-up (`rk/resolved.rs`; `None`: the
 /// element's general law).
 pub(super) struct Fast {
-    elems: Vec<Option<Rotor>>,
-    loads: Vec<Option<Rotor>>,
+    pub(super) elems: Vec<Option<Rotor>>,
+    pub(super) loads: Vec<Option<Rotor>>,
     laws: Vec<Option<Scalar>>,
+    /// Every law resolved (the flat kernel's, `rk/flat.rs`); `None` when some is not.
+    /// Taken out for a run and given back.
+    all: Option<Vec<Scalar>>,
 }
 
 impl Fast {
@@ -115,8 +122,10 @@ impl Fast {
                     .then(|| Scalar::of(e, rhs.n, mh))
                     .flatten()
             })
-            .collect();
+            .collect::<Vec<_>>();
+        let all = laws.iter().cloned().collect::<Option<Vec<_>>>();
         Self {
+            all,
             laws,
             elems: rhs
                 .elems
@@ -136,8 +145,23 @@ impl Fast {
         }
     }
 
+    /// How many laws the flat kernel would carry, when every law is resolved.
+    pub(super) fn all_resolved(&self) -> Option<usize> {
+        self.all.as_ref().map(Vec::len)
+    }
+
+    /// The resolved laws, taken out for a flat run (empty when not all resolved).
+    pub(super) fn take_resolved(&mut self) -> Vec<Scalar> {
+        self.all.take().unwrap_or_default()
+    }
+
+    /// Gives the laws of [`Fast::take_resolved`] back.
+    pub(super) fn give_back(&mut self, laws: Vec<Scalar>) {
+        self.all = Some(laws);
+    }
+
     #[inline(always)]
-    fn each(&mut self, mut f: impl FnMut(&mut Rotor)) {
+    pub(super) fn each(&mut self, mut f: impl FnMut(&mut Rotor)) {
         for r in self.elems.iter_mut().chain(self.loads.iter_mut()).flatten() {
             f(r);
         }
@@ -154,7 +178,7 @@ impl Rhs<'_> {
     /// Fills the next slot with the time-dependent data at `t`, from the rotors (which
     /// stand at `t`) where there are some.
     #[inline]
-    fn fill(&mut self, t: f64, fast: &Fast) -> usize {
+    pub(super) fn fill(&mut self, t: f64, fast: &Fast) -> usize {
         let i = self.next_slot;
         self.next_slot ^= 1;
         let s = &mut self.slots[i];
@@ -251,7 +275,8 @@ impl Rk4<'_> {
         }
     }
 
-    /// [`Rk4::step_y`] in arrays of `N`: the same stages, sums and order.
+    /// [`Rk4::step_y`] in arrays of `N`: the state copied from and back to `y` around
+    /// [`stages`].
     #[inline(always)]
     fn step_small<const N: usize>(&mut self, t: f64, t1: f64) -> bool {
         let nominal = self.h;
@@ -262,48 +287,165 @@ impl Rk4<'_> {
         let (yq, yv) = self.y.split_at_mut(N);
         q.copy_from_slice(yq);
         v.copy_from_slice(&yv[..N]);
-        let h = t1 - t;
-        let th = t + 0.5 * h;
-        let half = 0.5 * h;
-        fast.each(|r| r.start(t, nominal));
-        let s1 = match rhs.find(t) {
-            Some(i) => i,
-            None => rhs.fill(t, fast),
-        };
-        let a1 = rhs.accel::<N>(&fast.laws, s1, &q, &v);
-        let (mut q2, mut v2) = ([0.0f64; N], [0.0f64; N]);
-        for i in 0..N {
-            q2[i] = q[i] + half * v[i];
-            v2[i] = v[i] + half * a1[i];
-        }
-        fast.each(|r| r.half_step(th));
-        let s2 = rhs.fill(th, fast);
-        let a2 = rhs.accel::<N>(&fast.laws, s2, &q2, &v2);
-        let (mut q3, mut v3) = ([0.0f64; N], [0.0f64; N]);
-        for i in 0..N {
-            q3[i] = q[i] + half * v2[i];
-            v3[i] = v[i] + half * a2[i];
-        }
-        let a3 = rhs.accel::<N>(&fast.laws, s2, &q3, &v3);
-        let (mut q4, mut v4) = ([0.0f64; N], [0.0f64; N]);
-        for i in 0..N {
-            q4[i] = q[i] + h * v3[i];
-            v4[i] = v[i] + h * a3[i];
-        }
-        fast.each(|r| {
-            r.half_step(t1);
-            r.left -= 1;
-        });
-        let s4 = rhs.fill(t1, fast);
-        let a4 = rhs.accel::<N>(&fast.laws, s4, &q4, &v4);
-        rhs.evaluations += 4;
-        let h6 = h / 6.0;
-        for i in 0..N {
-            yq[i] += h6 * (v[i] + 2.0 * (v2[i] + v3[i]) + v4[i]);
-            yv[i] += h6 * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i]);
-        }
-        flush_tiny(&mut self.y);
+        stages::<N>(fast, rhs, nominal, t, t1, &mut q, &mut v);
+        yq.copy_from_slice(&q);
+        yv[..N].copy_from_slice(&v);
         true
+    }
+
+    /// [`Rk4::run`] on the fused step for `n <= MAX_DOF`, the state kept in arrays of
+    /// `N` from step to step (no copies into `y` and `prev`, the sample clock asked only
+    /// when a sample is due); `None` when the system has no fused step. The same steps,
+    /// divergence checks and samples as the general loop, bit for bit.
+    pub(super) fn run_fused<O: Observer + ?Sized>(
+        &mut self,
+        state: &mut State,
+        t_end: f64,
+        sampling: &Sampling,
+        obs: &mut O,
+    ) -> Option<Result<RunStats>> {
+        self.fast.as_ref()?;
+        match self.rhs.n {
+            1 => Some(self.run_n::<1, O>(state, t_end, sampling, obs)),
+            2 => Some(self.run_n::<2, O>(state, t_end, sampling, obs)),
+            3 => Some(self.run_n::<3, O>(state, t_end, sampling, obs)),
+            4 => Some(self.run_n::<4, O>(state, t_end, sampling, obs)),
+            5 => Some(self.run_n::<5, O>(state, t_end, sampling, obs)),
+            6 => Some(self.run_n::<6, O>(state, t_end, sampling, obs)),
+            7 => Some(self.run_n::<7, O>(state, t_end, sampling, obs)),
+            8 => Some(self.run_n::<8, O>(state, t_end, sampling, obs)),
+            _ => None,
+        }
+    }
+
+    /// The flat kernel (`rk/flat.rs`) where the system fits it, else the fused loop.
+    fn run_n<const N: usize, O: Observer + ?Sized>(
+        &mut self,
+        state: &mut State,
+        t_end: f64,
+        sampling: &Sampling,
+        obs: &mut O,
+    ) -> Result<RunStats> {
+        if self.flat {
+            if let Some(done) = self.run_flat::<N, O>(state, t_end, sampling, obs) {
+                return done;
+            }
+        }
+        self.run_small::<N, O>(state, t_end, sampling, obs)
+    }
+
+    fn run_small<const N: usize, O: Observer + ?Sized>(
+        &mut self,
+        state: &mut State,
+        t_end: f64,
+        sampling: &Sampling,
+        obs: &mut O,
+    ) -> Result<RunStats> {
+        state.check_dimension(N)?;
+        let t0 = state.t;
+        let nominal = self.h;
+        let steps = whole_steps(t0, t_end, nominal)?;
+        let mut clock = Clock::new(sampling, t0, t_end)?;
+        let mut stats = RunStats::default();
+        let e0 = self.rhs.evaluations;
+        let (mut q, mut v) = ([0.0f64; N], [0.0f64; N]);
+        q.copy_from_slice(state.q.as_slice());
+        v.copy_from_slice(state.v.as_slice());
+        let limit = self.limit;
+        check_divergence(&self.rhs.elems, t0, &q, &v, limit)?;
+        emit_initial(&mut clock, t0, &q, &v, obs, &mut stats);
+        let every = clock.every_step();
+        // The next sample time (`None`: none left): `emit_between` does nothing before it.
+        let mut next = clock.peek();
+        let (Some(fast), rhs) = (self.fast.as_mut(), &mut self.rhs) else {
+            return Err(invalid("RK4", "the fused step is not set up"));
+        };
+        let mut t = t0;
+        for k in 0..steps {
+            let (q0, v0) = (q, v);
+            let t1 = t0 + (k + 1) as f64 * nominal;
+            stages::<N>(fast, rhs, nominal, t, t1, &mut q, &mut v);
+            stats.steps += 1;
+            if let Err(e) = check_divergence(&rhs.elems, t1, &q, &v, limit) {
+                state.t = t1;
+                return Err(e);
+            }
+            if every || next.is_some_and(|ts| ts <= t1 || clock.same(ts, t1)) {
+                let ends = StepEnds {
+                    t0: t,
+                    t1,
+                    q0: &q0,
+                    v0: &v0,
+                    q1: &q,
+                    v1: &v,
+                };
+                let buffer = (&mut self.bq[..], &mut self.bv[..]);
+                emit_between(&mut clock, &ends, buffer, obs, &mut stats);
+                next = clock.peek();
+            }
+            t = t1;
+        }
+        state.t = t;
+        state.q.as_mut_slice().copy_from_slice(&q);
+        state.v.as_mut_slice().copy_from_slice(&v);
+        self.y[..N].copy_from_slice(&q);
+        self.y[N..].copy_from_slice(&v);
+        stats.rhs_evaluations = self.rhs.evaluations - e0;
+        Ok(stats)
+    }
+}
+
+/// The four RK4 stages from `(t, q, v)` to `t1` in arrays of `N`, [`Rk4::step_y`]'s
+/// stages, sums and order; `nominal` is the run's step (the rotors' rotation).
+#[inline(always)]
+fn stages<const N: usize>(
+    fast: &mut Fast,
+    rhs: &mut Rhs<'_>,
+    nominal: f64,
+    t: f64,
+    t1: f64,
+    q: &mut [f64; N],
+    v: &mut [f64; N],
+) {
+    let h = t1 - t;
+    let th = t + 0.5 * h;
+    let half = 0.5 * h;
+    fast.each(|r| r.start(t, nominal));
+    let s1 = match rhs.find(t) {
+        Some(i) => i,
+        None => rhs.fill(t, fast),
+    };
+    let a1 = rhs.accel::<N>(&fast.laws, s1, q, v);
+    let (mut q2, mut v2) = ([0.0f64; N], [0.0f64; N]);
+    for i in 0..N {
+        q2[i] = q[i] + half * v[i];
+        v2[i] = v[i] + half * a1[i];
+    }
+    fast.each(|r| r.half_step(th));
+    let s2 = rhs.fill(th, fast);
+    let a2 = rhs.accel::<N>(&fast.laws, s2, &q2, &v2);
+    let (mut q3, mut v3) = ([0.0f64; N], [0.0f64; N]);
+    for i in 0..N {
+        q3[i] = q[i] + half * v2[i];
+        v3[i] = v[i] + half * a2[i];
+    }
+    let a3 = rhs.accel::<N>(&fast.laws, s2, &q3, &v3);
+    let (mut q4, mut v4) = ([0.0f64; N], [0.0f64; N]);
+    for i in 0..N {
+        q4[i] = q[i] + h * v3[i];
+        v4[i] = v[i] + h * a3[i];
+    }
+    fast.each(|r| {
+        r.half_step(t1);
+        r.left -= 1;
+    });
+    let s4 = rhs.fill(t1, fast);
+    let a4 = rhs.accel::<N>(&fast.laws, s4, &q4, &v4);
+    rhs.evaluations += 4;
+    let h6 = h / 6.0;
+    for i in 0..N {
+        q[i] = flushed(q[i] + h6 * (v[i] + 2.0 * (v2[i] + v3[i]) + v4[i]));
+        v[i] = flushed(v[i] + h6 * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i]));
     }
 }
 
@@ -315,10 +457,12 @@ mod tests {
 
     use super::super::super::dimensionless::SdofBacklash;
     use super::super::super::mesh_law::{
-        MeshLaw, PeriodicTable, Stiffness, TiltStiffness, TransmissionError,
+        Excitation, MeshLaw, PeriodicTable, Stiffness, TiltStiffness, TransmissionError,
     };
     use super::super::super::synthetic::face_gear_8dof;
-    use super::super::super::system::{Coupling, Mesh, Sampling, SecondOrderSystem, State};
+    use super::super::super::system::{
+        Coupling, Mesh, Observer, Sampling, SecondOrderSystem, State,
+    };
     use super::super::{Rk4, Rk4Kernel, Rk4Options};
     use super::Rotor;
 
@@ -485,9 +629,13 @@ mod tests {
     #[test]
     fn resolved_laws_are_the_general_laws_bit_for_bit() {
         let expected = [1, 1, 1, 0, 0, 6, 0];
-        for ((name, sys, start, h), count) in systems().into_iter().zip(expected) {
+        // Where every law resolves, `run` takes the flat kernel (`rk/flat.rs`).
+        let flat = [true, true, true, false, false, false, false];
+        for (((name, sys, start, h), count), flat) in systems().into_iter().zip(expected).zip(flat)
+        {
             let rk = Rk4::new(&sys, h, Rk4Options::default()).unwrap();
             assert_eq!(rk.resolved_laws(), count, "{name}");
+            assert_eq!(rk.is_flat(), flat, "{name}");
             let (a, sa) = run(&sys, &start, h, 20_000, Rk4Kernel::FusedGeneralLaws);
             let (b, sb) = run(&sys, &start, h, 20_000, Rk4Kernel::Fused);
             let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
@@ -495,6 +643,62 @@ mod tests {
             assert_eq!(bits(a.q.as_slice()), bits(b.q.as_slice()), "{name}: q");
             assert_eq!(bits(a.v.as_slice()), bits(b.v.as_slice()), "{name}: v");
         }
+    }
+
+    /// The flat kernel hands a sample that falls on a step's end the excitations it used
+    /// there (`Observer::observe_excited`): the numbers of the rotors, within round-off of
+    /// the law evaluated directly at that time, and so the recorded force and deflection
+    /// too. A sample between step ends takes `observe`.
+    #[test]
+    fn samples_on_step_ends_get_the_step_excitations() {
+        struct Obs<'s> {
+            sys: &'s SecondOrderSystem,
+            excited: usize,
+            plain: usize,
+            worst: f64,
+        }
+        impl Observer for Obs<'_> {
+            fn observe(&mut self, _: f64, _: &[f64], _: &[f64]) {
+                self.plain += 1;
+            }
+            fn observe_excited(&mut self, t: f64, q: &[f64], v: &[f64], x: &[Excitation]) {
+                self.excited += 1;
+                let direct = self.sys.meshes[0].law.excitation(t);
+                let given = self.sys.element_eval_with(0, &x[0], q, v).unwrap();
+                let evaluated = self.sys.element_eval(0, t, q, v).unwrap();
+                for (a, b) in [
+                    (x[0].k_drive, direct.k_drive),
+                    (x[0].error, direct.error),
+                    (x[0].error_rate, direct.error_rate),
+                    (given.force, evaluated.force),
+                    (given.deflection, evaluated.deflection),
+                ] {
+                    self.worst = self.worst.max((a - b).abs() / (1.0 + b.abs()));
+                }
+            }
+        }
+        let (name, sys, start, h) = systems().swap_remove(1);
+        let mut rk = Rk4::new(&sys, h, Rk4Options::default()).unwrap();
+        assert!(rk.is_flat(), "{name}");
+        let mut obs = Obs {
+            sys: &sys,
+            excited: 0,
+            plain: 0,
+            worst: 0.0,
+        };
+        let mut s = start.clone();
+        // Samples on every other step end and a third of a step after each.
+        let times: Vec<f64> = (0..5000)
+            .flat_map(|k| {
+                let t = 2.0 * k as f64 * h;
+                [t, t + h / 3.0]
+            })
+            .collect();
+        rk.run(&mut s, 10_000.0 * h, &Sampling::Times(times), &mut obs)
+            .unwrap();
+        assert!(obs.excited >= 4000, "{} samples on step ends", obs.excited);
+        assert_eq!(obs.plain + obs.excited, 10_000);
+        assert!(obs.worst < 1e-13, "{name}: {:e}", obs.worst);
     }
 
     /// With the phases advanced by rotation the runs differ from the direct ones by

@@ -238,6 +238,17 @@ impl Scalar {
         }
     }
 
+    /// `H.x` as the sparse product makes it (the zeros of the dense `H` add exact zeros):
+    /// the mesh deflection `H.q`, or its rate `H.v`.
+    #[inline(always)]
+    pub(super) fn deflection<const N: usize>(&self, x: &[f64; N]) -> f64 {
+        let mut u = 0.0;
+        for (hi, xi) in self.h.iter().zip(x) {
+            u += hi * xi;
+        }
+        u
+    }
+
     /// Adds `-F M^-1 H` at `(q, v)` to `a`: [`MeshLaw::force`]'s arithmetic, with `H.q`
     /// as the sparse product makes it (the zeros of the dense `H` add exact zeros).
     #[inline(always)]
@@ -248,15 +259,25 @@ impl Scalar {
         v: &[f64; N],
         a: &mut [f64; N],
     ) {
-        let (mut u, mut u_dot) = (0.0, 0.0);
-        for (hi, qi) in self.h.iter().zip(q) {
-            u += hi * qi;
-        }
-        for (hi, vi) in self.h.iter().zip(v) {
-            u_dot += hi * vi;
-        }
-        let delta = u - x.error;
-        let rate = u_dot - x.error_rate;
+        self.add_force_with::<N>(x.k_drive, x.error, x.error_rate, q, v, a);
+    }
+
+    /// [`Scalar::add_force`] with the excitation's drive stiffness `k_drive`, error and
+    /// error rate given as numbers (the flat kernel's, `rk/flat.rs`).
+    #[inline(always)]
+    pub(super) fn add_force_with<const N: usize>(
+        &self,
+        k_drive: f64,
+        error: f64,
+        error_rate: f64,
+        q: &[f64; N],
+        v: &[f64; N],
+        a: &mut [f64; N],
+    ) {
+        let u = self.deflection::<N>(q);
+        let u_dot = self.deflection::<N>(v);
+        let delta = u - error;
+        let rate = u_dot - error_rate;
         // The contact branch: far from the gap the first test decides (predicted).
         let (d, factor, open) = if self.half == 0.0 {
             (delta, 1.0, false)
@@ -267,7 +288,7 @@ impl Scalar {
         } else {
             (delta, self.alpha, true)
         };
-        let k = factor * x.k_drive;
+        let k = factor * k_drive;
         let elastic = k * d;
         let c = if open && self.undamped_open {
             0.0
