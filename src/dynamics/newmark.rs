@@ -45,6 +45,18 @@
 //! ([`RunStats::subdivided_steps`], with the deepest halving in
 //! [`RunStats::max_halvings`]): the accuracy of those steps is that of the smaller
 //! step, never less; no residual tolerance is relaxed.
+//!
+//! **Boundary.** With the damping only in contact, the step equation can also have no root
+//! at any step size: when the rest of the system pushes a mesh into contact and the
+//! contact's damping force (`c` times the approach rate) pushes it straight out again, the
+//! deflection slides along the contact boundary (paper 000's fitted model at 4730.6 rpm:
+//! an idler mesh held on its back flank while Newton cycled between open and closed at
+//! every halving down to `h/64`). A step whose Newton iterations fail is then first
+//! solved with the law made set-valued at its boundary (Filippov's convexification of
+//! the jump): the worst element (then the next, at most [`MAX_PINNED`]) is held on its
+//! nearest contact boundary and its force becomes the unknown, accepted only within the
+//! law's two one-sided values there and at the same Newton tolerance. Only when that
+//! fails is the step halved. Such steps are counted ([`RunStats::boundary_steps`]).
 
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 
@@ -57,6 +69,10 @@ use super::system::{
     DivergenceCheck, Elem, Observer, RunStats, Sampling, SecondOrderSystem, State, StepEnds,
 };
 use super::{invalid, DynamicsError, Result};
+
+/// The most elements a step pins at their contact boundary when its Newton iterations
+/// find no root ([`Newmark`]'s module docs, "Boundary").
+pub const MAX_PINNED: usize = 3;
 
 /// How the constant effective stiffness is factorised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -299,6 +315,8 @@ pub struct Newmark<'a> {
     level: u32,
     subdivided: u64,
     deepest: u32,
+    /// Steps solved with elements held on their contact boundary.
+    on_boundary: u64,
 }
 
 impl<'a> Newmark<'a> {
@@ -573,6 +591,7 @@ impl<'a> Newmark<'a> {
             level: 0,
             subdivided: 0,
             deepest: 0,
+            on_boundary: 0,
         })
     }
 
@@ -719,6 +738,7 @@ impl<'a> Newmark<'a> {
         self.a.copy_from(&sub.a);
         self.evals.copy_from_slice(&sub.evals);
         self.newton_total += sub.newton_total - n0;
+        self.on_boundary += std::mem::take(&mut sub.on_boundary);
         // Count steps of this level; nested halvings only deepen.
         self.subdivided += 1;
         self.deepest = self.deepest.max(sub.level).max(sub.deepest);
@@ -837,12 +857,10 @@ impl<'a> Newmark<'a> {
         let &ResidualInputs {
             elems,
             tilt_row,
-            row_owner,
             exc,
-            pe,
-            ustar,
             s,
             a1,
+            ..
         } = inputs;
         let ResidualOutputs {
             f,
@@ -853,7 +871,6 @@ impl<'a> Newmark<'a> {
             evals,
         } = out;
         let m = elems.len();
-        let rows = u.len();
         for i in 0..m {
             let ev = match tilt_row[i] {
                 None => elems[i].law.force(&exc[i], u[i], a1 * u[i] - s[i]),
@@ -871,6 +888,22 @@ impl<'a> Newmark<'a> {
             df[i] = ev.tangent_stiffness + a1 * ev.tangent_damping;
             evals[i] = ev;
         }
+        Self::residual_rows(inputs, u, f, g)
+    }
+
+    /// The residual rows `g = u + P F - u*` at given forces `f`; returns
+    /// `max_j |g_j| / scale_j`.
+    fn residual_rows(inputs: &ResidualInputs<'_, '_>, u: &[f64], f: &[f64], g: &mut [f64]) -> f64 {
+        let &ResidualInputs {
+            elems,
+            row_owner,
+            exc,
+            pe,
+            ustar,
+            ..
+        } = inputs;
+        let m = elems.len();
+        let rows = u.len();
         let mut worst = 0.0f64;
         for j in 0..rows {
             let mut r = u[j] - ustar[j];
@@ -954,21 +987,11 @@ impl<'a> Newmark<'a> {
             },
         );
         let mut it = 0;
+        let mut failed = false;
         while norm > tol {
             if it >= self.params.max_iterations {
-                let worst = (0..rows)
-                    .max_by(|&x, &y| self.g[x].abs().total_cmp(&self.g[y].abs()))
-                    .unwrap_or(0);
-                let worst = if worst < m {
-                    worst
-                } else {
-                    self.row_owner[worst - m]
-                };
-                return Err(DynamicsError::NewtonFailed {
-                    time: t1,
-                    mesh: self.elems[worst].name.to_string(),
-                    iterations: it,
-                });
+                failed = true;
+                break;
             }
             it += 1;
             // Jacobian I + P D, D = dF/du: diagonal, with the symmetric 2x2 block
@@ -987,11 +1010,8 @@ impl<'a> Newmark<'a> {
                 }
             }
             if !self.jac.factor() {
-                return Err(DynamicsError::NewtonFailed {
-                    time: t1,
-                    mesh: self.elems[0].name.to_string(),
-                    iterations: it,
-                });
+                failed = true;
+                break;
             }
             for j in 0..rows {
                 self.du[j] = -self.g[j];
@@ -1029,7 +1049,171 @@ impl<'a> Newmark<'a> {
             }
         }
         self.newton_total += it as u64;
+        if failed {
+            if self.solve_on_boundary() {
+                self.on_boundary += 1;
+                return Ok(());
+            }
+            let worst = (0..rows)
+                .max_by(|&x, &y| self.g[x].abs().total_cmp(&self.g[y].abs()))
+                .unwrap_or(0);
+            let worst = if worst < m {
+                worst
+            } else {
+                self.row_owner[worst - m]
+            };
+            return Err(DynamicsError::NewtonFailed {
+                time: t1,
+                mesh: self.elems[worst].name.to_string(),
+                iterations: it,
+            });
+        }
         Ok(())
+    }
+
+    /// The step equation when Newton fails because it has no root: a law whose force jumps
+    /// at its contact boundary (damping only in contact) leaves no deflection where
+    /// `u + P F(u) = u*` holds when the rest of the system pushes a mesh into contact and
+    /// the contact's damping force pushes it out again. The solution is then the one of
+    /// the law made set-valued at its boundary (Filippov's convexification): the
+    /// deflection stays on the boundary and the force takes the value between the open
+    /// and the closed side's that the step equation asks for. Pins, one by one (at most
+    /// [`MAX_PINNED`]), the element with the largest residual at its nearest contact
+    /// boundary, solves by Newton for the other elements' deflections and the pinned ones'
+    /// forces, and accepts when the residual meets the Newton tolerance and every pinned
+    /// force lies between its law's two one-sided values. Elements with a tilt part, or
+    /// without backlash, are not pinned. Allocates (it runs only after a failure).
+    fn solve_on_boundary(&mut self) -> bool {
+        let (m, rows) = (self.elems.len(), self.rows);
+        if rows != m {
+            return false;
+        }
+        let tol = self.params.newton_tolerance;
+        // pinned[i]: the boundary deflection (u) element i is held at; x: the unknowns
+        // (u of a free element, F of a pinned one).
+        let mut pinned: Vec<Option<f64>> = vec![None; m];
+        let mut x = self.u.clone();
+        let mut xt = x.clone();
+        for _ in 0..MAX_PINNED.min(m) {
+            let next = (0..m)
+                .filter(|&i| pinned[i].is_none() && self.elems[i].law.half_backlash() > 0.0)
+                .max_by(|&a, &b| self.g[a].abs().total_cmp(&self.g[b].abs()));
+            let Some(j) = next else {
+                return false;
+            };
+            let b = self.elems[j].law.half_backlash();
+            let err = self.exc[j].error;
+            pinned[j] = Some(err + if self.u[j] - err >= 0.0 { b } else { -b });
+            x[j] = self.f[j];
+            let mut norm = self.pinned_residual(&pinned, &x);
+            let mut it = 0;
+            while norm > tol && it < self.params.max_iterations {
+                it += 1;
+                // Columns: d g / d u_i = e_i + P_i dF_i/du_i (free), P_i (pinned force).
+                for jj in 0..rows {
+                    let pj = &self.pe[jj * rows..(jj + 1) * rows];
+                    for i in 0..m {
+                        self.jac.a[jj * rows + i] = match pinned[i] {
+                            Some(_) => pj[i],
+                            None => pj[i] * self.df[i] + if i == jj { 1.0 } else { 0.0 },
+                        };
+                    }
+                }
+                if !self.jac.factor() {
+                    break;
+                }
+                for jj in 0..rows {
+                    self.du[jj] = -self.g[jj];
+                }
+                self.jac.solve(&mut self.du);
+                let mut lam = 1.0;
+                loop {
+                    for i in 0..m {
+                        xt[i] = x[i] + lam * self.du[i];
+                    }
+                    let nt = self.pinned_residual(&pinned, &xt);
+                    if nt <= (1.0 - 1e-4 * lam) * norm || lam < 1e-3 || nt <= tol {
+                        std::mem::swap(&mut x, &mut xt);
+                        norm = nt;
+                        break;
+                    }
+                    lam *= 0.5;
+                }
+            }
+            self.newton_total += it as u64;
+            if norm > tol {
+                continue;
+            }
+            // Evaluated at x: every pinned force must lie between its law's one-sided
+            // values at the boundary.
+            let _ = self.pinned_residual(&pinned, &x);
+            let mut inside = true;
+            for i in 0..m {
+                let Some(ub) = pinned[i] else { continue };
+                let (open, closed) = self.one_sided(i, ub);
+                let (lo, hi) = (open.force.min(closed.force), open.force.max(closed.force));
+                let slack = 1e-9 * (lo.abs() + hi.abs());
+                if x[i] < lo - slack || x[i] > hi + slack {
+                    inside = false;
+                    break;
+                }
+                self.f[i] = x[i];
+                self.evals[i] = MeshEval {
+                    force: x[i],
+                    ..closed
+                };
+            }
+            return inside;
+        }
+        false
+    }
+
+    /// Evaluates the elements at the deflections of `x` (a pinned element at its boundary,
+    /// with the force of `x`) into `u`, `f`, `df`, `g` and `evals`; returns the scaled
+    /// residual as [`Self::residual`] does.
+    fn pinned_residual(&mut self, pinned: &[Option<f64>], x: &[f64]) -> f64 {
+        for (i, p) in pinned.iter().enumerate() {
+            self.u[i] = p.unwrap_or(x[i]);
+        }
+        let inputs = ResidualInputs {
+            elems: &self.elems,
+            tilt_row: &self.tilt_row,
+            row_owner: &self.row_owner,
+            exc: &self.exc,
+            pe: &self.pe,
+            ustar: &self.ustar,
+            s: &self.s,
+            a1: self.c[1],
+        };
+        Self::residual(
+            &inputs,
+            &self.u,
+            ResidualOutputs {
+                f: &mut self.f,
+                df: &mut self.df,
+                dx: &mut self.dx,
+                dg: &mut self.dg,
+                g: &mut self.g,
+                evals: &mut self.evals,
+            },
+        );
+        for (i, p) in pinned.iter().enumerate() {
+            if p.is_some() {
+                self.f[i] = x[i];
+            }
+        }
+        Self::residual_rows(&inputs, &self.u, &self.f, &mut self.g)
+    }
+
+    /// Element `i`'s law at deflection `ub` on its contact boundary, on the open side and
+    /// on the closed side (a relative `1e-12` beyond it), at the step's velocity there.
+    fn one_sided(&self, i: usize, ub: f64) -> (MeshEval, MeshEval) {
+        let (law, x) = (&self.elems[i].law, &self.exc[i]);
+        let rate = self.c[1] * ub - self.s[i];
+        let edge = ub - x.error;
+        let closed = ub + 1e-12 * edge;
+        let open = ub - 1e-12 * edge;
+        (law.force(x, open, rate), law.force(x, closed, rate))
     }
 
     /// Runs from `state` to `t_end` (a whole number of steps), handing samples to `obs`.
@@ -1048,6 +1232,7 @@ impl<'a> Newmark<'a> {
         self.newton_total = 0;
         self.subdivided = 0;
         self.deepest = 0;
+        self.on_boundary = 0;
         emit_initial(
             &mut clock,
             t0,
@@ -1078,6 +1263,7 @@ impl<'a> Newmark<'a> {
         stats.newton_iterations = self.newton_total;
         stats.subdivided_steps = self.subdivided;
         stats.max_halvings = self.deepest;
+        stats.boundary_steps = self.on_boundary;
         Ok(stats)
     }
 }

@@ -587,6 +587,9 @@ pub struct RunStats {
     pub subdivided_steps: u64,
     /// The deepest halving of those (the smallest step used is `h / 2^max_halvings`).
     pub max_halvings: u32,
+    /// Steps (or sub-steps) Newmark solved with a mesh held on its contact boundary
+    /// because the step equation had no root (a law whose damping acts only in contact).
+    pub boundary_steps: u64,
     /// Evaluations of the right-hand side (RK4, RK45).
     pub rhs_evaluations: u64,
     /// Samples handed to the observer.

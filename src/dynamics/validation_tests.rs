@@ -1155,3 +1155,89 @@ fn tilt_law_by_hand_and_refused_when_not_semidefinite() {
     );
     assert!(r.is_err());
 }
+
+/// A driver (1 kg on 1000 N/m, forced near its 5 Hz resonance) meshing with backlash
+/// against a light, damper-dominated follower (1 g on a 10 N*s/m damper and 1000 N/m):
+/// the mesh's damping acts only in contact (paper 000's `gap_damping = off`) and is as
+/// large as the follower's damper. The step compliance along the mesh is then set by the
+/// damper (`P ~ h / (2 c_b)`), so the window of free predictions `u*` for which the
+/// step equation has no root, `P c v` wide against a travel `v h`, stays a fixed fraction
+/// `c / (2 c_b)` of the step at every halving: halving cannot cure it, as at paper 000's
+/// fitted model at 4730.6 rpm.
+fn light_follower(c_mesh: f64) -> SecondOrderSystem {
+    let mut sys = SecondOrderSystem::new(
+        DMatrix::from_diagonal(&DVector::from_row_slice(&[1.0, 1e-3])),
+        DMatrix::from_diagonal(&DVector::from_row_slice(&[1.0, 10.0])),
+        DMatrix::from_diagonal(&DVector::from_row_slice(&[1000.0, 1000.0])),
+    )
+    .unwrap();
+    let mut law = MeshLaw::new(50.0, Stiffness::Constant(1e5))
+        .with_backlash(1e-3, 0.0)
+        .with_damping(c_mesh);
+    law.damping_mode = DampingMode::InContact;
+    sys.add_mesh(Mesh::new(
+        "m",
+        Coupling::sparse(&[(0, 1.0), (1, -1.0)]),
+        law,
+    ))
+    .unwrap();
+    sys.load
+        .add_harmonic(Coupling::unit(0, 1.0), 1.0, TAU * 4.8, 0.0);
+    sys
+}
+
+#[test]
+fn a_step_with_no_root_is_solved_on_the_contact_boundary_and_agrees_with_finer_steps() {
+    let sys = light_follower(10.0);
+    let (t_end, keep_from) = (3.0, 2.0);
+    // RMS of the mesh deflection q0 - q1 over the last second, and the run's statistics.
+    let run = |h: f64| {
+        let mut state = State::rest(2);
+        let mut du = Vec::new();
+        let mut obs = |t: f64, q: &[f64], _v: &[f64]| {
+            if t >= keep_from - 1e-12 {
+                du.push(q[0] - q[1]);
+            }
+        };
+        let sampling = Sampling::Uniform {
+            start: 0.0,
+            interval: 1e-3,
+        };
+        let stats = Newmark::new(&sys, h, NewmarkParams::default())
+            .unwrap()
+            .run(&mut state, t_end, &sampling, &mut obs)
+            .unwrap_or_else(|e| panic!("h = {h}: {e}"));
+        let rms = (du.iter().map(|x| x * x).sum::<f64>() / du.len() as f64).sqrt();
+        (rms, stats)
+    };
+    let (coarse, stats) = run(1e-3);
+    // The fallback was needed: without it these steps failed (E1013) at every halving.
+    assert!(stats.boundary_steps > 0, "{stats:?}");
+    println!("h = 1e-3: rms {coarse:.6e}, {stats:?}");
+    // Independent check: an 8 times finer fixed step, and RK45 (adaptive, explicit: no
+    // step equation to solve, the jump of the law is met by rejecting steps).
+    let (fine, fine_stats) = run(1.25e-4);
+    println!("h = 1.25e-4: rms {fine:.6e}, {fine_stats:?}");
+    let mut b = State::rest(2);
+    let sampling = Sampling::Uniform {
+        start: 0.0,
+        interval: 1e-3,
+    };
+    let (ts, qs) = simulate(&sys, Integrator::Rk45, 0.0, &mut b, t_end, &sampling).unwrap();
+    let tail: Vec<f64> = ts
+        .iter()
+        .zip(&qs)
+        .filter(|(t, _)| **t >= keep_from - 1e-12)
+        .map(|(_, q)| q[0] - q[1])
+        .collect();
+    let reference = (tail.iter().map(|x| x * x).sum::<f64>() / tail.len() as f64).sqrt();
+    println!("rk45: rms {reference:.6e}");
+    assert!(
+        (fine - reference).abs() < 0.01 * reference,
+        "{fine} vs {reference}"
+    );
+    assert!(
+        (coarse - reference).abs() < 0.03 * reference,
+        "{coarse} vs {reference}"
+    );
+}

@@ -9,6 +9,7 @@
 //! `lower::analysis` does for analysis blocks; `solver` works on assembled `System`s and
 //! the static and undamped solvers of `solve`.
 
+mod lm;
 mod report;
 mod solver;
 mod spec;

@@ -229,11 +229,12 @@ fn unidentified(spec: &FitSpec, f: &Fitted) -> Vec<(f64, Vec<(String, f64)>)> {
 
 fn render(spec: &FitSpec, f: &Fitted) -> String {
     let mut out = format!(
-        "fit `{}`: {} free params, {} targets; {} after {} iterations (weighted sum of squares {} -> {})\n\n",
+        "fit `{}`: {} free params, {} targets; {} ({}) after {} iterations (weighted sum of squares {} -> {})\n\n",
         spec.name,
         spec.free.len(),
         spec.targets.len(),
-        if f.converged { "converged" } else { "NOT converged (iteration limit)" },
+        if f.converged { "converged" } else { "NOT converged" },
+        f.stop.reason(),
         f.iterations,
         number(2.0 * f.cost_before),
         number(2.0 * f.cost_after)
@@ -372,6 +373,7 @@ fn to_json(spec: &FitSpec, f: &Fitted) -> Json {
     json!({
         "fit": spec.name,
         "converged": f.converged,
+        "stop": f.stop.reason(),
         "iterations": f.iterations,
         "sum_of_squares_before": 2.0 * f.cost_before,
         "sum_of_squares_after": 2.0 * f.cost_after,

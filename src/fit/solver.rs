@@ -5,6 +5,7 @@
 //! within the bounds, and what the Jacobian says about identifiability (singular values,
 //! null combinations, parameter correlations).
 
+use super::lm;
 use super::spec::{FitSpec, Pairing, Quantity, Target};
 use crate::assemble::System;
 use crate::check::Override;
@@ -13,6 +14,7 @@ use crate::pipeline::Compiled;
 use crate::solve::static_::{static_solve, StaticSensitivity};
 use crate::solve::{describe, kinetic_shares, undamped, Undamped};
 use faer::{c64, Mat};
+use std::cell::RefCell;
 use std::f64::consts::PI;
 
 const RPM: f64 = 60.0 / (2.0 * PI);
@@ -709,6 +711,8 @@ pub(crate) struct Fitted {
     pub correlation: Mat<f64>,
     pub iterations: usize,
     pub converged: bool,
+    /// Why the iterations ended.
+    pub stop: lm::Stop,
     pub cost_before: f64,
     pub cost_after: f64,
     pub switches: Vec<PairSwitch>,
@@ -737,145 +741,83 @@ impl Problem<'_> {
         e.pairs[k].unwrap_or(0) + 1
     }
 
-    /// Levenberg-Marquardt on the weighted residuals in `u = log p`, each step projected
-    /// into the bounds. `progress(done, total)` after every iteration.
+    /// Levenberg-Marquardt ([`lm::minimise`]) on the weighted residuals in `u = log p`,
+    /// each step projected into the bounds. `progress(done, total)` after every iteration.
     pub fn fit(&self, progress: &dyn Fn(usize, usize)) -> Result<Fitted, Diagnostic> {
         let spec = self.spec;
         let (lo, hi): (Vec<f64>, Vec<f64>) =
             spec.free.iter().map(|f| (f.lo.ln(), f.hi.ln())).unzip();
         let start: Vec<f64> = spec.free.iter().map(|f| f.start).collect();
-        let mut u: Vec<f64> = start.iter().map(|v| v.ln()).collect();
-        let exp = |u: &[f64]| u.iter().map(|x| x.exp()).collect::<Vec<_>>();
         let before = self.evaluate(&start)?;
-        let mut at = before.clone();
-        let cost = |e: &Evaluation| 0.5 * self.residuals(e).iter().map(|r| r * r).sum::<f64>();
-        let cost_before = cost(&before);
-        let mut c = cost_before;
-        let (mut mu, mut converged, mut iterations) = (None::<f64>, false, 0);
-        let mut switches = Vec::new();
-        while iterations < spec.iterations && !converged {
-            iterations += 1;
-            let jr = self.weighted(&self.jacobian(&exp(&u), &at)?);
-            let r = self.residuals(&at);
-            let (jtj, jtr) = normal_equations(&jr, &r);
-            let diag_max = (0..jtj.nrows()).map(|i| jtj[(i, i)]).fold(0.0, f64::max);
-            let mut damping = mu.unwrap_or(1e-3 * diag_max.max(1e-300));
-            let mut accepted = false;
-            for _ in 0..30 {
-                let a = Mat::from_fn(jtj.nrows(), jtj.ncols(), |i, j| {
-                    jtj[(i, j)]
-                        + if i == j {
-                            damping * jtj[(i, i)].max(1e-12 * diag_max).max(1e-300)
-                        } else {
-                            0.0
-                        }
-                });
-                let Some(step) = solve_dense(&a, &jtr.iter().map(|g| -g).collect::<Vec<_>>())
-                else {
-                    damping *= 4.0;
-                    continue;
-                };
-                let trial: Vec<f64> = (0..u.len())
-                    .map(|j| (u[j] + step[j]).clamp(lo[j], hi[j]))
-                    .collect();
-                let moved = (0..u.len())
-                    .map(|j| (trial[j] - u[j]).abs())
-                    .fold(0.0, f64::max);
-                let e = match self.evaluate(&exp(&trial)) {
-                    Ok(e) => e,
-                    Err(_) => {
-                        damping *= 4.0;
-                        continue;
-                    }
-                };
-                let ct = cost(&e);
-                if ct <= c {
-                    for k in 0..spec.targets.len() {
-                        if e.pairs[k] != at.pairs[k] {
-                            switches.push(PairSwitch {
-                                iteration: iterations,
-                                target: k,
-                                from: self.flexible_number(&at, k),
-                                to: self.flexible_number(&e, k),
-                            });
-                        }
-                    }
-                    converged = moved < 1e-11 || ct < 1e-30 || c - ct <= 1e-15 * c;
-                    (u, at, c) = (trial, e, ct);
-                    damping /= 3.0;
-                    accepted = true;
-                    break;
-                }
-                if moved < 1e-13 {
-                    break;
-                }
-                damping *= 4.0;
-            }
-            mu = Some(damping);
-            progress(iterations, spec.iterations);
-            if !accepted {
-                // No step lowers the cost: a (constrained) minimum.
-                converged = true;
-            }
-        }
-        let params = exp(&u);
-        let jacobian = self.jacobian(&params, &at)?;
+        let in_logs = InLogs {
+            problem: self,
+            switches: RefCell::new(Vec::new()),
+        };
+        let u0 = start.iter().map(|v| v.ln()).collect();
+        let end = lm::minimise(
+            &in_logs,
+            (u0, before.clone()),
+            (&lo, &hi),
+            spec.iterations,
+            lm::Tolerances::default(),
+            progress,
+        )?;
+        let params = exp(&end.u);
+        let jacobian = self.jacobian(&params, &end.at)?;
         let (singular, directions, correlation) = identifiability(&self.weighted(&jacobian));
         Ok(Fitted {
             start,
             params,
             before,
-            after: at,
+            after: end.at,
             jacobian,
             singular,
             directions,
             correlation,
-            iterations,
-            converged,
-            cost_before,
-            cost_after: c,
-            switches,
+            iterations: end.iterations,
+            converged: end.stop.converged(),
+            stop: end.stop,
+            cost_before: end.cost_before,
+            cost_after: end.cost,
+            switches: in_logs.switches.into_inner(),
         })
     }
 }
 
-fn normal_equations(j: &Mat<f64>, r: &[f64]) -> (Mat<f64>, Vec<f64>) {
-    let (m, n) = (j.nrows(), j.ncols());
-    let jtj = Mat::from_fn(n, n, |a, b| (0..m).map(|i| j[(i, a)] * j[(i, b)]).sum());
-    let jtr = (0..n)
-        .map(|a| (0..m).map(|i| j[(i, a)] * r[i]).sum())
-        .collect();
-    (jtj, jtr)
+fn exp(u: &[f64]) -> Vec<f64> {
+    u.iter().map(|x| x.exp()).collect()
 }
 
-/// `a x = b` by Gaussian elimination with partial pivoting (a few free params); `None`
-/// when `a` is singular.
-fn solve_dense(a: &Mat<f64>, b: &[f64]) -> Option<Vec<f64>> {
-    let n = b.len();
-    let mut m: Vec<Vec<f64>> = (0..n)
-        .map(|i| (0..n).map(|j| a[(i, j)]).chain([b[i]]).collect())
-        .collect();
-    for c in 0..n {
-        let p = (c..n).max_by(|&x, &y| m[x][c].abs().total_cmp(&m[y][c].abs()))?;
-        if m[p][c] == 0.0 || !m[p][c].is_finite() {
-            return None;
-        }
-        m.swap(c, p);
-        let (top, below) = m.split_at_mut(c + 1);
-        let pivot = &top[c];
-        for row in below {
-            let f = row[c] / pivot[c];
-            for (x, p) in row[c..].iter_mut().zip(&pivot[c..]) {
-                *x -= f * p;
+/// The fit as a least-squares problem in `u = log p`, recording mode-pair switches.
+struct InLogs<'p, 'a> {
+    problem: &'p Problem<'a>,
+    switches: RefCell<Vec<PairSwitch>>,
+}
+
+impl lm::LeastSquares for InLogs<'_, '_> {
+    type Point = Evaluation;
+    fn evaluate(&self, u: &[f64]) -> Result<Evaluation, Diagnostic> {
+        self.problem.evaluate(&exp(u))
+    }
+    fn residuals(&self, at: &Evaluation) -> Vec<f64> {
+        self.problem.residuals(at)
+    }
+    fn jacobian(&self, u: &[f64], at: &Evaluation) -> Result<Mat<f64>, Diagnostic> {
+        Ok(self.problem.weighted(&self.problem.jacobian(&exp(u), at)?))
+    }
+    fn accepted(&self, iteration: usize, from: &Evaluation, to: &Evaluation) {
+        let mut switches = self.switches.borrow_mut();
+        for k in 0..self.problem.spec.targets.len() {
+            if to.pairs[k] != from.pairs[k] {
+                switches.push(PairSwitch {
+                    iteration,
+                    target: k,
+                    from: self.problem.flexible_number(from, k),
+                    to: self.problem.flexible_number(to, k),
+                });
             }
         }
     }
-    let mut x = vec![0.0; n];
-    for r in (0..n).rev() {
-        let s: f64 = (r + 1..n).map(|k| m[r][k] * x[k]).sum();
-        x[r] = (m[r][n] - s) / m[r][r];
-    }
-    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// Singular values of `j` (one per column, zeros where it has fewer rows), its right
