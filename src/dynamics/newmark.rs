@@ -56,7 +56,7 @@
 //! the jump): the worst element (then the next, at most [`MAX_PINNED`]) is held on its
 //! nearest contact boundary and its force becomes the unknown, accepted only within the
 //! law's two one-sided values there and at the same Newton tolerance. Only when that
-//! fails is the step halved. Such steps are counted ([`RunStats::boundary_steps`]).
+//! fails is the step halved ([`NewmarkParams::boundary`] off: halving only). Such steps are counted ([`RunStats::boundary_steps`]).
 
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 
@@ -136,6 +136,10 @@ pub struct NewmarkParams {
     pub max_halvings: u32,
     /// Try a reverse Cuthill-McKee ordering when the natural one is not banded (Auto only).
     pub reorder: bool,
+    /// Whether a step whose Newton iterations fail is first solved with the worst meshes
+    /// held on their contact boundary (module docs, "Boundary"; default yes). Off: only
+    /// halving, as before session 10 (to compare).
+    pub boundary: bool,
 }
 
 impl Default for NewmarkParams {
@@ -150,6 +154,7 @@ impl Default for NewmarkParams {
             divergence: DivergenceCheck::default(),
             max_halvings: 6,
             reorder: true,
+            boundary: true,
         }
     }
 }
@@ -1050,7 +1055,7 @@ impl<'a> Newmark<'a> {
         }
         self.newton_total += it as u64;
         if failed {
-            if self.solve_on_boundary() {
+            if self.params.boundary && self.solve_on_boundary() {
                 self.on_boundary += 1;
                 return Ok(());
             }

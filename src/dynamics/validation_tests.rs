@@ -1159,11 +1159,11 @@ fn tilt_law_by_hand_and_refused_when_not_semidefinite() {
 /// A driver (1 kg on 1000 N/m, forced near its 5 Hz resonance) meshing with backlash
 /// against a light, damper-dominated follower (1 g on a 10 N*s/m damper and 1000 N/m):
 /// the mesh's damping acts only in contact (paper 000's `gap_damping = off`) and is as
-/// large as the follower's damper. The step compliance along the mesh is then set by the
-/// damper (`P ~ h / (2 c_b)`), so the window of free predictions `u*` for which the
-/// step equation has no root, `P c v` wide against a travel `v h`, stays a fixed fraction
-/// `c / (2 c_b)` of the step at every halving: halving cannot cure it, as at paper 000's
-/// fitted model at 4730.6 rpm.
+/// large as the follower's damper, so the force jumps at the boundary by as much as the
+/// step's compliance along the mesh (set by the damper, `P ~ h / (2 c_b)`) can absorb:
+/// some steps' equations have no root, and Newton fails there at the full step. (Halving
+/// cures these; paper 000's fitted model at 4730.6 rpm had one that six halvings did not,
+/// docs/validation.md.)
 fn light_follower(c_mesh: f64) -> SecondOrderSystem {
     let mut sys = SecondOrderSystem::new(
         DMatrix::from_diagonal(&DVector::from_row_slice(&[1.0, 1e-3])),
@@ -1187,11 +1187,11 @@ fn light_follower(c_mesh: f64) -> SecondOrderSystem {
 }
 
 #[test]
-fn a_step_with_no_root_is_solved_on_the_contact_boundary_and_agrees_with_finer_steps() {
+fn steps_with_no_root_are_solved_on_the_contact_boundary_and_agree_with_finer_steps() {
     let sys = light_follower(10.0);
     let (t_end, keep_from) = (3.0, 2.0);
     // RMS of the mesh deflection q0 - q1 over the last second, and the run's statistics.
-    let run = |h: f64| {
+    let run_with = |h: f64, params: NewmarkParams| {
         let mut state = State::rest(2);
         let mut du = Vec::new();
         let mut obs = |t: f64, q: &[f64], _v: &[f64]| {
@@ -1203,16 +1203,25 @@ fn a_step_with_no_root_is_solved_on_the_contact_boundary_and_agrees_with_finer_s
             start: 0.0,
             interval: 1e-3,
         };
-        let stats = Newmark::new(&sys, h, NewmarkParams::default())
-            .unwrap()
-            .run(&mut state, t_end, &sampling, &mut obs)
-            .unwrap_or_else(|e| panic!("h = {h}: {e}"));
+        let stats = Newmark::new(&sys, h, params)?.run(&mut state, t_end, &sampling, &mut obs)?;
         let rms = (du.iter().map(|x| x * x).sum::<f64>() / du.len() as f64).sqrt();
-        (rms, stats)
+        Ok::<_, DynamicsError>((rms, stats))
     };
+    let run = |h: f64| run_with(h, NewmarkParams::default()).unwrap_or_else(|e| panic!("{e}"));
+    // Without the boundary rule the same steps need halving (measured: 6 steps, two
+    // halvings at most); with it none is halved.
+    let halving_only = NewmarkParams {
+        boundary: false,
+        ..NewmarkParams::default()
+    };
+    let (halved, halved_stats) = run_with(1e-3, halving_only).unwrap_or_else(|e| panic!("{e}"));
+    assert!(halved_stats.subdivided_steps > 0, "{halved_stats:?}");
+    println!("h = 1e-3, halving only: rms {halved:.6e}, {halved_stats:?}");
     let (coarse, stats) = run(1e-3);
-    // The fallback was needed: without it these steps failed (E1013) at every halving.
-    assert!(stats.boundary_steps > 0, "{stats:?}");
+    assert!(
+        stats.boundary_steps > 0 && stats.subdivided_steps == 0,
+        "{stats:?}"
+    );
     println!("h = 1e-3: rms {coarse:.6e}, {stats:?}");
     // Independent check: an 8 times finer fixed step, and RK45 (adaptive, explicit: no
     // step equation to solve, the jump of the law is met by rejecting steps).
@@ -1232,12 +1241,13 @@ fn a_step_with_no_root_is_solved_on_the_contact_boundary_and_agrees_with_finer_s
         .collect();
     let reference = (tail.iter().map(|x| x * x).sum::<f64>() / tail.len() as f64).sqrt();
     println!("rk45: rms {reference:.6e}");
+    // Measured: 8.628242e-4 (h = 1e-3), 8.628255e-4 (h/8), 8.628216e-4 (RK45).
     assert!(
-        (fine - reference).abs() < 0.01 * reference,
+        (fine - reference).abs() < 1e-5 * reference,
         "{fine} vs {reference}"
     );
     assert!(
-        (coarse - reference).abs() < 0.03 * reference,
+        (coarse - reference).abs() < 1e-5 * reference,
         "{coarse} vs {reference}"
     );
 }
