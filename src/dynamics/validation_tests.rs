@@ -1155,3 +1155,99 @@ fn tilt_law_by_hand_and_refused_when_not_semidefinite() {
     );
     assert!(r.is_err());
 }
+
+/// A driver (1 kg on 1000 N/m, forced near its 5 Hz resonance) meshing with backlash
+/// against a light, damper-dominated follower (1 g on a 10 N*s/m damper and 1000 N/m):
+/// the mesh's damping acts only in contact (paper 000's `gap_damping = off`) and is as
+/// large as the follower's damper, so the force jumps at the boundary by as much as the
+/// step's compliance along the mesh (set by the damper, `P ~ h / (2 c_b)`) can absorb:
+/// some steps' equations have no root, and Newton fails there at the full step. (Halving
+/// cures these; paper 000's fitted model at 4730.6 rpm had one that six halvings did not,
+/// docs/validation.md.)
+fn light_follower(c_mesh: f64) -> SecondOrderSystem {
+    let mut sys = SecondOrderSystem::new(
+        DMatrix::from_diagonal(&DVector::from_row_slice(&[1.0, 1e-3])),
+        DMatrix::from_diagonal(&DVector::from_row_slice(&[1.0, 10.0])),
+        DMatrix::from_diagonal(&DVector::from_row_slice(&[1000.0, 1000.0])),
+    )
+    .unwrap();
+    let mut law = MeshLaw::new(50.0, Stiffness::Constant(1e5))
+        .with_backlash(1e-3, 0.0)
+        .with_damping(c_mesh);
+    law.damping_mode = DampingMode::InContact;
+    sys.add_mesh(Mesh::new(
+        "m",
+        Coupling::sparse(&[(0, 1.0), (1, -1.0)]),
+        law,
+    ))
+    .unwrap();
+    sys.load
+        .add_harmonic(Coupling::unit(0, 1.0), 1.0, TAU * 4.8, 0.0);
+    sys
+}
+
+#[test]
+fn steps_with_no_root_are_solved_on_the_contact_boundary_and_agree_with_finer_steps() {
+    let sys = light_follower(10.0);
+    let (t_end, keep_from) = (3.0, 2.0);
+    // RMS of the mesh deflection q0 - q1 over the last second, and the run's statistics.
+    let run_with = |h: f64, params: NewmarkParams| {
+        let mut state = State::rest(2);
+        let mut du = Vec::new();
+        let mut obs = |t: f64, q: &[f64], _v: &[f64]| {
+            if t >= keep_from - 1e-12 {
+                du.push(q[0] - q[1]);
+            }
+        };
+        let sampling = Sampling::Uniform {
+            start: 0.0,
+            interval: 1e-3,
+        };
+        let stats = Newmark::new(&sys, h, params)?.run(&mut state, t_end, &sampling, &mut obs)?;
+        let rms = (du.iter().map(|x| x * x).sum::<f64>() / du.len() as f64).sqrt();
+        Ok::<_, DynamicsError>((rms, stats))
+    };
+    let run = |h: f64| run_with(h, NewmarkParams::default()).unwrap_or_else(|e| panic!("{e}"));
+    // Without the boundary rule the same steps need halving (measured: 6 steps, two
+    // halvings at most); with it none is halved.
+    let halving_only = NewmarkParams {
+        boundary: false,
+        ..NewmarkParams::default()
+    };
+    let (halved, halved_stats) = run_with(1e-3, halving_only).unwrap_or_else(|e| panic!("{e}"));
+    assert!(halved_stats.subdivided_steps > 0, "{halved_stats:?}");
+    println!("h = 1e-3, halving only: rms {halved:.6e}, {halved_stats:?}");
+    let (coarse, stats) = run(1e-3);
+    assert!(
+        stats.boundary_steps > 0 && stats.subdivided_steps == 0,
+        "{stats:?}"
+    );
+    println!("h = 1e-3: rms {coarse:.6e}, {stats:?}");
+    // Independent check: an 8 times finer fixed step, and RK45 (adaptive, explicit: no
+    // step equation to solve, the jump of the law is met by rejecting steps).
+    let (fine, fine_stats) = run(1.25e-4);
+    println!("h = 1.25e-4: rms {fine:.6e}, {fine_stats:?}");
+    let mut b = State::rest(2);
+    let sampling = Sampling::Uniform {
+        start: 0.0,
+        interval: 1e-3,
+    };
+    let (ts, qs) = simulate(&sys, Integrator::Rk45, 0.0, &mut b, t_end, &sampling).unwrap();
+    let tail: Vec<f64> = ts
+        .iter()
+        .zip(&qs)
+        .filter(|(t, _)| **t >= keep_from - 1e-12)
+        .map(|(_, q)| q[0] - q[1])
+        .collect();
+    let reference = (tail.iter().map(|x| x * x).sum::<f64>() / tail.len() as f64).sqrt();
+    println!("rk45: rms {reference:.6e}");
+    // Measured: 8.628242e-4 (h = 1e-3), 8.628255e-4 (h/8), 8.628216e-4 (RK45).
+    assert!(
+        (fine - reference).abs() < 1e-5 * reference,
+        "{fine} vs {reference}"
+    );
+    assert!(
+        (coarse - reference).abs() < 1e-5 * reference,
+        "{coarse} vs {reference}"
+    );
+}
