@@ -554,6 +554,43 @@ pub fn assemble(graph: &ElementGraph, speed: Option<f64>) -> Result<System, Vec<
     }
 }
 
+/// An element coupling at most this fraction of the geometric mean of its two rows'
+/// scales is round-off of the frame round trip, not physics ([`without_roundoff_couplings`]).
+const ROUNDOFF_COUPLING: f64 = 1e-12;
+
+/// An element matrix on node-frame DOFs with the couplings that are zero in exact
+/// arithmetic set to zero: entry `(a, b)` is zero when `|r_ab| <= 1e-12 sqrt(s_a s_b)`,
+/// `s_a` the largest entry of row and column `a`.
+///
+/// Why: elements are built in the global frame and projected back onto their nodes'
+/// frames (`T^T (T K_l T^T) T`). Where the node's frame is the element's (a shaft on an
+/// angled axis), the round trip gives back `K_l` up to round-off, and the couplings that
+/// `K_l` has as exact zeros (axial to bending, torsion to bending) come back as about
+/// 1e-16 of the entries they are computed from (about 1e-15 of `sqrt(s_a s_b)` on paper
+/// 000's pinion shafts). Those fill in the pattern the integrator splits into
+/// independent parts (`dynamics::linalg::Blocks`): each angled shaft stayed one part
+/// instead of its bending, axial and torsional sets. Dropping a coupling of relative
+/// size `e` changes an eigenvalue by `O(e^2)` (by `O(e)` only between equal ones), far
+/// below the round-off of the assembled sums at 1e-12; a physical coupling that small
+/// (a frame turned by 1e-12 rad) is the aligned frame's.
+fn without_roundoff_couplings(mut r: DMatrix<f64>) -> DMatrix<f64> {
+    let n = r.nrows();
+    let scale: Vec<f64> = (0..n)
+        .map(|a| {
+            let row = r.row(a).iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            r.column(a).iter().fold(row, |m, x| m.max(x.abs()))
+        })
+        .collect();
+    for b in 0..n {
+        for a in 0..n {
+            if r[(a, b)].abs() <= ROUNDOFF_COUPLING * (scale[a] * scale[b]).sqrt() {
+                r[(a, b)] = 0.0;
+            }
+        }
+    }
+    r
+}
+
 /// The system of `graph` at reference speed `speed` (rad/s), its element matrices as the
 /// graph holds them.
 fn build(graph: &ElementGraph, speed: f64) -> System {
@@ -593,7 +630,7 @@ fn build(graph: &ElementGraph, speed: f64) -> System {
                    mat: &Option<DMatrix<f64>>|
          -> Option<DMatrix<f64>> {
             let mat = mat.as_ref()?;
-            let r = p.transpose() * mat * &p;
+            let r = without_roundoff_couplings(p.transpose() * mat * &p);
             for (b, &ib) in idx.iter().enumerate() {
                 for (a, &ia) in idx.iter().enumerate() {
                     let v = r[(a, b)];

@@ -831,16 +831,26 @@ impl SlowestMode {
 /// The slowest decaying underdamped vibration mode of `sys` at its speed (rigid-body
 /// and overdamped modes do not ring: they are left out), `None` when there is none or
 /// the eigenproblem fails.
+///
+/// From the eigenvalues alone (`solve::modes::flexible_eigenvalues`, the eigenvalues of
+/// the flexible modes of `solve::modes::modes` bit for bit, in the same order, without
+/// the shapes): the same mode at about a third of the cost, a sweep solving it at most
+/// once per value.
 pub(crate) fn slowest_mode(sys: &System) -> Option<SlowestMode> {
-    let r = crate::solve::modes::modes(sys, &crate::solve::modes::ModesOptions::default()).ok()?;
-    r.modes
-        .iter()
-        .filter(|m| !m.rigid_body && !m.overdamped && m.damping_ratio < 1.0)
-        .map(|m| SlowestMode {
-            decay_rate: m.damping_ratio * 2.0 * PI * m.undamped_frequency_hz,
-            frequency_hz: m.frequency_hz,
-            damping_ratio: m.damping_ratio,
+    let eigenvalues = crate::solve::modes::flexible_eigenvalues(sys).ok()?;
+    eigenvalues
+        .into_iter()
+        // A real eigenvalue is an overdamped mode.
+        .filter(|lam| !(lam.im == 0.0 && lam.norm() > 0.0))
+        .map(|lam| {
+            let zeta = crate::solve::modes::damping_ratio(lam);
+            SlowestMode {
+                decay_rate: zeta * 2.0 * PI * (lam.norm() / (2.0 * PI)),
+                frequency_hz: lam.im.abs() / (2.0 * PI),
+                damping_ratio: zeta,
+            }
         })
+        .filter(|m| m.damping_ratio < 1.0)
         .min_by(|a, b| a.decay_rate.total_cmp(&b.decay_rate))
 }
 

@@ -291,3 +291,43 @@ fn split_torque_matrices_are_sparse() {
     assert!(nk < n * n / 4, "K has {nk} of {} entries", n * n);
     assert!(nm <= nk, "M {nm} K {nk}");
 }
+
+/// The frame round trip of an element on an angled axis (`T^T (T K_l T^T) T`, as
+/// lowering and assembly compute it for a shaft whose node frames are its own) gives
+/// back the local matrix: with the round-off couplings dropped
+/// (`without_roundoff_couplings`) its zeros are the local matrix's exact zeros (axial,
+/// torsion and the two bending planes apart), its other entries within 1e-13 of it. The
+/// independent number is the local Timoshenko matrix itself. Paper 000's left-input
+/// pinion axis (245.455 deg about z) and a skew axis.
+#[test]
+fn round_trip_of_an_angled_element_keeps_the_local_zeros() {
+    use crate::elements::{frame_from_axis, to_global12, Material, ShaftElement, ShaftSection};
+    let steel = Material::new(206e9, 79.2e9, 7850.0).unwrap();
+    let el = ShaftElement::new(0.03, ShaftSection::solid(0.04).unwrap(), steel).unwrap();
+    let g = 245.455f64.to_radians();
+    for axis in [[g.cos(), g.sin(), 0.0], [0.3, -0.4, 0.5]] {
+        let r = frame_from_axis(&nalgebra::Vector3::from(axis)).unwrap();
+        let t = crate::elements::lift12(&r);
+        let mut filled = 0;
+        for (what, local, global) in [
+            ("K", el.stiffness(), to_global12(&el.stiffness(), &r)),
+            ("M", el.mass(), to_global12(&el.mass(), &r)),
+            ("G", el.gyroscopic(), to_global12(&el.gyroscopic(), &r)),
+        ] {
+            let back = t.transpose() * global * t;
+            let back = DMatrix::from_fn(12, 12, |a, b| back[(a, b)]);
+            let raw_zeros = (0..144).filter(|&k| back[k] == 0.0).count();
+            let snapped = without_roundoff_couplings(back);
+            let scale = local.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for a in 0..12 {
+                for b in 0..12 {
+                    let (want, got) = (local[(a, b)], snapped[(a, b)]);
+                    assert_eq!(want == 0.0, got == 0.0, "{what} ({a}, {b}): {got:e}");
+                    assert!((got - want).abs() <= 1e-13 * scale, "{what} ({a}, {b})");
+                }
+            }
+            filled += (0..144).filter(|&k| local[k] == 0.0).count() - raw_zeros;
+        }
+        assert!(filled > 0, "the round trip fills zeros in ({axis:?})");
+    }
+}

@@ -162,11 +162,31 @@ pub(crate) fn flexible_eigen(
     rigid_omega: f64,
     w0: f64,
 ) -> Result<Vec<(c64, Vec<c64>)>, SolveError> {
+    flexible_eigen_of(sys, rigid_omega, w0, true)
+}
+
+/// The eigenvalues of [`flexible_eigen`] alone (no shapes): the same eigenvalues, bit for
+/// bit (the QR iteration without Schur vectors does the same arithmetic on the active
+/// window), in the same order, at about a third of the cost (the sweep's slowest mode,
+/// `simulate::slowest_mode`, needs no shape).
+pub(crate) fn flexible_eigenvalues(sys: &System) -> Result<Vec<c64>, SolveError> {
+    let und = undamped(sys)?;
+    let eig = flexible_eigen_of(sys, und.rigid_threshold.sqrt(), und.state_scale(), false)?;
+    Ok(eig.into_iter().map(|(l, _)| l).collect())
+}
+
+fn flexible_eigen_of(
+    sys: &System,
+    rigid_omega: f64,
+    w0: f64,
+    shapes: bool,
+) -> Result<Vec<(c64, Vec<c64>)>, SolveError> {
     let llt = mass_llt(sys)?;
     let d = &sys.c + sys.g();
     let mk = llt.solve(&sys.k);
     let md = llt.solve(&d);
-    state_eigen(sys.n(), &mk, |i, j| md[(i, j)], rigid_omega, w0, sys.speed)
+    let md = |i, j| md[(i, j)];
+    state_eigen(sys.n(), &mk, md, (rigid_omega, w0, sys.speed), shapes)
 }
 
 fn mass_llt(sys: &System) -> Result<faer::linalg::solvers::Llt<f64>, SolveError> {
@@ -217,9 +237,8 @@ impl MassSolved {
             self.mk.nrows(),
             &mk,
             |i, j| mc[(i, j)] + speed * mg[(i, j)],
-            rigid_omega,
-            w0,
-            speed,
+            (rigid_omega, w0, speed),
+            true,
         )
     }
 }
@@ -234,14 +253,15 @@ impl MassSolved {
 pub(crate) const CRITICAL_DAMPING_ROUNDOFF: f64 = 1e-6;
 
 /// Eigenpairs of the scaled state matrix `[0 w0 I; -M^-1 K / w0  -M^-1 D]`, `md(i, j)` the
-/// entries of `M^-1 D`, at reference speed `speed` (rad/s; named in the error).
+/// entries of `M^-1 D`, `(rigid_omega, w0, speed)`: eigenvalues below `rigid_omega`
+/// (rad/s) left out, the scale `w0` (rad/s), the reference speed (rad/s; named in the
+/// error). Without `shapes` every shape is empty (eigenvalues only).
 fn state_eigen(
     n: usize,
     mk: &Mat<f64>,
     md: impl Fn(usize, usize) -> f64,
-    rigid_omega: f64,
-    w0: f64,
-    speed: f64,
+    (rigid_omega, w0, speed): (f64, f64, f64),
+    shapes: bool,
 ) -> Result<Vec<(c64, Vec<c64>)>, SolveError> {
     let mut a = Mat::<f64>::zeros(2 * n, 2 * n);
     for i in 0..n {
@@ -251,7 +271,7 @@ fn state_eigen(
             a[(n + i, n + j)] = -md(i, j);
         }
     }
-    let (s, u) = bounded_real_eigen(a.as_ref()).map_err(|e| no_convergence(speed, &e))?;
+    let (s, u) = bounded_real_eigen(a.as_ref(), shapes).map_err(|e| no_convergence(speed, &e))?;
     let mut out = Vec::new();
     let mut k = 0;
     while k < 2 * n {
@@ -260,9 +280,12 @@ fn state_eigen(
         // the eigenvector of `lambda = s[k]`, as LAPACK does.
         let pair = lam.im != 0.0 && k + 1 < 2 * n;
         let step = if pair { 2 } else { 1 };
-        let mut shape: Vec<c64> = (0..n)
-            .map(|i| c64::new(u[(i, k)], if pair { u[(i, k + 1)] } else { 0.0 }))
-            .collect();
+        let mut shape: Vec<c64> = match &u {
+            Some(u) => (0..n)
+                .map(|i| c64::new(u[(i, k)], if pair { u[(i, k + 1)] } else { 0.0 }))
+                .collect(),
+            None => Vec::new(),
+        };
         k += step;
         if lam.norm() < rigid_omega {
             continue;
@@ -308,9 +331,10 @@ enum EigenTrouble {
     NoConvergence { unconverged: usize },
 }
 
-/// Eigenvalues and real right eigenvectors of `a` (LAPACK's packing: a complex pair
-/// `s[k], s[k + 1] = conj(s[k])`, `s[k].im > 0`, has the eigenvector `u[:, k] + i u[:, k + 1]`),
-/// at a bounded cost.
+/// Eigenvalues and, with `vectors`, real right eigenvectors of `a` (LAPACK's packing: a
+/// complex pair `s[k], s[k + 1] = conj(s[k])`, `s[k].im > 0`, has the eigenvector
+/// `u[:, k] + i u[:, k + 1]`), at a bounded cost. Without `vectors` the QR iteration keeps
+/// no Schur vectors and updates only the active window: the same eigenvalues.
 ///
 /// faer's default real Schur (multishift QR with aggressive early deflation, used from 75
 /// rows up) can loop forever: its deflation window is sorted by a bubble sort that repeats
@@ -322,13 +346,16 @@ enum EigenTrouble {
 /// (`lahqr`, forced by a blocking threshold no matrix reaches) has no such loop: at most
 /// `30 max(10, n)` iterations. It stops there with a nonzero status that faer drops, leaving the
 /// eigenvalues it did not reach unwritten: they start as NaN, so that they are seen.
-fn bounded_real_eigen(a: MatRef<'_, f64>) -> Result<(Vec<c64>, Mat<f64>), EigenTrouble> {
+fn bounded_real_eigen(
+    a: MatRef<'_, f64>,
+    vectors: bool,
+) -> Result<(Vec<c64>, Option<Mat<f64>>), EigenTrouble> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::evd::{self, ComputeEigenvectors, EvdParams};
     let n = a.nrows();
     let mut params: faer::Spec<EvdParams, f64> = Default::default();
     params.schur.blocking_threshold = usize::MAX;
-    let mut u = Mat::<f64>::zeros(n, n);
+    let mut u = vectors.then(|| Mat::<f64>::zeros(n, n));
     // The QR iteration writes each eigenvalue when it deflates; those still NaN afterwards
     // are the ones it did not reach (faer drops the iteration's status).
     let mut s_re = faer::diag::Diag::<f64>::zeros(n);
@@ -338,7 +365,11 @@ fn bounded_real_eigen(a: MatRef<'_, f64>) -> Result<(Vec<c64>, Mat<f64>), EigenT
     let req = evd::evd_scratch::<f64>(
         n,
         ComputeEigenvectors::No,
-        ComputeEigenvectors::Yes,
+        if vectors {
+            ComputeEigenvectors::Yes
+        } else {
+            ComputeEigenvectors::No
+        },
         Par::Seq,
         params,
     );
@@ -348,7 +379,7 @@ fn bounded_real_eigen(a: MatRef<'_, f64>) -> Result<(Vec<c64>, Mat<f64>), EigenT
         s_re.as_mut(),
         s_im.as_mut(),
         None,
-        Some(u.as_mut()),
+        u.as_mut().map(|u| u.as_mut()),
         Par::Seq,
         MemStack::new(&mut buf),
         params,
@@ -449,11 +480,7 @@ fn make_mode(sys: &System, lam: c64, shape: Vec<c64>, rigid: bool) -> Mode {
         index: 0,
         frequency_hz: lam.im.abs() / (2.0 * std::f64::consts::PI),
         undamped_frequency_hz: lam.norm() / (2.0 * std::f64::consts::PI),
-        damping_ratio: if lam.norm() > 0.0 {
-            -lam.re / lam.norm()
-        } else {
-            0.0
-        },
+        damping_ratio: damping_ratio(lam),
         log_decrement: log_decrement(lam),
         whirl: if rigid {
             Whirl::None
@@ -471,6 +498,16 @@ fn make_mode(sys: &System, lam: c64, shape: Vec<c64>, rigid: bool) -> Mode {
         kinetic_energy: ke,
         shape,
         shape_table: None,
+    }
+}
+
+/// The damping ratio of eigenvalue `lambda = sigma + i w_d`: `-sigma / |lambda|`, 0 at
+/// rest.
+pub(crate) fn damping_ratio(lam: c64) -> f64 {
+    if lam.norm() > 0.0 {
+        -lam.re / lam.norm()
+    } else {
+        0.0
     }
 }
 

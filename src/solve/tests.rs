@@ -516,3 +516,50 @@ fn star_gearbox_shares_the_load_equally() {
         );
     }
 }
+
+/// The eigenvalue-only path of the sweep's slowest mode (`modes::flexible_eigenvalues`,
+/// issue 16) against the eigenpair path the modes command takes (checked against ROSS
+/// above): the same eigenvalues bit for bit, in the same order, and so the same slowest
+/// mode as one taken from the full mode list, on every test model at rest and at speed.
+#[test]
+fn eigenvalues_alone_are_the_modes_eigenvalues_bit_for_bit() {
+    let bits = |l: &faer::c64| (l.re.to_bits(), l.im.to_bits());
+    let mut compared = 0;
+    for (name, src) in test_models::ALL {
+        let base = system(src);
+        for speed in [0.0, base.speed, 2.0 * base.speed + 100.0] {
+            let s = base.at_speed(speed);
+            let und = undamped(&s).unwrap();
+            let pairs =
+                super::modes::flexible_eigen(&s, und.rigid_threshold.sqrt(), und.state_scale())
+                    .unwrap();
+            let alone = super::modes::flexible_eigenvalues(&s).unwrap();
+            let want: Vec<_> = pairs.iter().map(|(l, _)| bits(l)).collect();
+            let got: Vec<_> = alone.iter().map(bits).collect();
+            assert_eq!(got, want, "{name} at {speed} rad/s");
+            compared += got.len();
+            // The slowest mode as it was taken from the whole mode list.
+            let listed = modes(&s, &ModesOptions::default()).unwrap();
+            let old = listed
+                .modes
+                .iter()
+                .filter(|m| !m.rigid_body && !m.overdamped && m.damping_ratio < 1.0)
+                .map(|m| {
+                    (
+                        m.damping_ratio * 2.0 * PI * m.undamped_frequency_hz,
+                        m.frequency_hz,
+                        m.damping_ratio,
+                    )
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let new = crate::simulate::slowest_mode(&s)
+                .map(|m| (m.decay_rate, m.frequency_hz, m.damping_ratio));
+            assert_eq!(
+                new.map(|m| (m.0.to_bits(), m.1.to_bits(), m.2.to_bits())),
+                old.map(|m| (m.0.to_bits(), m.1.to_bits(), m.2.to_bits())),
+                "{name} at {speed} rad/s"
+            );
+        }
+    }
+    assert!(compared > 100, "{compared} eigenvalues compared");
+}
