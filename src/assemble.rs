@@ -581,9 +581,9 @@ fn without_roundoff_couplings(mut r: DMatrix<f64>) -> DMatrix<f64> {
             r.column(a).iter().fold(row, |m, x| m.max(x.abs()))
         })
         .collect();
-    for b in 0..n {
-        for a in 0..n {
-            if r[(a, b)].abs() <= ROUNDOFF_COUPLING * (scale[a] * scale[b]).sqrt() {
+    for (b, &sb) in scale.iter().enumerate() {
+        for (a, &sa) in scale.iter().enumerate() {
+            if r[(a, b)].abs() <= ROUNDOFF_COUPLING * (sa * sb).sqrt() {
                 r[(a, b)] = 0.0;
             }
         }
