@@ -554,36 +554,38 @@ pub fn assemble(graph: &ElementGraph, speed: Option<f64>) -> Result<System, Vec<
     }
 }
 
-/// An element coupling at most this fraction of the geometric mean of its two rows'
-/// scales is round-off of the frame round trip, not physics ([`without_roundoff_couplings`]).
+/// An element coupling at most this fraction of the largest entry of its 3 x 3 block is
+/// round-off of the frame round trip, not physics ([`without_roundoff_couplings`]).
 const ROUNDOFF_COUPLING: f64 = 1e-12;
 
 /// An element matrix on node-frame DOFs with the couplings that are zero in exact
-/// arithmetic set to zero: entry `(a, b)` is zero when `|r_ab| <= 1e-12 sqrt(s_a s_b)`,
-/// `s_a` the largest entry of row and column `a`.
+/// arithmetic set to zero. `group[a]` is the 3-DOF group of row `a` (its node in the
+/// element and translation or rotation): entry `(a, b)` is zero when `|r_ab| <= 1e-12 m`,
+/// `m` the largest entry of the block of groups `(group[a], group[b])`.
 ///
 /// Why: elements are built in the global frame and projected back onto their nodes'
-/// frames (`T^T (T K_l T^T) T`). Where the node's frame is the element's (a shaft on an
-/// angled axis), the round trip gives back `K_l` up to round-off, and the couplings that
-/// `K_l` has as exact zeros (axial to bending, torsion to bending) come back as about
-/// 1e-16 of the entries they are computed from (about 1e-15 of `sqrt(s_a s_b)` on paper
-/// 000's pinion shafts). Those fill in the pattern the integrator splits into
-/// independent parts (`dynamics::linalg::Blocks`): each angled shaft stayed one part
-/// instead of its bending, axial and torsional sets. Dropping a coupling of relative
-/// size `e` changes an eigenvalue by `O(e^2)` (by `O(e)` only between equal ones), far
-/// below the round-off of the assembled sums at 1e-12; a physical coupling that small
-/// (a frame turned by 1e-12 rad) is the aligned frame's.
-fn without_roundoff_couplings(mut r: DMatrix<f64>) -> DMatrix<f64> {
-    let n = r.nrows();
-    let scale: Vec<f64> = (0..n)
-        .map(|a| {
-            let row = r.row(a).iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            r.column(a).iter().fold(row, |m, x| m.max(x.abs()))
-        })
-        .collect();
-    for (b, &sb) in scale.iter().enumerate() {
-        for (a, &sa) in scale.iter().enumerate() {
-            if r[(a, b)].abs() <= ROUNDOFF_COUPLING * (sa * sb).sqrt() {
+/// frames (`T^T (T K_l T^T) T`, `T` block-diagonal in 3 x 3 rotations). Where the node's
+/// frame is the element's (a shaft on an angled axis), the round trip gives back `K_l`
+/// up to round-off, and every 3 x 3 block is turned on its own, so the couplings `K_l`
+/// has as exact zeros (axial to bending, torsion to bending, the spin row of `G`) come
+/// back as about 1e-16 of the largest entry of their block. Those fill in the pattern
+/// the integrator splits into independent parts (`dynamics::linalg::Blocks`): each
+/// angled shaft stayed one part instead of its bending, axial and torsional sets. The
+/// round trip itself perturbs every entry of a block by about that much; dropping entries
+/// up to 1e-12 of the block's largest is a perturbation of the same kind, which moves no
+/// eigenvalue by more than its size (Weyl), far below anything physical at 1e-12.
+fn without_roundoff_couplings(mut r: DMatrix<f64>, group: &[usize]) -> DMatrix<f64> {
+    let g = group.iter().max().map_or(0, |m| m + 1);
+    let mut largest = vec![0.0f64; g * g];
+    for (b, &gb) in group.iter().enumerate() {
+        for (a, &ga) in group.iter().enumerate() {
+            let m = &mut largest[ga * g + gb];
+            *m = m.max(r[(a, b)].abs());
+        }
+    }
+    for (b, &gb) in group.iter().enumerate() {
+        for (a, &ga) in group.iter().enumerate() {
+            if r[(a, b)].abs() <= ROUNDOFF_COUPLING * largest[ga * g + gb] {
                 r[(a, b)] = 0.0;
             }
         }
@@ -622,15 +624,19 @@ fn build(graph: &ElementGraph, speed: f64) -> System {
         let ne = e.nodes.len();
         let mut p = DMatrix::<f64>::zeros(6 * ne, nk * ne);
         let mut idx = Vec::with_capacity(nk * ne);
+        // The 3-DOF group of each row: the node within the element, then translation or
+        // rotation (`without_roundoff_couplings`).
+        let mut group = Vec::with_capacity(nk * ne);
         for (a, &node) in e.nodes.iter().enumerate() {
             p.view_mut((6 * a, nk * a), (6, nk)).copy_from(&proj[node]);
             idx.extend((0..nk).map(|j| node * nk + j));
+            group.extend(kept.iter().map(|&d| 2 * a + d / 3));
         }
         let add = |target: &mut Vec<(usize, usize, f64)>,
                    mat: &Option<DMatrix<f64>>|
          -> Option<DMatrix<f64>> {
             let mat = mat.as_ref()?;
-            let r = without_roundoff_couplings(p.transpose() * mat * &p);
+            let r = without_roundoff_couplings(p.transpose() * mat * &p, &group);
             for (b, &ib) in idx.iter().enumerate() {
                 for (a, &ia) in idx.iter().enumerate() {
                     let v = r[(a, b)];

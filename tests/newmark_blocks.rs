@@ -62,7 +62,12 @@ fn the_block_step_matches_the_band_step_on_the_split_torque_model() {
     println!("parts of the linear system: {sizes:?}");
     assert!(none.is_none() && banded);
     assert_eq!(sizes.iter().sum::<usize>(), sys.ndof());
-    assert!(sizes.len() >= 7, "at least one part per shaft: {sizes:?}");
+    // Each shaft's local matrices keep bending (4 DOFs a node, the two planes coupled
+    // by G), axial and torsional motion apart exactly; with the frame round trip's
+    // round-off dropped at assembly the four angled pinion shafts split as the tail
+    // shaft does: 5 x (20 + 5 + 5) and 2 x (16 + 4 + 4) for the face-gear shafts.
+    assert_eq!(sizes.len(), 21, "{sizes:?}");
+    assert!(sizes.iter().all(|&s| s <= 20), "{sizes:?}");
     // 40 mesh cycles, ten meshes with backlash: every DTE sample within 1e-9 of the
     // largest (round-off only).
     let scale = band.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -224,8 +229,11 @@ fn before_first_aperiodic(band: &serde_json::Value, blocks: &serde_json::Value) 
 /// unsettled step a difference of round-off grows (sensitivity to the initial state, not
 /// an error of either path) and, with continuation, can carry a later periodic step to
 /// another coexisting branch: on 40 speeds, 30 of 31 periodic steps agreed within 0.5 %
-/// and one (down, 8505 rpm) was on another branch (docs/performance.md). Not run this
-/// session.
+/// and one (down, 8505 rpm) was on another branch (docs/performance.md). The test itself
+/// has not been run; the same two sweeps, run with the release binary in session 10 and
+/// compared the same way (docs/performance.md, "The whole sweep"): all 345 periodic steps
+/// within 1.1e-3, the jumps next to periodic steps the same, 15 of 149 jumps inside
+/// unsettled stretches not.
 #[test]
 #[ignore]
 fn the_models_whole_sweep_on_the_block_path_matches_the_band_path() {

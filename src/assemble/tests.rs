@@ -296,7 +296,7 @@ fn split_torque_matrices_are_sparse() {
 /// lowering and assembly compute it for a shaft whose node frames are its own) gives
 /// back the local matrix: with the round-off couplings dropped
 /// (`without_roundoff_couplings`) its zeros are the local matrix's exact zeros (axial,
-/// torsion and the two bending planes apart), its other entries within 1e-13 of it. The
+/// torsion and bending apart, `G`'s spin row empty), its other entries within 1e-13 of it. The
 /// independent number is the local Timoshenko matrix itself. Paper 000's left-input
 /// pinion axis (245.455 deg about z) and a skew axis.
 #[test]
@@ -317,7 +317,8 @@ fn round_trip_of_an_angled_element_keeps_the_local_zeros() {
             let back = t.transpose() * global * t;
             let back = DMatrix::from_fn(12, 12, |a, b| back[(a, b)]);
             let raw_zeros = (0..144).filter(|&k| back[k] == 0.0).count();
-            let snapped = without_roundoff_couplings(back);
+            let group: Vec<usize> = (0..12).map(|a| a / 3).collect();
+            let snapped = without_roundoff_couplings(back, &group);
             let scale = local.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             for a in 0..12 {
                 for b in 0..12 {
