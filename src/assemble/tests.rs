@@ -122,6 +122,7 @@ fn dense_reference(graph: &ElementGraph) -> [Mat<f64>; 4] {
         let ne = e.nodes.len();
         let mut p = DMatrix::<f64>::zeros(6 * ne, nk * ne);
         let mut idx = Vec::new();
+        let mut group = Vec::new();
         for (a, &node) in e.nodes.iter().enumerate() {
             let t = lift6(&graph.nodes[node].frame);
             for r in 0..6 {
@@ -130,10 +131,15 @@ fn dense_reference(graph: &ElementGraph) -> [Mat<f64>; 4] {
                 }
             }
             idx.extend((0..nk).map(|j| node * nk + j));
+            group.extend(kept.iter().map(|&d| 2 * a + d / 3));
         }
         for (target, mat) in out.iter_mut().zip([&e.m, &e.c, &e.g, &e.k]) {
             if let Some(mat) = mat {
-                let r = p.transpose() * mat * &p;
+                // The element's round-off couplings are dropped as the assembly drops
+                // them: the rule has its own test
+                // (`round_trip_of_an_angled_element_keeps_the_local_zeros`); this
+                // reference checks the accumulation, the pattern and the symmetry.
+                let r = super::without_roundoff_couplings(p.transpose() * mat * &p, &group);
                 for (a, &ia) in idx.iter().enumerate() {
                     for (b, &ib) in idx.iter().enumerate() {
                         target[(ia, ib)] += r[(a, b)];
