@@ -518,24 +518,9 @@ pub struct ShardRecord {
     pub title: Option<String>,
     /// The unit the values are shown in (the figures' axis).
     pub shown: Option<crate::sweep::ShownUnit>,
-    /// The swept parameter (`speed`, `frequency_ratio` or a param's name).
-    pub param: String,
-    /// The SI unit of the parameter's values (empty for speed and frequency ratio).
-    pub unit: String,
-    /// The integrator's name (`newmark`, `rk4`, `rk45`).
-    pub integrator: String,
-    /// Excitation cycles integrated per step.
-    pub cycles: usize,
-    /// Cycles discarded as transient before the kept window.
-    pub discard: usize,
-    /// Time steps per excitation cycle.
-    pub points_per_cycle: usize,
-    /// Whether each step starts from the state the previous one ended in.
-    pub continuation: bool,
-    /// Whether the results are in the dimensionless units of the single-DOF oscillator.
-    pub dimensionless: bool,
-    /// The natural frequency the frequency ratio refers to (rad/s), when it is swept.
-    pub natural_frequency_rad_s: Option<f64>,
+    /// What the sweep ran with.
+    #[serde(flatten)]
+    pub header: crate::sweep::SweepHeader,
     /// The reduction's estimate of its own error, when the model is reduced.
     pub reduction: Option<crate::reduction::ReductionEstimate>,
     /// Per direction of the sweep (up before down), the slice's steps in step order.
@@ -548,15 +533,7 @@ impl ShardRecord {
             shard,
             title: r.title.clone(),
             shown: r.shown.clone(),
-            param: r.param.clone(),
-            unit: r.unit.clone(),
-            integrator: r.integrator.clone(),
-            cycles: r.cycles,
-            discard: r.discard,
-            points_per_cycle: r.points_per_cycle,
-            continuation: r.continuation,
-            dimensionless: r.dimensionless,
-            natural_frequency_rad_s: r.natural_frequency_rad_s,
+            header: r.header.clone(),
             reduction: r.reduction.clone(),
             runs: r
                 .runs
@@ -593,15 +570,7 @@ impl ShardRecord {
         Some(SweepResult {
             title: first.title.clone(),
             shown: first.shown.clone(),
-            param: first.param.clone(),
-            unit: first.unit.clone(),
-            integrator: first.integrator.clone(),
-            cycles: first.cycles,
-            discard: first.discard,
-            points_per_cycle: first.points_per_cycle,
-            continuation: first.continuation,
-            dimensionless: first.dimensionless,
-            natural_frequency_rad_s: first.natural_frequency_rad_s,
+            header: first.header.clone(),
             runs,
             jumps,
             reduction: first.reduction.clone(),
@@ -709,8 +678,8 @@ fn sweep_into(run: &SweepRun<'_>) -> Result<SweepResult, SweepError> {
 /// The parameter axis of a sweep's figures, in the unit its values are shown in.
 pub(crate) fn sweep_axis(r: &SweepResult) -> String {
     match &r.shown {
-        Some(u) => axis_label(&r.param, &u.symbol),
-        None => axis_label(&r.param, &r.unit),
+        Some(u) => axis_label(&r.header.param, &u.symbol),
+        None => axis_label(&r.header.param, &r.header.unit),
     }
 }
 
@@ -751,7 +720,7 @@ pub fn write_sweep(dir: &Path, r: &SweepResult) -> std::io::Result<()> {
     };
     let xl = sweep_axis(r);
     let xf = shown_factor(r);
-    let u = DteUnits::of(r.dimensionless);
+    let u = DteUnits::of(r.header.dimensionless);
     let mut curves = Vec::new();
     for run in &r.runs {
         let Some(first) = run.steps.first() else {
@@ -833,7 +802,7 @@ pub fn write_sweep(dir: &Path, r: &SweepResult) -> std::io::Result<()> {
 
 /// The figures of the `--detail` steps of `r` (those that kept their records).
 fn write_details(dir: &Path, r: &SweepResult) -> std::io::Result<()> {
-    let u = DteUnits::of(r.dimensionless);
+    let u = DteUnits::of(r.header.dimensionless);
     for run in &r.runs {
         for s in &run.steps {
             if let Some(rec) = &s.record {
@@ -1041,8 +1010,8 @@ pub(crate) fn write_detail(
     let unit = r
         .shown
         .as_ref()
-        .map_or(r.unit.as_str(), |u| u.symbol.as_str());
-    let at = match (r.param.as_str(), unit) {
+        .map_or(r.header.unit.as_str(), |u| u.symbol.as_str());
+    let at = match (r.header.param.as_str(), unit) {
         ("speed", u) => format!("{} sweep, {value} {u}", d.name()),
         (p, "") => format!("{} sweep, {p} {value}", d.name()),
         (p, u) => format!("{} sweep, {p} {value} {u}", d.name()),

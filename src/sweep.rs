@@ -233,17 +233,11 @@ pub struct Run {
     pub end_state: Option<(Vec<f64>, Vec<f64>)>,
 }
 
-/// A finished sweep: its settings, each direction's steps, and the jumps between
-/// branches found where the up and down runs disagree.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SweepResult {
-    /// The model's title, for the figures.
-    #[serde(skip)]
-    pub title: Option<String>,
-    /// The unit the text shows the values in, when the range was written in another unit
-    /// than [`SweepResult::unit`] (`--from 0.05mm`: mm); the JSON and CSV stay in `unit`.
-    #[serde(skip)]
-    pub(crate) shown: Option<ShownUnit>,
+/// What a sweep ran with: the settings its JSON, CSV and figures name, kept once for a
+/// whole sweep ([`SweepResult`]) and a shard's record (`results::ShardRecord`), so the
+/// two cannot drift apart.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct SweepHeader {
     /// Name of the swept parameter (`speed`, `frequency_ratio` or a param).
     pub param: String,
     /// Unit of the values: "rpm", an SI unit, or "" (dimensionless).
@@ -259,11 +253,27 @@ pub struct SweepResult {
     /// Whether each step started from the previous step's end state.
     pub continuation: bool,
     /// DTE values divided by the half backlash (keys `rms_dte`, `poincare_dte`, ...).
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub dimensionless: bool,
     /// omega_n of the first mesh (rad/s), for frequency_ratio sweeps.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub natural_frequency_rad_s: Option<f64>,
+}
+
+/// A finished sweep: its settings, each direction's steps, and the jumps between
+/// branches found where the up and down runs disagree.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepResult {
+    /// The model's title, for the figures.
+    #[serde(skip)]
+    pub title: Option<String>,
+    /// The unit the text shows the values in, when the range was written in another unit
+    /// than [`SweepResult::unit`] (`--from 0.05mm`: mm); the JSON and CSV stay in `unit`.
+    #[serde(skip)]
+    pub(crate) shown: Option<ShownUnit>,
+    /// What the sweep ran with (its JSON keys at this level).
+    #[serde(flatten)]
+    pub header: SweepHeader,
     /// One run per direction.
     pub runs: Vec<Run>,
     /// Jumps between the up and down branches (hysteresis).
@@ -880,15 +890,17 @@ pub fn run_sweep_shard(
     Ok(SweepResult {
         title: model.system.graph.title.clone(),
         shown: None,
-        param: spec.param.name().to_string(),
-        unit: axis.unit,
-        integrator: spec.integrator.name().to_string(),
-        cycles: spec.cycles,
-        discard: spec.discard,
-        points_per_cycle: spec.points_per_cycle,
-        continuation: spec.continuation,
-        dimensionless: spec.dimensionless,
-        natural_frequency_rad_s: axis.natural_frequency,
+        header: SweepHeader {
+            param: spec.param.name().to_string(),
+            unit: axis.unit,
+            integrator: spec.integrator.name().to_string(),
+            cycles: spec.cycles,
+            discard: spec.discard,
+            points_per_cycle: spec.points_per_cycle,
+            continuation: spec.continuation,
+            dimensionless: spec.dimensionless,
+            natural_frequency_rad_s: axis.natural_frequency,
+        },
         runs,
         jumps,
         reduction: reduction_estimate(sys),
@@ -1537,7 +1549,7 @@ impl SweepResult {
     }
 
     fn dimensionless_keys(&self, mut j: String) -> String {
-        if self.dimensionless {
+        if self.header.dimensionless {
             for k in DTE_KEYS {
                 j = j.replace(&format!("\"{k}_m\":"), &format!("\"{k}\":"));
             }
@@ -1547,7 +1559,11 @@ impl SweepResult {
 
     /// CSV column naming for this sweep.
     pub(crate) fn csv_columns(&self) -> post::CsvColumns {
-        csv_columns(&self.param, &self.unit, self.dimensionless)
+        csv_columns(
+            &self.header.param,
+            &self.header.unit,
+            self.header.dimensionless,
+        )
     }
 
     /// Every step and mesh as CSV rows, up run first.
@@ -1563,29 +1579,29 @@ impl SweepResult {
         use crate::render::number as plain;
         let (unit, per_value) = match &self.shown {
             Some(u) => (u.symbol.as_str(), u.per_value),
-            None => (self.unit.as_str(), 1.0),
+            None => (self.header.unit.as_str(), 1.0),
         };
         let value = |v: f64| plain(v * per_value);
         let number = plain;
         let mut s = format!(
             "sweep of {}{}: {}, {} cycles per step ({} kept) x {} points{}\n",
-            self.param,
+            self.header.param,
             if unit.is_empty() {
                 String::new()
             } else {
                 format!(" ({unit})")
             },
-            self.integrator,
-            self.cycles,
-            self.cycles - self.discard,
-            self.points_per_cycle,
-            if self.continuation {
+            self.header.integrator,
+            self.header.cycles,
+            self.header.cycles - self.header.discard,
+            self.header.points_per_cycle,
+            if self.header.continuation {
                 ", continuation"
             } else {
                 ""
             }
         );
-        if let Some(w) = self.natural_frequency_rad_s {
+        if let Some(w) = self.header.natural_frequency_rad_s {
             s.push_str(&format!(
                 "mesh natural frequency of the first mesh: {} rad/s ({} Hz)\n",
                 number(w),
@@ -1594,7 +1610,7 @@ impl SweepResult {
         }
         for r in &self.runs {
             s.push_str(&format!("\n{} sweep\n", r.direction.name()));
-            let (unit, f) = if self.dimensionless {
+            let (unit, f) = if self.header.dimensionless {
                 ("/b", 1.0)
             } else {
                 (" um", 1e6)

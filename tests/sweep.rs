@@ -1081,8 +1081,8 @@ fn a_linear_response_that_has_not_settled_reads_unsettled_and_auto_discard_settl
     let res = sweep("sdof_linear.gear", &auto);
     let want = ((1e6f64).ln() / 0.05 / (2.0 * std::f64::consts::PI / 1.1)).ceil() as usize;
     assert_eq!(want, 49);
-    assert_eq!(res.discard, want);
-    assert_eq!(res.cycles, want + 50, "the 50 kept cycles stay");
+    assert_eq!(res.header.discard, want);
+    assert_eq!(res.header.cycles, want + 50, "the 50 kept cycles stay");
     for s in &res.runs[0].steps {
         assert_eq!(s.motion, Motion::Period(1), "Omega {}", s.value);
     }
@@ -1213,7 +1213,7 @@ fn a_model_compiled_from_a_string_sweeps_through_the_public_api() {
         ..SweepSpec::default()
     };
     let r = run_sweep(&model, &by_param, None, &|_| {}).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(r.unit, "");
+    assert_eq!(r.header.unit, "");
     let (zeta, e) = (0.05, 0.01);
     for s in &r.runs[0].steps {
         let w = s.value;
@@ -1233,7 +1233,7 @@ fn a_model_compiled_from_a_string_sweeps_through_the_public_api() {
         ..by_param.clone()
     };
     let s = run_sweep(&model, &by_speed, None, &|_| {}).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(s.unit, "rpm");
+    assert_eq!(s.header.unit, "rpm");
     for (a, b) in s.runs[0].steps.iter().zip(&r.runs[0].steps) {
         let (x, y) = (a.meshes[0].rms_dte_m, b.meshes[0].rms_dte_m);
         assert!((x - y).abs() <= 1e-9 * y, "{} rpm: {x} vs {y}", a.speed_rpm);
