@@ -35,7 +35,7 @@
 //! };
 //! let result = run_sweep(&model, &spec, None, &|_| {}).map_err(|e| e.to_string())?;
 //! assert_eq!(result.runs[0].steps.len(), 2);
-//! assert_eq!(result.unit, "N/m");
+//! assert_eq!(result.header.unit, "N/m");
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
