@@ -5,8 +5,6 @@
 
 use nalgebra::DVector;
 
-use super::arclength::Family;
-use super::model::{family_of, ContinueSpec};
 use super::shooting::{scaled_norm, shoot, shooting_params, PeriodProblem};
 use crate::dynamics::newmark::NewmarkParams;
 use crate::dynamics::{ContactState, Newmark, State};
@@ -94,20 +92,7 @@ fn paper000_period_map_is_discontinuous_with_the_plain_step_and_continuous_with_
     // residual jumps between neighbouring points (a mesh that changes contact at a
     // step end), the contact-fraction map's changes by what the segment's spacing
     // gives.
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/split_torque_face_gear.gear");
-    let model = crate::pipeline::Compiled::from_path(&path, &crate::Options::default())
-        .unwrap()
-        .unwrap();
-    let rpm = |v: f64| v * std::f64::consts::TAU / 60.0;
-    let spec = ContinueSpec {
-        from: rpm(8090.0),
-        to: rpm(8100.0),
-        integrator: crate::analysis::Integrator::Newmark,
-        ..Default::default()
-    };
-    let family = family_of(&model, &spec).unwrap();
-    let s = family.at(rpm(8098.55)).unwrap();
+    let s = super::neutral_tests::paper000_setting((8090.0, 8100.0), 8098.55);
     let p = s.problem();
     let names: Vec<String> = s
         .system

@@ -3,7 +3,7 @@
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
-use super::arclength::Family;
+use super::arclength::{Family, Setting};
 use super::model::{family_of, ContinueSpec};
 
 /// The undamped modes of `sys` with every mesh at its mean stiffness and its damping in
@@ -34,6 +34,24 @@ fn modal_damping(sys: &crate::dynamics::SecondOrderSystem) -> Vec<(f64, f64)> {
     out
 }
 
+/// Paper 000's model (`models/split_torque_face_gear.gear`, Newmark) as the speed
+/// continuation sets it up over `range` (rpm), at `at` rpm.
+pub(super) fn paper000_setting(range: (f64, f64), at: f64) -> Setting {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/split_torque_face_gear.gear");
+    let model = crate::pipeline::Compiled::from_path(&path, &crate::Options::default())
+        .unwrap()
+        .unwrap();
+    let rpm = |v: f64| v * std::f64::consts::TAU / 60.0;
+    let spec = ContinueSpec {
+        from: rpm(range.0),
+        to: rpm(range.1),
+        integrator: crate::analysis::Integrator::Newmark,
+        ..Default::default()
+    };
+    family_of(&model, &spec).unwrap().at(rpm(at)).unwrap()
+}
+
 #[test]
 fn split_torque_unit_multipliers_are_an_undamped_mode_not_the_rigid_rotation() {
     // Paper 000's model at 8000 rpm (no reduction), every mesh at its mean stiffness
@@ -45,20 +63,7 @@ fn split_torque_unit_multipliers_are_an_undamped_mode_not_the_rigid_rotation() {
     // of action) touches their shapes, so their multipliers lie on the unit circle,
     // exp(i w T) exactly, and Newmark's average-acceleration rule keeps an undamped
     // mode's multiplier on it too. That is where the branch's |mu| = 1.000 comes from.
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/split_torque_face_gear.gear");
-    let model = crate::pipeline::Compiled::from_path(&path, &crate::Options::default())
-        .unwrap()
-        .unwrap();
-    let rpm = |v: f64| v * std::f64::consts::TAU / 60.0;
-    let spec = ContinueSpec {
-        from: rpm(8000.0),
-        to: rpm(8010.0),
-        integrator: crate::analysis::Integrator::Newmark,
-        ..Default::default()
-    };
-    let family = family_of(&model, &spec).unwrap();
-    let s = family.at(rpm(8000.0)).unwrap();
+    let s = paper000_setting((8000.0, 8010.0), 8000.0);
     let modes = modal_damping(&s.system);
     let rigid: Vec<_> = modes.iter().filter(|m| m.0 < 1.0).collect();
     assert_eq!(rigid.len(), 1, "{rigid:?}");

@@ -26,7 +26,7 @@
 //! impulse. `simulate` and `sweep` keep the plain step; only shooting uses this
 //! ([`super::NewmarkParams::contact_fraction_damping`]).
 
-use super::mesh_law::{DampingMode, MeshEval, MeshLaw};
+use super::mesh_law::{ContactState, DampingMode, MeshEval, MeshLaw};
 
 /// What the weighting of one element's damping adds to its force's derivatives at the
 /// end of a step.
@@ -92,21 +92,11 @@ pub(crate) fn outside_fraction(b: f64, d0: f64, d1: f64) -> (f64, f64, f64) {
 /// of the step outside the gap, from start deflection `d0` (m); returns the terms the
 /// step's Jacobian and tangent add. `ev` keeps its contact state (the end point's).
 pub(crate) fn reweight(law: &MeshLaw, ev: &mut MeshEval, d0: f64) -> FractionTerms {
-    let b = law.half_backlash();
-    let d1 = ev.deflection;
-    let side = |d: f64| {
-        if d > b {
-            1
-        } else if d < -b {
-            -1
-        } else {
-            0
-        }
-    };
-    if side(d0) == side(d1) && side(d1) != 0 {
+    // A step that starts and ends in contact on the same flank crosses no edge.
+    if ev.state != ContactState::Open && law.contact_state(d0) == ev.state {
         return FractionTerms::NONE;
     }
-    let (w, w0, w1) = outside_fraction(b, d0, d1);
+    let (w, w0, w1) = outside_fraction(law.half_backlash(), d0, ev.deflection);
     let c = law.damping;
     let rate = ev.deflection_rate;
     ev.force += (c * w - ev.tangent_damping) * rate;

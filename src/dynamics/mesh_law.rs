@@ -1124,6 +1124,12 @@ impl MeshLaw {
         }
     }
 
+    /// Which flank, if any, is in contact at deflection `delta` (m, transmission error
+    /// removed), as [`MeshLaw::force`] classifies it.
+    pub(crate) fn contact_state(&self, delta: f64) -> ContactState {
+        self.contact(delta).state
+    }
+
     /// The piecewise law's state at deflection `delta` (module documentation).
     #[inline]
     fn contact(&self, delta: f64) -> ContactTerms {

@@ -326,10 +326,8 @@ impl Rk4<'_> {
         sampling: &Sampling,
         obs: &mut O,
     ) -> Result<RunStats> {
-        if self.flat {
-            if let Some(done) = self.run_flat::<N, O>(state, t_end, sampling, obs) {
-                return done;
-            }
+        if self.is_flat() {
+            return self.run_flat::<N, O>(state, t_end, sampling, obs);
         }
         self.run_small::<N, O>(state, t_end, sampling, obs)
     }
@@ -341,20 +339,16 @@ impl Rk4<'_> {
         sampling: &Sampling,
         obs: &mut O,
     ) -> Result<RunStats> {
-        state.check_dimension(N)?;
-        let t0 = state.t;
-        let nominal = self.h;
-        let steps = whole_steps(t0, t_end, nominal)?;
-        let mut clock = Clock::new(sampling, t0, t_end)?;
-        let mut stats = RunStats::default();
         let e0 = self.rhs.evaluations;
-        let (mut q, mut v) = ([0.0f64; N], [0.0f64; N]);
-        q.copy_from_slice(state.q.as_slice());
-        v.copy_from_slice(state.v.as_slice());
-        let limit = self.limit;
-        check_divergence(&self.rhs.elems, t0, &q, &v, limit)?;
-        emit_initial(&mut clock, t0, &q, &v, obs, &mut stats);
-        let every = clock.every_step();
+        let (t0, nominal, limit) = (state.t, self.h, self.limit);
+        let ArrayStart {
+            steps,
+            mut clock,
+            mut stats,
+            mut q,
+            mut v,
+            every,
+        } = ArrayStart::<N>::new(state, t_end, nominal, sampling, &self.rhs, limit, obs)?;
         // The next sample time (`None`: none left): `emit_between` does nothing before it.
         let mut next = clock.peek();
         let (Some(fast), rhs) = (self.fast.as_mut(), &mut self.rhs) else {
@@ -392,6 +386,51 @@ impl Rk4<'_> {
         self.y[N..].copy_from_slice(&v);
         stats.rhs_evaluations = self.rhs.evaluations - e0;
         Ok(stats)
+    }
+}
+
+/// The start of a run on arrays of `N`, the same for the fused loop and the flat kernel
+/// (`rk/flat.rs`): the state copied in and checked, the initial sample handed out.
+pub(super) struct ArrayStart<'s, const N: usize> {
+    /// Whole steps to `t_end`.
+    pub(super) steps: u64,
+    pub(super) clock: Clock<'s>,
+    pub(super) stats: RunStats,
+    pub(super) q: [f64; N],
+    pub(super) v: [f64; N],
+    /// Whether every step's end is a sample.
+    pub(super) every: bool,
+}
+
+impl<'s, const N: usize> ArrayStart<'s, N> {
+    pub(super) fn new<O: Observer + ?Sized>(
+        state: &State,
+        t_end: f64,
+        h: f64,
+        sampling: &'s Sampling,
+        rhs: &Rhs<'_>,
+        limit: f64,
+        obs: &mut O,
+    ) -> Result<Self> {
+        state.check_dimension(N)?;
+        let t0 = state.t;
+        let steps = whole_steps(t0, t_end, h)?;
+        let mut clock = Clock::new(sampling, t0, t_end)?;
+        let mut stats = RunStats::default();
+        let (mut q, mut v) = ([0.0f64; N], [0.0f64; N]);
+        q.copy_from_slice(state.q.as_slice());
+        v.copy_from_slice(state.v.as_slice());
+        check_divergence(&rhs.elems, t0, &q, &v, limit)?;
+        emit_initial(&mut clock, t0, &q, &v, obs, &mut stats);
+        let every = clock.every_step();
+        Ok(ArrayStart {
+            steps,
+            clock,
+            stats,
+            q,
+            v,
+            every,
+        })
     }
 }
 

@@ -11,11 +11,10 @@
 
 use super::super::mesh_law::Excitation;
 use super::super::system::{
-    check_divergence, emit_between, emit_initial, flushed, whole_steps, Clock, Observer, RunStats,
-    Sampling, State, StepEnds,
+    check_divergence, emit_between, flushed, Observer, RunStats, Sampling, State, StepEnds,
 };
-use super::super::Result;
-use super::fast::Fast;
+use super::super::{invalid, Result};
+use super::fast::{ArrayStart, Fast};
 use super::resolved::Scalar;
 use super::{Rhs, Rk4};
 
@@ -195,44 +194,29 @@ impl Rk4<'_> {
             && self.rhs.terms.len() <= MAX_LOADS
     }
 
-    /// [`Rk4::run`] on the flat kernel, or `None` when the system does not fit it (then
-    /// the fused run loop runs).
+    /// [`Rk4::run`] on the flat kernel; the caller has checked [`Rk4::is_flat`].
     pub(super) fn run_flat<const N: usize, O: Observer + ?Sized>(
         &mut self,
         state: &mut State,
         t_end: f64,
         sampling: &Sampling,
         obs: &mut O,
-    ) -> Option<Result<RunStats>> {
-        if !self.is_flat() {
-            return None;
-        }
-        Some(self.run_flat_inner::<N, O>(state, t_end, sampling, obs))
-    }
-
-    fn run_flat_inner<const N: usize, O: Observer + ?Sized>(
-        &mut self,
-        state: &mut State,
-        t_end: f64,
-        sampling: &Sampling,
-        obs: &mut O,
     ) -> Result<RunStats> {
-        state.check_dimension(N)?;
-        let t0 = state.t;
-        let nominal = self.h;
-        let steps = whole_steps(t0, t_end, nominal)?;
-        let mut clock = Clock::new(sampling, t0, t_end)?;
-        let mut stats = RunStats::default();
-        let (mut q, mut v) = ([0.0f64; N], [0.0f64; N]);
-        q.copy_from_slice(state.q.as_slice());
-        v.copy_from_slice(state.v.as_slice());
-        let limit = self.limit;
-        check_divergence(&self.rhs.elems, t0, &q, &v, limit)?;
-        emit_initial(&mut clock, t0, &q, &v, obs, &mut stats);
-        let every = clock.every_step();
+        let (t0, nominal, limit) = (state.t, self.h, self.limit);
+        let ArrayStart {
+            steps,
+            mut clock,
+            mut stats,
+            mut q,
+            mut v,
+            every,
+        } = ArrayStart::<N>::new(state, t_end, nominal, sampling, &self.rhs, limit, obs)?;
         let mut next = clock.peek();
         let Some(fast) = self.fast.as_mut() else {
-            return Ok(stats);
+            return Err(invalid(
+                "RK4",
+                "the flat kernel runs on the fused step, which is not set up",
+            ));
         };
         let rhs = &mut self.rhs;
         let laws = fast.take_resolved();
